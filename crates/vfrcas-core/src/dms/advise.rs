@@ -1,0 +1,248 @@
+//! Layer 3, the advisory system (Section 4.3, Figures 6 and 7): resolution advisories by the
+//! rules of the air.
+
+use super::assess::{Assessment, Encounter, RightOfWay};
+use super::detect::Detection;
+use crate::traffic::{AircraftState, Relative};
+use serde::{Deserialize, Serialize};
+
+/// A resolution advisory.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ra {
+    /// No advisory.
+    #[default]
+    None,
+    /// Hold heading, speed and altitude (the stand-on aircraft).
+    Hold,
+    /// Level off (climbing or descending ownship, intruder not yet inside AF2).
+    LevelOff,
+    /// Turn right (AF1 alone).
+    Right,
+    /// Turn right, a greater turn (AF2 or CF).
+    RightRight,
+    /// Turn left (AF1 alone).
+    Left,
+    /// Turn left, a greater turn (AF2 or CF).
+    LeftLeft,
+}
+
+impl Ra {
+    /// The name used on the wire.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ra::None => "none",
+            Ra::Hold => "hold",
+            Ra::LevelOff => "level_off",
+            Ra::Right => "right",
+            Ra::RightRight => "right_right",
+            Ra::Left => "left",
+            Ra::LeftLeft => "left_left",
+        }
+    }
+
+    /// +1 for a right turn, -1 for a left turn, 0 otherwise.
+    pub fn turn_sign(self) -> i8 {
+        match self {
+            Ra::Right | Ra::RightRight => 1,
+            Ra::Left | Ra::LeftLeft => -1,
+            _ => 0,
+        }
+    }
+
+    /// True for the double advisories.
+    pub fn is_double(self) -> bool {
+        matches!(self, Ra::RightRight | Ra::LeftLeft)
+    }
+
+    /// A turn to the given side (+1 right, -1 left), single or double.
+    pub fn turn(sign: i8, double: bool) -> Ra {
+        match (sign > 0, double) {
+            (true, false) => Ra::Right,
+            (true, true) => Ra::RightRight,
+            (false, false) => Ra::Left,
+            (false, true) => Ra::LeftLeft,
+        }
+    }
+
+    /// The same advisory for the mirror-image geometry.
+    pub fn mirrored(self) -> Ra {
+        match self {
+            Ra::Right => Ra::Left,
+            Ra::RightRight => Ra::LeftLeft,
+            Ra::Left => Ra::Right,
+            Ra::LeftLeft => Ra::RightRight,
+            r => r,
+        }
+    }
+}
+
+/// Why an advisory was given: the rule of the air it follows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rule {
+    /// No conflict.
+    #[default]
+    NoConflict,
+    /// Head-on: both aircraft alter course to the right (SERA.3210(c)(1)).
+    HeadOnRight,
+    /// Head-on with the intruder's CPA well to the right of the track: turning right would
+    /// turn towards it, so the turn is to the left (the paper's "offset" case, Figure 6).
+    HeadOnOffset,
+    /// Head-on, climbing or descending, AF2 off: level off first (Figure 6).
+    HeadOnLevelOff,
+    /// Converging with the other on the right: give way, turn right and pass behind.
+    GiveWayRight,
+    /// Converging from the left with an intruder that has the right of way by category: give
+    /// way by turning left and passing behind it.
+    GiveWayLeft,
+    /// Stand-on aircraft: hold heading and speed.
+    StandOn,
+    /// Stand-on aircraft whose give-way intruder has not acted by the last-resort time.
+    LastResort,
+    /// Overtaking: alter course to the right and pass on the right (SERA.3210(c)(3)).
+    OvertakeRight,
+    /// Multi-intruder: the rule's turn would have turned into another alerted intruder.
+    AvoidOther,
+}
+
+impl Rule {
+    /// The name used on the wire.
+    pub fn name(self) -> &'static str {
+        match self {
+            Rule::NoConflict => "no_conflict",
+            Rule::HeadOnRight => "head_on_right",
+            Rule::HeadOnOffset => "head_on_offset",
+            Rule::HeadOnLevelOff => "head_on_level_off",
+            Rule::GiveWayRight => "give_way_right",
+            Rule::GiveWayLeft => "give_way_left",
+            Rule::StandOn => "stand_on",
+            Rule::LastResort => "last_resort",
+            Rule::OvertakeRight => "overtake_right",
+            Rule::AvoidOther => "avoid_other",
+        }
+    }
+}
+
+/// Settings of the advisory layer.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdvisoryConfig {
+    /// The offset case of Figure 6: the head-on intruder's predicted position at the CPA lies
+    /// more than this to the right of the ownship's track, m.
+    pub head_on_offset_m: f64,
+    /// The ownship counts as climbing or descending above this vertical speed, m/s.
+    pub level_vertical_speed_m_s: f64,
+    /// Last resort for a stand-on aircraft: when CF is still set and the time to collision is
+    /// at or below this, the give-way aircraft has not acted and the stand-on aircraft turns
+    /// (right for an intruder converging from either side, as a stand-on vessel must not turn
+    /// to port for one on its port side; left when overtaken, away from the overtaker's side), s.
+    pub last_resort_time_s: f64,
+}
+
+impl Default for AdvisoryConfig {
+    fn default() -> Self {
+        Self { head_on_offset_m: 150.0, level_vertical_speed_m_s: 1.0, last_resort_time_s: 15.0 }
+    }
+}
+
+/// The advisory for one intruder by the rules of the air.
+///
+/// No flag or no conflict: none. A single turn for AF1 alone, a double turn for AF2 or CF.
+/// - head-on: AF2 and CF off and the ownship climbing or descending: level off; otherwise right,
+///   or left in the offset case (see [`AdvisoryConfig::head_on_offset_m`]);
+/// - converging, ownship gives way: right when the intruder is on the right, left (passing
+///   behind) when a higher-category intruder converges from the left;
+/// - stand-on (converging with the right of way, or overtaken): hold, until the last-resort
+///   rule turns it;
+/// - overtaking: right.
+pub fn advise(det: &Detection, a: &Assessment, rel: &Relative, own: &AircraftState, cfg: &AdvisoryConfig) -> (Ra, Rule) {
+    if !det.any() || a.encounter == Encounter::None {
+        return (Ra::None, Rule::NoConflict);
+    }
+    let double = det.af2 || det.cf;
+    let last_resort = det.cf && rel.time_to_collision_s().is_some_and(|tc| tc <= cfg.last_resort_time_s);
+    match a.encounter {
+        Encounter::None => (Ra::None, Rule::NoConflict),
+        Encounter::HeadOn => {
+            if !det.af2 && !det.cf && own.vel_m_s.z.abs() > cfg.level_vertical_speed_m_s {
+                (Ra::LevelOff, Rule::HeadOnLevelOff)
+            } else if rel.lateral_cpa_m > cfg.head_on_offset_m {
+                (Ra::turn(-1, double), Rule::HeadOnOffset)
+            } else {
+                (Ra::turn(1, double), Rule::HeadOnRight)
+            }
+        }
+        Encounter::Overtaking => (Ra::turn(1, double), Rule::OvertakeRight),
+        Encounter::ConvergingRight | Encounter::ConvergingLeft => {
+            let right = a.encounter == Encounter::ConvergingRight;
+            match (a.right_of_way, last_resort) {
+                (RightOfWay::Intruder, _) if right => (Ra::turn(1, double), Rule::GiveWayRight),
+                (RightOfWay::Intruder, _) => (Ra::turn(-1, double), Rule::GiveWayLeft),
+                (_, true) => (Ra::RightRight, Rule::LastResort),
+                (_, false) => (Ra::Hold, Rule::StandOn),
+            }
+        }
+        Encounter::Overtaken if last_resort => (Ra::LeftLeft, Rule::LastResort),
+        Encounter::Overtaken => (Ra::Hold, Rule::StandOn),
+    }
+}
+
+/// True when the advisory turns to a side that the rules of the air allow for the encounter.
+/// Used by the property tests and by the multi-intruder override, which is the one place a
+/// rule's side may be left (flagged as [`Rule::AvoidOther`]).
+pub fn side_allowed(encounter: Encounter, rule: Rule, ra: Ra) -> bool {
+    match (encounter, ra.turn_sign()) {
+        (_, 0) => true,
+        (Encounter::HeadOn, -1) => rule == Rule::HeadOnOffset,
+        (Encounter::ConvergingRight, s) => s > 0,
+        (Encounter::ConvergingLeft, -1) => rule == Rule::GiveWayLeft,
+        (Encounter::Overtaking, s) => s > 0,
+        (Encounter::Overtaken, s) => s < 0 && rule == Rule::LastResort,
+        _ => true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dms::assess::{assess, AssessmentConfig};
+    use crate::dms::detect::{detect, DetectionConfig};
+    use crate::traffic::Category;
+
+    fn ra(own_vz: f64, int_pos: [f64; 3], int_vel: [f64; 3], cat: Category) -> (Ra, Rule) {
+        let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, own_vz]);
+        let int = AircraftState::new(int_pos, int_vel);
+        let rel = Relative::new(&own, &int);
+        let det = detect(&rel, &DetectionConfig::default());
+        let a = assess(&own, Category::Powered, &int, cat, &rel, &AssessmentConfig::default());
+        advise(&det, &a, &rel, &own, &AdvisoryConfig::default())
+    }
+
+    #[test]
+    fn head_on_rules() {
+        // AF1 only, climbing: level off
+        assert_eq!(ra(5.0, [5000.0, -600.0, 1000.0], [-50.0, 0.0, 5.0], Category::Powered).0, Ra::LevelOff);
+        // the same with CF set (on a collision course): only horizontal advisories
+        assert_eq!(ra(5.0, [5000.0, 0.0, 1000.0], [-50.0, 0.0, 5.0], Category::Powered).0, Ra::RightRight);
+        // AF1 only, level, passing 600 m left (no CF): right
+        assert_eq!(ra(0.0, [5000.0, -600.0, 1000.0], [-50.0, 0.0, 0.0], Category::Powered).0, Ra::Right);
+        // inside AF2: right-right even when climbing
+        assert_eq!(ra(5.0, [2000.0, 0.0, 1010.0], [-50.0, 0.0, 5.0], Category::Powered).0, Ra::RightRight);
+        // offset case: CPA 400 m to the right
+        assert_eq!(ra(0.0, [2000.0, 400.0, 1000.0], [-50.0, 0.0, 0.0], Category::Powered), (Ra::LeftLeft, Rule::HeadOnOffset));
+    }
+
+    #[test]
+    fn converging_and_overtaking_rules() {
+        assert_eq!(ra(0.0, [2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0], Category::Powered).0, Ra::RightRight);
+        assert_eq!(ra(0.0, [2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0], Category::Powered).0, Ra::Hold);
+        assert_eq!(ra(0.0, [2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0], Category::Glider), (Ra::LeftLeft, Rule::GiveWayLeft));
+        // stand-on, 10 s from collision with CF: last resort, right
+        assert_eq!(ra(0.0, [500.0, -500.0, 1000.0], [0.0, 50.0, 0.0], Category::Powered), (Ra::RightRight, Rule::LastResort));
+        assert_eq!(ra(0.0, [1000.0, 0.0, 1000.0], [20.0, 0.0, 0.0], Category::Powered).0, Ra::RightRight);
+        assert_eq!(ra(0.0, [-2000.0, 0.0, 1000.0], [70.0, 0.0, 0.0], Category::Powered).0, Ra::Hold);
+        assert_eq!(ra(0.0, [-200.0, 0.0, 1000.0], [70.0, 0.0, 0.0], Category::Powered), (Ra::LeftLeft, Rule::LastResort));
+        assert_eq!(ra(0.0, [-30000.0, 0.0, 1000.0], [-70.0, 0.0, 0.0], Category::Powered).0, Ra::None);
+    }
+}

@@ -1,0 +1,234 @@
+//! Layer 2, collision assessment (Section 4.2): the encounter type by the rules of the air,
+//! who has the right of way, and the nine o'clock (NF) and resolved (RF) flags.
+
+use crate::geometry::{wrap_pi, FT_M};
+use crate::traffic::{AircraftState, Category, Relative};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// The encounter types of the rules of the air (Figures 3-5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Encounter {
+    /// No conflict: the intruder is not closing.
+    #[default]
+    None,
+    /// Approaching from the opposite direction, within the head-on sector of the nose.
+    HeadOn,
+    /// Converging, intruder on the ownship's right.
+    ConvergingRight,
+    /// Converging, intruder on the ownship's left.
+    ConvergingLeft,
+    /// The ownship overtakes the intruder.
+    Overtaking,
+    /// The intruder overtakes the ownship.
+    Overtaken,
+}
+
+impl Encounter {
+    /// The name used on the wire.
+    pub fn name(self) -> &'static str {
+        match self {
+            Encounter::None => "none",
+            Encounter::HeadOn => "head_on",
+            Encounter::ConvergingRight => "converging_right",
+            Encounter::ConvergingLeft => "converging_left",
+            Encounter::Overtaking => "overtaking",
+            Encounter::Overtaken => "overtaken",
+        }
+    }
+
+    /// The encounter seen in a left-right mirror: converging right and left swap.
+    pub fn mirrored(self) -> Encounter {
+        match self {
+            Encounter::ConvergingRight => Encounter::ConvergingLeft,
+            Encounter::ConvergingLeft => Encounter::ConvergingRight,
+            e => e,
+        }
+    }
+}
+
+/// Sector angles and limits of the assessment layer. Defaults follow the paper's Figure 3 and
+/// SERA.3210 / 14 CFR 91.113.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AssessmentConfig {
+    /// Head-on: the intruder is within this angle of the ownship's nose, rad (paper: 45 deg).
+    pub head_on_bearing_rad: f64,
+    /// Head-on: the intruder's track is within this angle of the reciprocal of the ownship's,
+    /// rad (45 deg, the same sector seen from the intruder).
+    pub head_on_heading_tolerance_rad: f64,
+    /// Overtaking: the overtaking aircraft is within this angle of the other's tail, rad
+    /// (paper and SERA: 70 deg).
+    pub overtaking_sector_rad: f64,
+    /// Below this ground speed an aircraft has no usable track, m/s. A near-stationary intruder
+    /// ahead (a balloon) counts as being overtaken by the ownship.
+    pub min_track_speed_m_s: f64,
+    /// NF is set while the intruder's relative bearing is within this angle of -90 deg, rad.
+    pub nine_oclock_tolerance_rad: f64,
+    /// RF: the encounter is resolved once the range exceeds this while opening, m.
+    pub resolved_range_m: f64,
+    /// RF also needs the vertical separation to exceed this, or the range to exceed
+    /// `resolved_range_m`, m.
+    pub resolved_vertical_m: f64,
+}
+
+impl Default for AssessmentConfig {
+    fn default() -> Self {
+        Self {
+            head_on_bearing_rad: PI / 4.0,
+            head_on_heading_tolerance_rad: PI / 4.0,
+            overtaking_sector_rad: 70f64.to_radians(),
+            min_track_speed_m_s: 1.0,
+            nine_oclock_tolerance_rad: 10f64.to_radians(),
+            resolved_range_m: 500.0,
+            resolved_vertical_m: 500.0 * FT_M,
+        }
+    }
+}
+
+/// Who has the right of way in the encounter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RightOfWay {
+    /// Neither: both alter course (head-on) or there is no conflict.
+    Neither,
+    /// The ownship has it and holds heading and speed.
+    Ownship,
+    /// The intruder has it; the ownship gives way.
+    Intruder,
+}
+
+/// The output of layer 2 for one intruder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Assessment {
+    /// Encounter type.
+    pub encounter: Encounter,
+    /// Right of way.
+    pub right_of_way: RightOfWay,
+    /// Intruder at 9 o'clock.
+    pub nf: bool,
+    /// Intruder at 3 o'clock (the mirror of NF, for the mirrored manoeuvres).
+    pub three_oclock: bool,
+    /// Conflict resolved: range above the limit and opening.
+    pub rf: bool,
+}
+
+/// Classifies one encounter (Figure 5).
+///
+/// With `beta` the intruder's bearing relative to the ownship's track and `dpsi` the track
+/// difference (intruder minus ownship), both in `(-pi, pi]`, and only while closing:
+/// 1. overtaken: the intruder is within `overtaking_sector` of the ownship's tail
+///    (`|beta| >= pi - sector`) and flies a similar track (`|dpsi| < pi/2`);
+/// 2. overtaking: the ownship is within that sector of the intruder's tail and the tracks are
+///    similar (or the intruder is near-stationary and ahead);
+/// 3. head-on: `|beta| <= head_on_bearing` and `|dpsi| >= pi - head_on_heading_tolerance`;
+/// 4. otherwise converging, right for `beta > 0` and left for `beta < 0`.
+///
+/// Right of way: head-on, neither; overtaking, the intruder; overtaken, the ownship;
+/// converging, the higher category rank (`Category::right_of_way_rank`), and between equal
+/// ranks the aircraft that has the other on its right gives way.
+pub fn assess(own: &AircraftState, own_category: Category, intruder: &AircraftState, intruder_category: Category, rel: &Relative, cfg: &AssessmentConfig) -> Assessment {
+    let beta = rel.relative_bearing_rad;
+    let nf = (wrap_pi(beta + FRAC_PI_2)).abs() <= cfg.nine_oclock_tolerance_rad;
+    let three_oclock = (wrap_pi(beta - FRAC_PI_2)).abs() <= cfg.nine_oclock_tolerance_rad;
+    let rf = rel.closure_rate_m_s < 0.0
+        && (rel.range_m > cfg.resolved_range_m || rel.relative_altitude_m.abs() > cfg.resolved_vertical_m);
+    let encounter = if rel.closure_rate_m_s <= 0.0 { Encounter::None } else { classify(own, intruder, rel, cfg) };
+    let right_of_way = match encounter {
+        Encounter::None | Encounter::HeadOn => RightOfWay::Neither,
+        Encounter::Overtaking => RightOfWay::Intruder,
+        Encounter::Overtaken => RightOfWay::Ownship,
+        Encounter::ConvergingRight | Encounter::ConvergingLeft => {
+            let (o, i) = (own_category.right_of_way_rank(), intruder_category.right_of_way_rank());
+            if i > o || (i == o && encounter == Encounter::ConvergingRight) {
+                RightOfWay::Intruder
+            } else {
+                RightOfWay::Ownship
+            }
+        }
+    };
+    Assessment { encounter, right_of_way, nf, three_oclock, rf }
+}
+
+fn classify(own: &AircraftState, intruder: &AircraftState, rel: &Relative, cfg: &AssessmentConfig) -> Encounter {
+    let beta = rel.relative_bearing_rad;
+    let tail = PI - cfg.overtaking_sector_rad;
+    let intruder_moving = intruder.ground_speed_m_s() >= cfg.min_track_speed_m_s;
+    if !intruder_moving {
+        return if beta.abs() < FRAC_PI_2 {
+            Encounter::Overtaking
+        } else if beta > 0.0 {
+            Encounter::ConvergingRight
+        } else {
+            Encounter::ConvergingLeft
+        };
+    }
+    let dpsi = wrap_pi(intruder.heading_rad() - own.heading_rad());
+    let similar_track = dpsi.abs() < FRAC_PI_2;
+    if similar_track && beta.abs() >= tail {
+        return Encounter::Overtaken;
+    }
+    if similar_track {
+        // Bearing of the ownship from the intruder, relative to the intruder's track.
+        let back = wrap_pi(rel.bearing_rad + PI - intruder.heading_rad());
+        if back.abs() >= tail {
+            return Encounter::Overtaking;
+        }
+    }
+    if beta.abs() <= cfg.head_on_bearing_rad && dpsi.abs() >= PI - cfg.head_on_heading_tolerance_rad {
+        return Encounter::HeadOn;
+    }
+    if beta > 0.0 {
+        Encounter::ConvergingRight
+    } else if beta < 0.0 {
+        Encounter::ConvergingLeft
+    } else {
+        // Dead ahead on a crossing track: the intruder's side is where it comes from.
+        if dpsi < 0.0 {
+            Encounter::ConvergingRight
+        } else {
+            Encounter::ConvergingLeft
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(int_pos: [f64; 3], int_vel: [f64; 3]) -> Assessment {
+        let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
+        let int = AircraftState::new(int_pos, int_vel);
+        let rel = Relative::new(&own, &int);
+        assess(&own, Category::Powered, &int, Category::Powered, &rel, &AssessmentConfig::default())
+    }
+
+    #[test]
+    fn the_five_types() {
+        assert_eq!(run([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter, Encounter::HeadOn);
+        assert_eq!(run([2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0]).encounter, Encounter::ConvergingRight);
+        assert_eq!(run([2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0]).encounter, Encounter::ConvergingLeft);
+        assert_eq!(run([1000.0, 0.0, 1000.0], [20.0, 0.0, 0.0]).encounter, Encounter::Overtaking);
+        assert_eq!(run([-1000.0, 50.0, 1000.0], [90.0, 0.0, 0.0]).encounter, Encounter::Overtaken);
+        assert_eq!(run([-1000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter, Encounter::None);
+    }
+
+    #[test]
+    fn right_of_way_and_flags() {
+        let a = run([2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0]);
+        assert_eq!(a.right_of_way, RightOfWay::Intruder);
+        assert_eq!(run([2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0]).right_of_way, RightOfWay::Ownship);
+        // a glider converging from the left has the right of way over a powered ownship
+        let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
+        let int = AircraftState::new([2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0]);
+        let rel = Relative::new(&own, &int);
+        let g = assess(&own, Category::Powered, &int, Category::Glider, &rel, &AssessmentConfig::default());
+        assert_eq!(g.right_of_way, RightOfWay::Intruder);
+        // NF: intruder abeam left; RF: 900 m away and opening
+        let nf = run([0.0, -900.0, 1000.0], [60.0, 10.0, 0.0]);
+        assert!(nf.nf && !nf.three_oclock);
+        let rf = run([-900.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]);
+        assert!(rf.rf);
+    }
+}

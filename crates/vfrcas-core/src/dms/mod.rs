@@ -1,0 +1,631 @@
+//! The decision-making system (Section 4, Figure 2): four layers, each taking the previous
+//! one's output as plain data, and the state that the on-board system keeps between cycles
+//! (the manoeuvre in progress and the original track to return to).
+
+pub mod advise;
+pub mod assess;
+pub mod detect;
+pub mod manoeuvre;
+pub mod prioritise;
+pub mod profile;
+
+use crate::aircraft::AircraftLimits;
+use crate::geometry::{right_unit, wrap_pi, Vec3};
+use crate::traffic::{AircraftState, Category, Intruder, Relative};
+use advise::{advise, AdvisoryConfig, Ra, Rule};
+use assess::{assess, Assessment, AssessmentConfig, Encounter};
+use detect::{detect, Detection, DetectionConfig};
+use manoeuvre::{approach_plan, choose_turn, circle_plan, circle_required, head_on_plan, return_plan, ConvergingManoeuvre, Event, ManoeuvreConfig, ManoeuvreKind, Plan, PlanError};
+use prioritise::{prioritise, PriorityConfig};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+use thiserror::Error;
+
+/// Limits that separate a plausible input from an impossible one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InputLimits {
+    /// Fastest plausible ground speed of any aircraft, m/s.
+    pub max_speed_m_s: f64,
+    /// Fastest plausible vertical speed, m/s.
+    pub max_vertical_speed_m_s: f64,
+    /// The ownship needs at least this ground speed for a track and a turn, m/s.
+    pub min_ownship_speed_m_s: f64,
+    /// Largest plausible coordinate magnitude, m (a local frame, not the solar system).
+    pub max_coordinate_m: f64,
+}
+
+impl Default for InputLimits {
+    fn default() -> Self {
+        Self { max_speed_m_s: 400.0, max_vertical_speed_m_s: 150.0, min_ownship_speed_m_s: 1.0, max_coordinate_m: 1.0e7 }
+    }
+}
+
+/// The ownship's own settings.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OwnshipConfig {
+    /// Its category, for the right of way.
+    pub category: Category,
+    /// Its performance limits.
+    pub limits: AircraftLimits,
+}
+
+/// Every setting of the decision-making system, with the paper's values as defaults.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DmsConfig {
+    /// Layer 1, detection.
+    pub detection: DetectionConfig,
+    /// Layer 1, prioritising.
+    pub priority: PriorityConfig,
+    /// Layer 2.
+    pub assessment: AssessmentConfig,
+    /// Layer 3.
+    pub advisory: AdvisoryConfig,
+    /// Layer 4.
+    pub manoeuvre: ManoeuvreConfig,
+    /// The ownship.
+    pub ownship: OwnshipConfig,
+    /// Input plausibility.
+    pub input: InputLimits,
+}
+
+/// What can go wrong in a decision cycle or in the configuration.
+#[derive(Clone, Debug, Error, PartialEq)]
+#[non_exhaustive]
+pub enum DmsError {
+    /// An input value is missing, not finite or impossible.
+    #[error("{field}: {reason}")]
+    Input {
+        /// Where, in the `advise` contract's names (`intruders[2].vel_m_s`).
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Time went backwards.
+    #[error("t_s: {t_s} is before the previous cycle's {previous_t_s}; cycles must not go back in time")]
+    TimeWentBack {
+        /// This cycle's time.
+        t_s: f64,
+        /// The previous cycle's time.
+        previous_t_s: f64,
+    },
+    /// A configuration value is out of range.
+    #[error("configuration {field}: {reason}")]
+    Config {
+        /// Which setting.
+        field: String,
+        /// What it must be.
+        reason: String,
+    },
+    /// A manoeuvre could not be planned.
+    #[error("manoeuvre: {0}")]
+    Plan(#[from] PlanError),
+}
+
+fn input_err(field: impl Into<String>, reason: impl Into<String>) -> DmsError {
+    DmsError::Input { field: field.into(), reason: reason.into() }
+}
+
+impl DmsConfig {
+    /// Checks every value that must be positive, finite or ordered; the error names the setting.
+    pub fn validate(&self) -> Result<(), DmsError> {
+        let bad = |field: &str, reason: &str| Err(DmsError::Config { field: field.into(), reason: reason.into() });
+        let pos = |field: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { bad(field, &format!("must be a positive finite number, got {v}")) };
+        let d = &self.detection;
+        for (name, vol) in [("detection.af1", d.af1_volume()), ("detection.af2", d.af2_volume())] {
+            pos(&format!("{name}.range_m"), vol.range_m)?;
+            pos(&format!("{name}.relative_altitude_m"), vol.relative_altitude_m)?;
+        }
+        pos("detection.bearing_rate_tolerance_rad_s", d.bearing_rate_tolerance_rad_s)?;
+        pos("detection.cf_miss_distance_m", d.cf_miss_distance_m)?;
+        pos("detection.cf_vertical_miss_m", d.cf_vertical_miss_m)?;
+        pos("detection.cf_horizon_s", d.cf_horizon_s)?;
+        pos("priority.level_vertical_speed_m_s", self.priority.level_vertical_speed_m_s)?;
+        let a = &self.assessment;
+        for (f, v, max) in [
+            ("assessment.head_on_bearing_rad", a.head_on_bearing_rad, FRAC_PI_2),
+            ("assessment.head_on_heading_tolerance_rad", a.head_on_heading_tolerance_rad, FRAC_PI_2),
+            ("assessment.overtaking_sector_rad", a.overtaking_sector_rad, FRAC_PI_2),
+            ("assessment.nine_oclock_tolerance_rad", a.nine_oclock_tolerance_rad, FRAC_PI_2),
+        ] {
+            if !(v > 0.0 && v < max) {
+                return bad(f, &format!("must be in (0, pi/2), got {v}"));
+            }
+        }
+        pos("assessment.min_track_speed_m_s", a.min_track_speed_m_s)?;
+        pos("assessment.resolved_range_m", a.resolved_range_m)?;
+        pos("assessment.resolved_vertical_m", a.resolved_vertical_m)?;
+        pos("advisory.head_on_offset_m", self.advisory.head_on_offset_m)?;
+        pos("advisory.level_vertical_speed_m_s", self.advisory.level_vertical_speed_m_s)?;
+        if !(self.advisory.last_resort_time_s >= 0.0 && self.advisory.last_resort_time_s.is_finite()) {
+            return bad("advisory.last_resort_time_s", "must be a finite number >= 0");
+        }
+        let m = &self.manoeuvre;
+        for (f, v) in [("manoeuvre.average_heading_change_rad", m.average_heading_change_rad), ("manoeuvre.exaggerated_heading_change_rad", m.exaggerated_heading_change_rad), ("manoeuvre.return_heading_change_rad", m.return_heading_change_rad)] {
+            if !(v > 0.0 && v < FRAC_PI_2) {
+                return bad(f, &format!("must be in (0, pi/2) so the aircraft never heads backwards, got {v}"));
+            }
+        }
+        for (f, fr) in [("manoeuvre.average_rate_fraction", m.average_rate_fraction.as_slice()), ("manoeuvre.exaggerated_rate_fraction", m.exaggerated_rate_fraction.as_slice()), ("manoeuvre.heading_rate_fraction", m.heading_rate_fraction.as_slice())] {
+            if let Some(v) = fr.iter().find(|v| !(**v > 0.0 && **v <= 1.0)) {
+                return bad(f, &format!("fractions of the maximum heading rate must be in (0, 1], got {v}"));
+            }
+        }
+        pos("manoeuvre.clearance_m", m.clearance_m)?;
+        pos("manoeuvre.circle_min_clearance_m", m.circle_min_clearance_m)?;
+        pos("manoeuvre.manoeuvre_time_s", m.manoeuvre_time_s)?;
+        pos("manoeuvre.rs_ls_part_time_s", m.rs_ls_part_time_s)?;
+        pos("manoeuvre.trigger_time_s", m.trigger_time_s)?;
+        pos("manoeuvre.sample_time_s", m.sample_time_s)?;
+        pos("manoeuvre.return_tolerance_m", m.return_tolerance_m)?;
+        if !(m.max_resolve_wait_s >= 0.0 && m.max_resolve_wait_s.is_finite()) {
+            return bad("manoeuvre.max_resolve_wait_s", "must be a finite number >= 0");
+        }
+        if m.sample_time_s > m.manoeuvre_time_s {
+            return bad("manoeuvre.sample_time_s", "must not exceed manoeuvre.manoeuvre_time_s");
+        }
+        let l = &self.ownship.limits;
+        if !(l.max_bank_rad > 0.0 && l.max_bank_rad < FRAC_PI_2) {
+            return bad("ownship.limits.max_bank_rad", &format!("must be in (0, pi/2), got {}", l.max_bank_rad));
+        }
+        pos("ownship.limits.max_bank_rate_rad_s", l.max_bank_rate_rad_s)?;
+        pos("ownship.limits.bank_time_constant_s", l.bank_time_constant_s)?;
+        if !(l.stall_speed_m_s >= 0.0 && l.stall_speed_m_s.is_finite()) {
+            return bad("ownship.limits.stall_speed_m_s", "must be a finite number >= 0");
+        }
+        pos("input.max_speed_m_s", self.input.max_speed_m_s)?;
+        pos("input.max_vertical_speed_m_s", self.input.max_vertical_speed_m_s)?;
+        pos("input.min_ownship_speed_m_s", self.input.min_ownship_speed_m_s)?;
+        pos("input.max_coordinate_m", self.input.max_coordinate_m)?;
+        Ok(())
+    }
+}
+
+/// Checks one aircraft state; `name` is its place in the input (`ownship`, `intruders[3]`).
+pub fn validate_state(name: &str, s: &AircraftState, lim: &InputLimits) -> Result<(), DmsError> {
+    for (field, v) in [("pos_m", s.pos_m), ("vel_m_s", s.vel_m_s)] {
+        for (i, c) in v.to_array().into_iter().enumerate() {
+            if !c.is_finite() {
+                return Err(input_err(format!("{name}.{field}[{i}]"), format!("{c} is not a finite number")));
+            }
+        }
+    }
+    if let Some(i) = s.pos_m.to_array().iter().position(|c| c.abs() > lim.max_coordinate_m) {
+        return Err(input_err(format!("{name}.pos_m[{i}]"), format!("{} m is beyond the plausible {} m of a local frame", s.pos_m.to_array()[i], lim.max_coordinate_m)));
+    }
+    let gs = s.ground_speed_m_s();
+    if gs > lim.max_speed_m_s {
+        return Err(input_err(format!("{name}.vel_m_s"), format!("ground speed {gs:.1} m/s is above the plausible maximum {} m/s", lim.max_speed_m_s)));
+    }
+    if s.vel_m_s.z.abs() > lim.max_vertical_speed_m_s {
+        return Err(input_err(format!("{name}.vel_m_s[2]"), format!("vertical speed {} m/s is beyond the plausible {} m/s", s.vel_m_s.z, lim.max_vertical_speed_m_s)));
+    }
+    Ok(())
+}
+
+/// Layers 1-3 for one intruder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IntruderReport {
+    /// Index into the cycle's intruder list.
+    pub index: usize,
+    /// 1 is the most urgent.
+    pub priority: usize,
+    /// Relative geometry.
+    pub relative: Relative,
+    /// Layer 1 flags.
+    pub detection: Detection,
+    /// Layer 2 assessment.
+    pub assessment: Assessment,
+    /// Layer 3 advisory for this intruder alone.
+    pub ra: Ra,
+    /// The rule it follows.
+    pub rule: Rule,
+}
+
+/// The advisory of the cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Advisory {
+    /// Index of the intruder it serves, `None` when there is no advisory.
+    pub intruder: Option<usize>,
+    /// The advisory.
+    pub ra: Ra,
+    /// The rule it follows.
+    pub rule: Rule,
+    /// The encounter it resolves.
+    pub encounter: Encounter,
+}
+
+/// What the manoeuvre in progress commands this cycle (its plan is [`Dms::plan`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command {
+    /// Which segment of the plan is flown (0-based).
+    pub segment: usize,
+    /// Commanded heading rate, rad/s, positive right.
+    pub heading_rate_rad_s: f64,
+    /// The heading the plan says the aircraft should have now, rad in `[0, 2 pi)`.
+    pub heading_rad: f64,
+    /// Time since the plan started, s.
+    pub elapsed_s: f64,
+    /// The plan started this cycle.
+    pub started: bool,
+    /// The original track's heading, rad.
+    pub track_heading_rad: f64,
+    /// Cross-track distance from the original track, m, positive to the right.
+    pub cross_track_m: f64,
+}
+
+/// The result of one decision cycle.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CycleOutput {
+    /// The cycle time.
+    pub t_s: f64,
+    /// Every intruder, in priority order.
+    pub intruders: Vec<IntruderReport>,
+    /// The advisory.
+    pub advisory: Advisory,
+    /// The manoeuvre command, when one is in progress.
+    pub command: Option<Command>,
+    /// A manoeuvre ended this cycle (its kind).
+    pub finished: Option<ManoeuvreKind>,
+}
+
+#[derive(Clone, Debug)]
+struct Active {
+    plan: Plan,
+    target_id: String,
+    ra: Ra,
+    rule: Rule,
+    encounter: Encounter,
+    start_t_s: f64,
+    segment: usize,
+    segment_start_t_s: f64,
+    segment_start_heading_rad: f64,
+}
+
+/// The decision-making system with its state. One instance per ownship.
+#[derive(Clone, Debug)]
+pub struct Dms {
+    cfg: DmsConfig,
+    last_t_s: Option<f64>,
+    active: Option<Active>,
+    /// The original track: a point on it and its heading.
+    track: Option<(Vec3, f64)>,
+    det: Vec<Detection>,
+    rel: Vec<Relative>,
+    order: Vec<usize>,
+    path_a: Vec<Vec3>,
+}
+
+impl Dms {
+    /// A new system; the configuration is validated.
+    pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
+        cfg.validate()?;
+        Ok(Self { cfg, last_t_s: None, active: None, track: None, det: Vec::new(), rel: Vec::new(), order: Vec::new(), path_a: Vec::new() })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DmsConfig {
+        &self.cfg
+    }
+
+    /// The plan in progress, if any.
+    pub fn plan(&self) -> Option<&Plan> {
+        self.active.as_ref().map(|a| &a.plan)
+    }
+
+    /// The id of the intruder the plan in progress avoids.
+    pub fn plan_target(&self) -> Option<&str> {
+        self.active.as_ref().map(|a| a.target_id.as_str())
+    }
+
+    /// Runs one cycle and returns a fresh output.
+    pub fn step(&mut self, t_s: f64, own: &AircraftState, intruders: &[Intruder]) -> Result<CycleOutput, DmsError> {
+        let mut out = CycleOutput::default();
+        self.step_into(t_s, own, intruders, &mut out)?;
+        Ok(out)
+    }
+
+    /// Runs one cycle into `out`, reusing its storage. On an error nothing changes, neither the
+    /// state nor `out`.
+    pub fn step_into(&mut self, t_s: f64, own: &AircraftState, intruders: &[Intruder], out: &mut CycleOutput) -> Result<(), DmsError> {
+        self.validate(t_s, own, intruders)?;
+        let cfg = &self.cfg;
+        self.det.clear();
+        self.rel.clear();
+        for intr in intruders {
+            let rel = Relative::new(own, &intr.state);
+            self.det.push(detect(&rel, &cfg.detection));
+            self.rel.push(rel);
+        }
+        prioritise(&self.det, &self.rel, own.vel_m_s.z, &cfg.priority, &mut self.order);
+        out.t_s = t_s;
+        out.intruders.clear();
+        out.finished = None;
+        for (rank, &i) in self.order.iter().enumerate() {
+            let intr = &intruders[i];
+            let a = assess(own, cfg.ownship.category, &intr.state, intr.category, &self.rel[i], &cfg.assessment);
+            let (ra, rule) = advise(&self.det[i], &a, &self.rel[i], own, &cfg.advisory);
+            out.intruders.push(IntruderReport { index: i, priority: rank + 1, relative: self.rel[i], detection: self.det[i], assessment: a, ra, rule });
+        }
+        self.last_t_s = Some(t_s);
+        self.run_manoeuvre(t_s, own, intruders, out)
+    }
+
+    fn validate(&self, t_s: f64, own: &AircraftState, intruders: &[Intruder]) -> Result<(), DmsError> {
+        if !t_s.is_finite() {
+            return Err(input_err("t_s", format!("{t_s} is not a finite number")));
+        }
+        if let Some(prev) = self.last_t_s {
+            if t_s < prev {
+                return Err(DmsError::TimeWentBack { t_s, previous_t_s: prev });
+            }
+        }
+        let lim = &self.cfg.input;
+        validate_state("ownship", own, lim)?;
+        let gs = own.ground_speed_m_s();
+        if gs < lim.min_ownship_speed_m_s {
+            return Err(input_err("ownship.vel_m_s", format!("ground speed {gs} m/s is below the minimum {} m/s: the ownship has no track to assess against", lim.min_ownship_speed_m_s)));
+        }
+        for (k, intr) in intruders.iter().enumerate() {
+            if intr.id.is_empty() {
+                return Err(input_err(format!("intruders[{k}].id"), "is empty"));
+            }
+            if let Some(j) = intruders[..k].iter().position(|o| o.id == intr.id) {
+                return Err(input_err(format!("intruders[{k}].id"), format!("'{}' repeats intruders[{j}].id", intr.id)));
+            }
+            validate_state(&format!("intruders[{k}]"), &intr.state, lim)?;
+        }
+        Ok(())
+    }
+
+    /// Chooses the cycle's advisory and flies the manoeuvre state machine.
+    fn run_manoeuvre(&mut self, t_s: f64, own: &AircraftState, intruders: &[Intruder], out: &mut CycleOutput) -> Result<(), DmsError> {
+        // Advance the manoeuvre in progress.
+        if let Some(active) = &mut self.active {
+            let target = out.intruders.iter().find(|r| intruders[r.index].id == active.target_id);
+            if advance(active, t_s, target) {
+                let kind = active.plan.kind;
+                out.finished = Some(kind);
+                self.active = None;
+                if kind != ManoeuvreKind::Return {
+                    self.start_return(t_s, own);
+                } else {
+                    self.track = None;
+                }
+            }
+        }
+        let mut started = false;
+        let returning = self.active.as_ref().is_none_or(|a| a.plan.kind == ManoeuvreKind::Return);
+        if returning {
+            let (adv, plan) = self.choose(own, intruders, out)?;
+            out.advisory = adv;
+            if let (Some(plan), Some(i)) = (plan, adv.intruder) {
+                let psi = own.heading_rad();
+                let origin = self.track.get_or_insert((own.pos_m, psi));
+                let _ = origin;
+                self.active = Some(Active {
+                    plan,
+                    target_id: intruders[i].id.clone(),
+                    ra: adv.ra,
+                    rule: adv.rule,
+                    encounter: adv.encounter,
+                    start_t_s: t_s,
+                    segment: 0,
+                    segment_start_t_s: t_s,
+                    segment_start_heading_rad: psi,
+                });
+                started = true;
+            }
+        }
+        if let Some(a) = &self.active {
+            if a.plan.kind != ManoeuvreKind::Return {
+                let idx = intruders.iter().position(|x| x.id == a.target_id);
+                out.advisory = Advisory { intruder: idx, ra: a.ra, rule: a.rule, encounter: a.encounter };
+            }
+            let seg = a.plan.segments[a.segment];
+            let dt = t_s - a.segment_start_t_s;
+            let (origin, track_heading) = self.track.unwrap_or((own.pos_m, own.heading_rad()));
+            out.command = Some(Command {
+                segment: a.segment,
+                heading_rate_rad_s: seg.heading_rate_rad_s,
+                heading_rad: crate::geometry::wrap_two_pi(a.segment_start_heading_rad + seg.heading_rate_rad_s * dt),
+                elapsed_s: t_s - a.start_t_s,
+                started,
+                track_heading_rad: track_heading,
+                cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
+            });
+        } else {
+            out.command = None;
+        }
+        Ok(())
+    }
+
+    fn start_return(&mut self, t_s: f64, own: &AircraftState) {
+        let Some((origin, psi0)) = self.track else { return };
+        let e = (own.pos_m - origin).dot(right_unit(psi0));
+        let v = own.ground_speed_m_s();
+        let m = &self.cfg.manoeuvre;
+        let rate = choose_turn(v, None, false, &self.cfg.ownship.limits, m).map(|t| t.heading_rate_rad_s).unwrap_or(0.0);
+        match return_plan(e, v, rate, m) {
+            Some(plan) => {
+                self.active = Some(Active {
+                    plan,
+                    target_id: String::new(),
+                    ra: Ra::None,
+                    rule: Rule::NoConflict,
+                    encounter: Encounter::None,
+                    start_t_s: t_s,
+                    segment: 0,
+                    segment_start_t_s: t_s,
+                    // the return starts from the original track's heading: the manoeuvre ended parallel to it
+                    segment_start_heading_rad: psi0,
+                });
+            }
+            None => self.track = None,
+        }
+    }
+
+    /// The advisory of the cycle and, when a manoeuvre should start, its plan.
+    ///
+    /// The advisory serves the highest-priority intruder that has one. Before a turn is given,
+    /// it is checked against every other alerted intruder (any flag, closing): the planned path
+    /// (1 s steps over the plan) and the intruder's straight-line projection. The turn "turns
+    /// into" an intruder when it brings the ownship within the clearance `d_c` of it and closer
+    /// than holding straight would. Then the mirrored turn is tried, and if it too fails, the
+    /// candidate (rule's turn, mirrored turn, hold) with the largest worst-case predicted
+    /// separation wins; either change is reported as [`Rule::AvoidOther`].
+    fn choose(&mut self, own: &AircraftState, intruders: &[Intruder], out: &CycleOutput) -> Result<(Advisory, Option<Plan>), DmsError> {
+        let Some(top) = out.intruders.iter().find(|r| r.ra != Ra::None) else {
+            return Ok((Advisory::default(), None));
+        };
+        let mut adv = Advisory { intruder: Some(top.index), ra: top.ra, rule: top.rule, encounter: top.assessment.encounter };
+        let m = &self.cfg.manoeuvre;
+        let wants_plan = m.enabled
+            && top.ra.turn_sign() != 0
+            && top.detection.cf
+            && top.relative.time_to_collision_s().is_some_and(|tc| tc <= m.trigger_time_s);
+        let others: usize = out.intruders.iter().filter(|r| r.index != top.index && alerted(r)).count();
+        if !wants_plan && others == 0 {
+            return Ok((adv, None));
+        }
+        let target = &intruders[top.index];
+        let plan_for = |ra: Ra, rule: Rule| plan(ra, rule, top, own, &target.state, &self.cfg);
+        let mut plan_now = if top.ra.turn_sign() != 0 { Some(plan_for(top.ra, top.rule)?) } else { None };
+        if others > 0 && top.ra.turn_sign() != 0 {
+            let horizon = m.manoeuvre_time_s.min(90.0);
+            let straight = |j: &IntruderReport| min_separation(own.pos_m, own.heading_rad(), None, own.ground_speed_m_s(), &intruders[j.index].state, horizon, &mut Vec::new());
+            let mut path = std::mem::take(&mut self.path_a);
+            let worst = |p: &Plan, only_others: bool, path: &mut Vec<Vec3>| -> (f64, bool) {
+                let mut worst = f64::INFINITY;
+                let mut into = false;
+                for r in out.intruders.iter().filter(|r| alerted(r) || r.index == top.index) {
+                    if only_others && r.index == top.index {
+                        continue;
+                    }
+                    let d = min_separation(own.pos_m, own.heading_rad(), Some(p), own.ground_speed_m_s(), &intruders[r.index].state, horizon, path);
+                    if r.index != top.index && d < m.clearance_m && d < straight(r) - 1.0 {
+                        into = true;
+                    }
+                    worst = worst.min(d);
+                }
+                (worst, into)
+            };
+            let preferred = plan_now.clone().expect("turning advisory has a plan");
+            let (w_pref, into_pref) = worst(&preferred, false, &mut path);
+            if into_pref {
+                let mirrored_ra = top.ra.mirrored();
+                let mirrored = plan_for(mirrored_ra, Rule::AvoidOther)?;
+                let (w_mir, into_mir) = worst(&mirrored, false, &mut path);
+                let w_hold = out
+                    .intruders
+                    .iter()
+                    .filter(|r| alerted(r) || r.index == top.index)
+                    .map(straight)
+                    .fold(f64::INFINITY, f64::min);
+                if !into_mir && w_mir >= m.clearance_m.min(w_pref) {
+                    adv.ra = mirrored_ra;
+                    plan_now = Some(mirrored);
+                } else if w_hold >= w_pref.max(w_mir) {
+                    adv.ra = Ra::Hold;
+                    plan_now = None;
+                } else if w_mir > w_pref {
+                    adv.ra = mirrored_ra;
+                    plan_now = Some(mirrored);
+                }
+                adv.rule = Rule::AvoidOther;
+            }
+            self.path_a = path;
+        }
+        Ok((adv, if wants_plan { plan_now } else { None }))
+    }
+}
+
+fn alerted(r: &IntruderReport) -> bool {
+    r.detection.any() && r.assessment.encounter != Encounter::None
+}
+
+/// Minimum horizontal separation, over `horizon_s`, between the ownship flying `plan` (or
+/// straight) and an intruder flying straight, counted only while the vertical separation is
+/// below 500 ft (otherwise infinity at that step).
+fn min_separation(own_pos: Vec3, heading: f64, plan: Option<&Plan>, speed: f64, intr: &AircraftState, horizon_s: f64, path: &mut Vec<Vec3>) -> f64 {
+    let dt = 1.0;
+    match plan {
+        Some(p) => p.path(own_pos, heading, dt, horizon_s, path),
+        None => {
+            path.clear();
+            let v = crate::geometry::heading_unit(heading) * speed;
+            let steps = (horizon_s / dt).ceil() as usize;
+            path.extend((0..=steps).map(|k| own_pos + v * (k as f64 * dt)));
+        }
+    }
+    let mut best = f64::INFINITY;
+    for (k, p) in path.iter().enumerate() {
+        let q = intr.projected_m(k as f64 * dt);
+        if (q.z - p.z).abs() < 152.4 {
+            best = best.min((q - *p).horizontal_norm());
+        }
+    }
+    best
+}
+
+/// The plan for an advisory (Section 4.4): the head-on shape for head-on, overtaking and the
+/// last resort; for a give-way turn on a converging intruder, the circle when eq. 10 holds and
+/// otherwise RSL or RS-LS.
+fn plan(ra: Ra, rule: Rule, top: &IntruderReport, own: &AircraftState, target: &AircraftState, cfg: &DmsConfig) -> Result<Plan, DmsError> {
+    let m = &cfg.manoeuvre;
+    let dir = ra.turn_sign();
+    let tc = top.relative.time_to_collision_s();
+    let turn = choose_turn(own.ground_speed_m_s(), tc, ra.is_double(), &cfg.ownship.limits, m)?;
+    let converging = matches!(top.assessment.encounter, Encounter::ConvergingRight | Encounter::ConvergingLeft);
+    let kind = match rule {
+        Rule::LastResort => ManoeuvreKind::LastResort,
+        Rule::OvertakeRight => ManoeuvreKind::Overtaking,
+        Rule::GiveWayRight | Rule::GiveWayLeft => ManoeuvreKind::Rsl,
+        Rule::AvoidOther if converging => ManoeuvreKind::Rsl,
+        _ => ManoeuvreKind::HeadOn,
+    };
+    if kind == ManoeuvreKind::Rsl {
+        let probe = approach_plan(ManoeuvreKind::Rsl, dir, own, target, turn, m);
+        if probe.approach.as_ref().is_some_and(circle_required) {
+            return Ok(circle_plan(dir, own, target, turn, m));
+        }
+        let kind = if m.converging == ConvergingManoeuvre::RsLs { ManoeuvreKind::RsLs } else { ManoeuvreKind::Rsl };
+        return Ok(if kind == ManoeuvreKind::Rsl { probe } else { approach_plan(kind, dir, own, target, turn, m) });
+    }
+    Ok(head_on_plan(kind, dir, own.ground_speed_m_s(), turn, m.clearance_m, m.manoeuvre_time_s, m.max_resolve_wait_s)?)
+}
+
+/// True when the beam event on `side` (-1 left / 9 o'clock, +1 right / 3 o'clock) has been
+/// reached or passed: the relative bearing is at or behind the beam, within the NF tolerance.
+fn beam_reached(r: &IntruderReport, side: i8, tol: f64) -> bool {
+    let beta = r.relative.relative_bearing_rad * f64::from(side);
+    beta >= FRAC_PI_2 - tol
+}
+
+/// Moves the plan on to time `t_s`; true when it has ended.
+fn advance(a: &mut Active, t_s: f64, target: Option<&IntruderReport>) -> bool {
+    // NF tolerance is read from the target's assessment through the flags; 10 deg by default.
+    let tol = 10f64.to_radians();
+    loop {
+        let Some(seg) = a.plan.segments.get(a.segment).copied() else { return true };
+        let dt = t_s - a.segment_start_t_s;
+        let event = match (seg.until, target) {
+            (Some(Event::Beam(side)), Some(r)) => beam_reached(r, side, tol) || (side < 0 && r.assessment.nf) || (side > 0 && r.assessment.three_oclock),
+            (Some(Event::Resolved), Some(r)) => r.assessment.rf,
+            (Some(Event::Resolved), None) => true,
+            _ => false,
+        };
+        let end_t = if dt >= seg.cap_s {
+            a.segment_start_t_s + seg.cap_s
+        } else if event && (seg.until != Some(Event::Resolved) || dt >= 0.0) {
+            t_s
+        } else {
+            return false;
+        };
+        a.segment_start_heading_rad = wrap_pi(a.segment_start_heading_rad + seg.heading_rate_rad_s * (end_t - a.segment_start_t_s));
+        a.segment_start_t_s = end_t;
+        a.segment += 1;
+    }
+}
