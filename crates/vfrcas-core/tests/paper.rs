@@ -133,7 +133,15 @@ fn profiles_of_the_rsl() {
         let bound = prof.t_s[k] * 0.04 / 12.0 * max_jerk + 1e-9;
         assert!((x - prof.pos_m[k][0]).abs() <= bound, "k {k}: {x} vs {} (bound {bound})", prof.pos_m[k][0]);
     }
-    // a 6th-order curve cannot follow the corners of the signal exactly, but stays close
-    assert!(prof.speed_fit_rms_m_s < 10.0, "fit rms {}", prof.speed_fit_rms_m_s);
+    // One 6th-order curve over the whole RSL cannot follow its four corners: about 11 m/s rms
+    // (15 % of V). It is still the least-squares optimum: the residual is orthogonal to the basis.
+    assert!(prof.speed_fit_rms_m_s < 0.2 * 75.0, "fit rms {}", prof.speed_fit_rms_m_s);
+    let n = prof.t_s.len();
+    for i in 0..7 {
+        let dot: f64 = (0..n)
+            .map(|k| vfrcas_core::bezier::bernstein(k as f64 / (n - 1) as f64)[i] * (prof.vel_m_s[k][1] - prof.euler_vel_m_s[k][1]))
+            .sum();
+        assert!(dot.abs() < 1e-6, "residual not orthogonal to B_{i}: {dot}");
+    }
     assert!(prof.jerk_m_s3.iter().all(|j| j[2] == 0.0 && j[0].is_finite()));
 }

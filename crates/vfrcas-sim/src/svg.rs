@@ -17,6 +17,7 @@ const CHAR_W: f64 = 6.8;
 const LEGEND_CHARS: usize = 30;
 const DEFAULT_W: f64 = 800.0;
 const DEFAULT_H: f64 = 600.0;
+const MIN_PX: f64 = 120.0;
 
 /// How a series line is stroked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -168,9 +169,9 @@ pub struct Chart {
     pub segments: Vec<Segment>,
     /// One data unit has the same pixel length on both axes.
     pub equal_aspect: bool,
-    /// Width in pixels (non-positive or non-finite: 800).
+    /// Width in pixels (non-positive or non-finite: 800; at least 120).
     pub width_px: f64,
-    /// Height in pixels (non-positive or non-finite: 600).
+    /// Height in pixels (non-positive or non-finite: 600; at least 120).
     pub height_px: f64,
 }
 
@@ -282,9 +283,9 @@ fn chart_size(c: &Chart) -> (f64, f64) {
 }
 
 fn size_or(v: f64, default: f64) -> f64 {
-    let ok = v.is_finite() && v >= 1.0;
+    let ok = v.is_finite() && v > 0.0;
     if ok {
-        v.min(100_000.0)
+        v.clamp(MIN_PX, 100_000.0)
     } else {
         default
     }
@@ -678,25 +679,44 @@ fn marker_svg(out: &mut String, shape: MarkerShape, x: f64, y: f64) {
     out.push('\n');
 }
 
-/// A small label with a translucent white background, kept inside the plot area.
-fn annotation(out: &mut String, ax: &Axes, (x, y): (f64, f64), s: &str) {
+/// A small label on a translucent white box, offset by `(ox, oy)` pixels from the
+/// point `(x, y)` and kept inside the plot area.
+fn annotation(out: &mut String, ax: &Axes, (x, y): (f64, f64), (ox, oy): (f64, f64), s: &str) {
     if s.trim().is_empty() {
         return;
     }
     let s = truncate(s, 40);
     let tw = text_w(&s);
-    let tx = if x + 7.0 + tw > ax.left + ax.w {
-        x - 7.0 - tw
-    } else {
-        x + 7.0
+    let (right, bottom) = (ax.left + ax.w, ax.top + ax.h);
+    let mut bx = match ox {
+        _ if ox.abs() < 2.0 => x - tw / 2.0,
+        _ if ox > 0.0 => x + ox,
+        _ => x + ox - tw,
     };
-    let ty = (y - 7.0).max(ax.top + 12.0);
-    rect(
-        out,
-        (tx - 2.0, ty - 11.0, tw + 4.0, 14.0),
-        "fill=\"white\" fill-opacity=\"0.75\"",
-    );
-    text(out, (tx, ty), NOTE, &s);
+    if ox > 0.0 && bx + tw > right {
+        bx = x - ox - tw; // flip to the left side at the right edge
+    }
+    let bx = bx.clamp(ax.left + 2.0, (right - tw - 2.0).max(ax.left + 2.0));
+    let base = y + oy + [0.0, 4.0, 10.0][(oy >= -2.0) as usize + (oy > 2.0) as usize];
+    let base = base.clamp(ax.top + 12.0, (bottom - 4.0).max(ax.top + 12.0));
+    let style = "fill=\"white\" fill-opacity=\"0.75\"";
+    rect(out, (bx - 2.0, base - 11.0, tw + 4.0, 14.0), style);
+    text(out, (bx, base), NOTE, &s);
+}
+
+/// Label offset for a segment: 8 px along its normal, on the upper (or right) side.
+fn segment_offset(a: (f64, f64), z: (f64, f64)) -> (f64, f64) {
+    let (dx, dy) = (z.0 - a.0, z.1 - a.1);
+    let len = dx.hypot(dy);
+    if !(len >= 1.0) {
+        return (7.0, -7.0);
+    }
+    let n = (-dy / len * 8.0, dx / len * 8.0);
+    if n.1 > 0.0 || (n.1 == 0.0 && n.0 < 0.0) {
+        (-n.0, -n.1)
+    } else {
+        n
+    }
 }
 
 fn render_panel(out: &mut String, c: &Chart, frame: (f64, f64, f64, f64), m: &Margins, id: usize) {
@@ -728,13 +748,20 @@ fn render_panel(out: &mut String, c: &Chart, frame: (f64, f64, f64, f64), m: &Ma
         marker_svg(out, mk.shape, ax.sx(mk.x), ax.sy(mk.y));
     }
     for s in &c.segments {
-        let (mx, my) = ((s.from.0 + s.to.0) / 2.0, (s.from.1 + s.to.1) / 2.0);
-        if usable(mx) && usable(my) {
-            annotation(out, &ax, (ax.sx(mx), ax.sy(my)), &s.label);
+        if [s.from.0, s.from.1, s.to.0, s.to.1]
+            .iter()
+            .all(|&v| usable(v))
+        {
+            let (a, z) = (
+                (ax.sx(s.from.0), ax.sy(s.from.1)),
+                (ax.sx(s.to.0), ax.sy(s.to.1)),
+            );
+            let mid = ((a.0 + z.0) / 2.0, (a.1 + z.1) / 2.0);
+            annotation(out, &ax, mid, segment_offset(a, z), &s.label);
         }
     }
     for mk in c.markers.iter().filter(|m| usable(m.x) && usable(m.y)) {
-        annotation(out, &ax, (ax.sx(mk.x), ax.sy(mk.y)), &mk.label);
+        annotation(out, &ax, (ax.sx(mk.x), ax.sy(mk.y)), (7.0, -7.0), &mk.label);
     }
     rect(out, plot, FRAME);
     for (v, lab) in xt.iter().zip(tick_labels(&xt)) {
