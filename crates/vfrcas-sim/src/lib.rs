@@ -1,1 +1,9 @@
-//! placeholder
+//! vfrcas-sim: closed-loop encounters with the decision-making system in the loop, scenario
+//! files, `summary.json`, CSV histories and SVG plots (the paper's Figures 19-24).
+#![deny(missing_docs)]
+
+pub mod checks;
+pub mod output;
+pub mod run;
+pub mod scenario;
+pub mod svg;

@@ -500,15 +500,22 @@ fn legend_entries(chart: &Chart) -> Vec<(&'static str, Option<LineStyle>, String
         .collect()
 }
 
+/// Series colours: explicit palette indices, then free palette entries in order.
 fn series_colours(chart: &Chart) -> Vec<&'static str> {
-    let mut auto = 0..;
-    let idx = |s: &Series| s.colour.unwrap_or_else(|| auto.next().unwrap_or(0));
-    chart
+    let n = PALETTE.len();
+    let taken: Vec<usize> = chart
         .series
         .iter()
-        .map(idx)
-        .map(|i| PALETTE[i % PALETTE.len()])
-        .collect()
+        .filter_map(|s| s.colour)
+        .map(|c| c % n)
+        .collect();
+    let mut free: Vec<usize> = (0..n).filter(|i| !taken.contains(i)).collect();
+    if free.is_empty() {
+        free = (0..n).collect();
+    }
+    let mut auto = free.into_iter().cycle();
+    let mut pick = |s: &Series| s.colour.map_or_else(|| auto.next().unwrap_or(0), |c| c % n);
+    chart.series.iter().map(|s| PALETTE[pick(s)]).collect()
 }
 
 fn circle_colour(chart: &Chart, i: usize) -> &'static str {
@@ -699,24 +706,29 @@ fn annotation(out: &mut String, ax: &Axes, (x, y): (f64, f64), (ox, oy): (f64, f
     let bx = bx.clamp(ax.left + 2.0, (right - tw - 2.0).max(ax.left + 2.0));
     let base = y + oy + [0.0, 4.0, 10.0][(oy >= -2.0) as usize + (oy > 2.0) as usize];
     let base = base.clamp(ax.top + 12.0, (bottom - 4.0).max(ax.top + 12.0));
-    let style = "fill=\"white\" fill-opacity=\"0.75\"";
+    let style = "fill=\"white\" fill-opacity=\"0.6\"";
     rect(out, (bx - 2.0, base - 11.0, tw + 4.0, 14.0), style);
     text(out, (bx, base), NOTE, &s);
 }
 
-/// Label offset for a segment: 8 px along its normal, on the upper (or right) side.
-fn segment_offset(a: (f64, f64), z: (f64, f64)) -> (f64, f64) {
+fn segment_ok(s: &Segment) -> bool {
+    [s.from.0, s.from.1, s.to.0, s.to.1]
+        .iter()
+        .all(|&v| usable(v))
+}
+
+/// Label anchor and offset for a pixel segment: a long one is labelled 8 px off its
+/// midpoint along the normal (upper side); a short one at its upper end, diagonally.
+fn segment_label_at(a: (f64, f64), z: (f64, f64)) -> ((f64, f64), (f64, f64)) {
     let (dx, dy) = (z.0 - a.0, z.1 - a.1);
     let len = dx.hypot(dy);
-    if !(len >= 1.0) {
-        return (7.0, -7.0);
+    if len.is_nan() || len < 40.0 {
+        return (if a.1 < z.1 { a } else { z }, (7.0, -7.0));
     }
     let n = (-dy / len * 8.0, dx / len * 8.0);
-    if n.1 > 0.0 || (n.1 == 0.0 && n.0 < 0.0) {
-        (-n.0, -n.1)
-    } else {
-        n
-    }
+    let flip = n.1 > 0.0 || (n.1 == 0.0 && n.0 < 0.0);
+    let mid = ((a.0 + z.0) / 2.0, (a.1 + z.1) / 2.0);
+    (mid, if flip { (-n.0, -n.1) } else { n })
 }
 
 fn render_panel(out: &mut String, c: &Chart, frame: (f64, f64, f64, f64), m: &Margins, id: usize) {
@@ -747,18 +759,13 @@ fn render_panel(out: &mut String, c: &Chart, frame: (f64, f64, f64, f64), m: &Ma
     for mk in c.markers.iter().filter(|m| usable(m.x) && usable(m.y)) {
         marker_svg(out, mk.shape, ax.sx(mk.x), ax.sy(mk.y));
     }
-    for s in &c.segments {
-        if [s.from.0, s.from.1, s.to.0, s.to.1]
-            .iter()
-            .all(|&v| usable(v))
-        {
-            let (a, z) = (
-                (ax.sx(s.from.0), ax.sy(s.from.1)),
-                (ax.sx(s.to.0), ax.sy(s.to.1)),
-            );
-            let mid = ((a.0 + z.0) / 2.0, (a.1 + z.1) / 2.0);
-            annotation(out, &ax, mid, segment_offset(a, z), &s.label);
-        }
+    for s in c.segments.iter().filter(|s| segment_ok(s)) {
+        let (a, z) = (
+            (ax.sx(s.from.0), ax.sy(s.from.1)),
+            (ax.sx(s.to.0), ax.sy(s.to.1)),
+        );
+        let (at, offset) = segment_label_at(a, z);
+        annotation(out, &ax, at, offset, &s.label);
     }
     for mk in c.markers.iter().filter(|m| usable(m.x) && usable(m.y)) {
         annotation(out, &ax, (ax.sx(mk.x), ax.sy(mk.y)), (7.0, -7.0), &mk.label);
@@ -807,21 +814,15 @@ fn render_data(out: &mut String, c: &Chart, ax: &Axes) {
             );
         }
     }
-    for s in &c.segments {
-        let a = (ax.sx(s.from.0), ax.sy(s.from.1));
-        let z = (ax.sx(s.to.0), ax.sy(s.to.1));
-        if [s.from.0, s.from.1, s.to.0, s.to.1]
-            .iter()
-            .all(|&v| usable(v))
-        {
-            let (ax_, ay, zx, zy) = (P(a.0), P(a.1), P(z.0), P(z.1));
-            let dots = format!("M{ax_} {ay}h0M{zx} {zy}h0");
-            let _ = writeln!(
-                out,
-                "<path d=\"M{ax_} {ay}L{zx} {zy}\" fill=\"none\" stroke=\"#444\" stroke-dasharray=\"3,2\"/>\n\
-                 <path d=\"{dots}\" stroke=\"#444\" stroke-width=\"4\" stroke-linecap=\"round\"/>"
-            );
-        }
+    for s in c.segments.iter().filter(|s| segment_ok(s)) {
+        let (ax_, ay) = (P(ax.sx(s.from.0)), P(ax.sy(s.from.1)));
+        let (zx, zy) = (P(ax.sx(s.to.0)), P(ax.sy(s.to.1)));
+        // A thin dashed line with round dots (zero-length round-capped subpaths) at both ends.
+        let _ = writeln!(
+            out,
+            "<path d=\"M{ax_} {ay}L{zx} {zy}\" fill=\"none\" stroke=\"#444\" stroke-dasharray=\"3,2\"/>\n\
+             <path d=\"M{ax_} {ay}h0M{zx} {zy}h0\" stroke=\"#444\" stroke-width=\"4\" stroke-linecap=\"round\"/>"
+        );
     }
 }
 
@@ -832,6 +833,12 @@ fn legend(out: &mut String, c: &Chart, (x, y, w): (f64, f64, f64)) {
         return;
     }
     let style = "rx=\"3\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#aaa\"";
+    let longest = entries
+        .iter()
+        .map(|e| e.2.chars().count())
+        .max()
+        .unwrap_or(0);
+    let w = w.min(46.0 + longest as f64 * CHAR_W);
     rect(out, (x, y, w, entries.len() as f64 * 18.0 + 8.0), style);
     let max_chars = ((w - 46.0) / CHAR_W).max(3.0) as usize;
     for (k, (col, line, label)) in entries.iter().enumerate() {
@@ -1010,6 +1017,8 @@ mod tests {
             ["-5", "-2.5", "0", "2.5"]
         );
         assert_eq!(tick_labels(&[0.0, 0.25, 0.5]), ["0", "0.25", "0.5"]);
+        let noisy = [-0.0, 0.1, 0.2, 0.1 + 0.2, 0.7 * 3.0 / 3.0];
+        assert_eq!(tick_labels(&noisy), ["0", "0.1", "0.2", "0.3", "0.7"]);
         assert_eq!(tick_labels(&[0.0, 1000.0, 2000.0]), ["0", "1000", "2000"]);
         assert_eq!(tick_labels(&[0.0, 2.5e5]), ["0", "2.5e5"]);
         assert_eq!(tick_labels(&[1e-4, 2e-4]), ["1e-4", "2e-4"]);
@@ -1072,6 +1081,17 @@ mod tests {
             check_well_formed(&svg).unwrap();
             assert!(svg.matches("<text").count() >= 4, "axis labels missing");
         }
+    }
+
+    #[test]
+    fn auto_colours_skip_explicit_ones() {
+        let mut c = Chart::new("", "", "");
+        c.series = vec![Series::new("a", vec![]).colour(0), Series::new("b", vec![])];
+        c.series
+            .push(Series::new("c", vec![]).colour(PALETTE.len() + 2));
+        assert_eq!(series_colours(&c), [PALETTE[0], PALETTE[1], PALETTE[2]]);
+        c.series[2].colour = Some(1);
+        assert_eq!(series_colours(&c), [PALETTE[0], PALETTE[2], PALETTE[1]]);
     }
 
     #[test]

@@ -135,14 +135,16 @@ pub struct AdvisoryConfig {
     pub level_vertical_speed_m_s: f64,
     /// Last resort for a stand-on aircraft: when CF is still set and the time to collision is
     /// at or below this, the give-way aircraft has not acted and the stand-on aircraft turns
-    /// (right for an intruder converging from either side, as a stand-on vessel must not turn
-    /// to port for one on its port side; left when overtaken, away from the overtaker's side), s.
+    /// right for an intruder converging from either side (as a stand-on vessel must not turn
+    /// to port for one on its port side): a right orbit for traffic from the left, the
+    /// pass-behind manoeuvre for traffic from the right; left when overtaken, away from the
+    /// side the overtaker must pass on, s.
     pub last_resort_time_s: f64,
 }
 
 impl Default for AdvisoryConfig {
     fn default() -> Self {
-        Self { head_on_offset_m: 150.0, level_vertical_speed_m_s: 1.0, last_resort_time_s: 15.0 }
+        Self { head_on_offset_m: 150.0, level_vertical_speed_m_s: 1.0, last_resort_time_s: 20.0 }
     }
 }
 

@@ -1,7 +1,7 @@
 //! Layer 2, collision assessment (Section 4.2): the encounter type by the rules of the air,
 //! who has the right of way, and the nine o'clock (NF) and resolved (RF) flags.
 
-use crate::geometry::{wrap_pi, FT_M};
+use crate::geometry::{heading_unit, wrap_pi, Vec3, FT_M};
 use crate::traffic::{AircraftState, Category, Relative};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -81,7 +81,7 @@ impl Default for AssessmentConfig {
             overtaking_sector_rad: 70f64.to_radians(),
             min_track_speed_m_s: 1.0,
             nine_oclock_tolerance_rad: 10f64.to_radians(),
-            resolved_range_m: 500.0,
+            resolved_range_m: 1000.0,
             resolved_vertical_m: 500.0 * FT_M,
         }
     }
@@ -118,10 +118,12 @@ pub struct Assessment {
 ///
 /// With `beta` the intruder's bearing relative to the ownship's track and `dpsi` the track
 /// difference (intruder minus ownship), both in `(-pi, pi]`, and only while closing:
-/// 1. overtaken: the intruder is within `overtaking_sector` of the ownship's tail
-///    (`|beta| >= pi - sector`) and flies a similar track (`|dpsi| < pi/2`);
-/// 2. overtaking: the ownship is within that sector of the intruder's tail and the tracks are
-///    similar (or the intruder is near-stationary and ahead);
+/// 1. overtaken: the intruder is in the ownship's rear sector (`|beta| >= pi - sector`), or
+///    the tracks are similar (`|dpsi| < pi/2`) and its line of approach, its velocity relative
+///    to the ownship, is within `overtaking_sector` of the ownship's track (SERA.3210's wording:
+///    it keeps overtaking while it passes abeam);
+/// 2. overtaking: the same seen from the intruder (or the intruder is near-stationary and
+///    ahead);
 /// 3. head-on: `|beta| <= head_on_bearing` and `|dpsi| >= pi - head_on_heading_tolerance`;
 /// 4. otherwise converging, right for `beta > 0` and left for `beta < 0`.
 ///
@@ -153,7 +155,6 @@ pub fn assess(own: &AircraftState, own_category: Category, intruder: &AircraftSt
 
 fn classify(own: &AircraftState, intruder: &AircraftState, rel: &Relative, cfg: &AssessmentConfig) -> Encounter {
     let beta = rel.relative_bearing_rad;
-    let tail = PI - cfg.overtaking_sector_rad;
     let intruder_moving = intruder.ground_speed_m_s() >= cfg.min_track_speed_m_s;
     if !intruder_moving {
         return if beta.abs() < FRAC_PI_2 {
@@ -165,16 +166,23 @@ fn classify(own: &AircraftState, intruder: &AircraftState, rel: &Relative, cfg: 
         };
     }
     let dpsi = wrap_pi(intruder.heading_rad() - own.heading_rad());
-    let similar_track = dpsi.abs() < FRAC_PI_2;
-    if similar_track && beta.abs() >= tail {
+    // SERA.3210: the overtaking aircraft "approaches from the rear on a line forming an angle
+    // of less than 70 degrees with the plane of symmetry" of the other. From the rear sector
+    // (bearing more than 110 deg off the nose) it is overtaking whatever its track; with similar
+    // tracks, the line of approach (the relative velocity) within 70 deg of the other's track
+    // also counts, so a faster aircraft passing abeam is still overtaking.
+    let tail = PI - cfg.overtaking_sector_rad;
+    let dv = Vec3::new(rel.dv_m_s.x, rel.dv_m_s.y, 0.0);
+    let speed = dv.horizontal_norm();
+    let similar = dpsi.abs() < FRAC_PI_2 && speed > 1e-9;
+    let limit = cfg.overtaking_sector_rad.cos();
+    if beta.abs() >= tail || (similar && dv.dot(heading_unit(own.heading_rad())) / speed >= limit) {
         return Encounter::Overtaken;
     }
-    if similar_track {
-        // Bearing of the ownship from the intruder, relative to the intruder's track.
-        let back = wrap_pi(rel.bearing_rad + PI - intruder.heading_rad());
-        if back.abs() >= tail {
-            return Encounter::Overtaking;
-        }
+    // the ownship's bearing from the intruder, relative to the intruder's track
+    let back = wrap_pi(rel.bearing_rad + PI - intruder.heading_rad());
+    if back.abs() >= tail || (similar && (-dv).dot(heading_unit(intruder.heading_rad())) / speed >= limit) {
+        return Encounter::Overtaking;
     }
     if beta.abs() <= cfg.head_on_bearing_rad && dpsi.abs() >= PI - cfg.head_on_heading_tolerance_rad {
         return Encounter::HeadOn;

@@ -254,6 +254,9 @@ pub struct Command {
     pub track_heading_rad: f64,
     /// Cross-track distance from the original track, m, positive to the right.
     pub cross_track_m: f64,
+    /// No plan is flown: the avoidance manoeuvre has ended and the aircraft holds a heading
+    /// parallel to the original track until its return is clear of traffic.
+    pub awaiting_return: bool,
 }
 
 /// The result of one decision cycle.
@@ -292,6 +295,8 @@ pub struct Dms {
     active: Option<Active>,
     /// The original track: a point on it and its heading.
     track: Option<(Vec3, f64)>,
+    /// An avoidance manoeuvre ended and the return onto the track waits until it is safe.
+    pending_return: bool,
     det: Vec<Detection>,
     rel: Vec<Relative>,
     order: Vec<usize>,
@@ -302,7 +307,7 @@ impl Dms {
     /// A new system; the configuration is validated.
     pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
         cfg.validate()?;
-        Ok(Self { cfg, last_t_s: None, active: None, track: None, det: Vec::new(), rel: Vec::new(), order: Vec::new(), path_a: Vec::new() })
+        Ok(Self { cfg, last_t_s: None, active: None, track: None, pending_return: false, det: Vec::new(), rel: Vec::new(), order: Vec::new(), path_a: Vec::new() })
     }
 
     /// The configuration.
@@ -389,10 +394,11 @@ impl Dms {
                 let kind = active.plan.kind;
                 out.finished = Some(kind);
                 self.active = None;
-                if kind != ManoeuvreKind::Return {
-                    self.start_return(t_s, own);
-                } else {
+                // a return hands the last metres back to the mission's track following
+                if kind == ManoeuvreKind::Return {
                     self.track = None;
+                } else {
+                    self.pending_return = true;
                 }
             }
         }
@@ -403,8 +409,7 @@ impl Dms {
             out.advisory = adv;
             if let (Some(plan), Some(i)) = (plan, adv.intruder) {
                 let psi = own.heading_rad();
-                let origin = self.track.get_or_insert((own.pos_m, psi));
-                let _ = origin;
+                self.track.get_or_insert((own.pos_m, psi));
                 self.active = Some(Active {
                     plan,
                     target_id: intruders[i].id.clone(),
@@ -417,6 +422,8 @@ impl Dms {
                     segment_start_heading_rad: psi,
                 });
                 started = true;
+            } else if self.pending_return && self.active.is_none() {
+                started = self.start_return(t_s, own, intruders, out);
             }
         }
         if let Some(a) = &self.active {
@@ -435,6 +442,18 @@ impl Dms {
                 started,
                 track_heading_rad: track_heading,
                 cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
+                awaiting_return: false,
+            });
+        } else if let (true, Some((origin, track_heading))) = (self.pending_return, self.track) {
+            out.command = Some(Command {
+                segment: 0,
+                heading_rate_rad_s: 0.0,
+                heading_rad: crate::geometry::wrap_two_pi(track_heading),
+                elapsed_s: 0.0,
+                started: false,
+                track_heading_rad: track_heading,
+                cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
+                awaiting_return: true,
             });
         } else {
             out.command = None;
@@ -442,29 +461,54 @@ impl Dms {
         Ok(())
     }
 
-    fn start_return(&mut self, t_s: f64, own: &AircraftState) {
-        let Some((origin, psi0)) = self.track else { return };
+    /// Starts the return onto the original track (true when it starts). The return waits,
+    /// flying parallel to the track, while its path would come within the clearance `d_c` of any
+    /// aircraft inside the AF1 volume and closer than flying on parallel would: the aircraft that
+    /// gave way does not cut back in front of the one it avoided.
+    fn start_return(&mut self, t_s: f64, own: &AircraftState, intruders: &[Intruder], out: &CycleOutput) -> bool {
+        let Some((origin, psi0)) = self.track else {
+            self.pending_return = false;
+            return false;
+        };
         let e = (own.pos_m - origin).dot(right_unit(psi0));
         let v = own.ground_speed_m_s();
         let m = &self.cfg.manoeuvre;
-        let rate = choose_turn(v, None, false, &self.cfg.ownship.limits, m).map(|t| t.heading_rate_rad_s).unwrap_or(0.0);
-        match return_plan(e, v, rate, m) {
-            Some(plan) => {
-                self.active = Some(Active {
-                    plan,
-                    target_id: String::new(),
-                    ra: Ra::None,
-                    rule: Rule::NoConflict,
-                    encounter: Encounter::None,
-                    start_t_s: t_s,
-                    segment: 0,
-                    segment_start_t_s: t_s,
-                    // the return starts from the original track's heading: the manoeuvre ended parallel to it
-                    segment_start_heading_rad: psi0,
-                });
-            }
-            None => self.track = None,
+        // the return is planned from a heading parallel to the track: wait for the roll-out
+        if wrap_pi(own.heading_rad() - psi0).abs() > RETURN_HEADING_TOLERANCE_RAD {
+            return false;
         }
+        let rate = choose_turn(v, None, false, &self.cfg.ownship.limits, m).map(|t| t.heading_rate_rad_s).unwrap_or(0.0);
+        let Some(plan) = return_plan(e, v, rate, m) else {
+            self.track = None;
+            self.pending_return = false;
+            return false;
+        };
+        let horizon = plan.manoeuvre_time_s + 10.0;
+        let mut path = std::mem::take(&mut self.path_a);
+        let mut straight_path = Vec::new();
+        let unsafe_return = out.intruders.iter().filter(|r| r.detection.af1).any(|r| {
+            let st = &intruders[r.index].state;
+            let back = min_separation(own.pos_m, psi0, Some(&plan), v, st, horizon, &mut path);
+            back < m.clearance_m && back < min_separation(own.pos_m, psi0, None, v, st, horizon, &mut straight_path) - 1.0
+        });
+        self.path_a = path;
+        if unsafe_return {
+            return false;
+        }
+        self.pending_return = false;
+        self.active = Some(Active {
+            plan,
+            target_id: String::new(),
+            ra: Ra::None,
+            rule: Rule::NoConflict,
+            encounter: Encounter::None,
+            start_t_s: t_s,
+            segment: 0,
+            segment_start_t_s: t_s,
+            // the return starts from the original track's heading: the manoeuvre ended parallel to it
+            segment_start_heading_rad: psi0,
+        });
+        true
     }
 
     /// The advisory of the cycle and, when a manoeuvre should start, its plan.
@@ -542,6 +586,9 @@ impl Dms {
     }
 }
 
+/// The return onto the track starts only once the heading is this close to the track's, rad.
+const RETURN_HEADING_TOLERANCE_RAD: f64 = 0.035;
+
 fn alerted(r: &IntruderReport) -> bool {
     r.detection.any() && r.assessment.encounter != Encounter::None
 }
@@ -580,6 +627,11 @@ fn plan(ra: Ra, rule: Rule, top: &IntruderReport, own: &AircraftState, target: &
     let turn = choose_turn(own.ground_speed_m_s(), tc, ra.is_double(), &cfg.ownship.limits, m)?;
     let converging = matches!(top.assessment.encounter, Encounter::ConvergingRight | Encounter::ConvergingLeft);
     let kind = match rule {
+        // Stand-on, give-way traffic from the left has not acted: a right orbit lets it pass
+        // ahead (a turn right that stays clear of its track, unlike the head-on shape).
+        Rule::LastResort if top.assessment.encounter == Encounter::ConvergingLeft => return Ok(circle_plan(dir, own, target, turn, m)),
+        // Stand-on by category against traffic from the right: pass behind it, as a give-way aircraft would.
+        Rule::LastResort if top.assessment.encounter == Encounter::ConvergingRight => ManoeuvreKind::Rsl,
         Rule::LastResort => ManoeuvreKind::LastResort,
         Rule::OvertakeRight => ManoeuvreKind::Overtaking,
         Rule::GiveWayRight | Rule::GiveWayLeft => ManoeuvreKind::Rsl,

@@ -1,0 +1,1018 @@
+//! Property tests of the decision-making system over random encounter geometries.
+//!
+//! Frame: x north, y east, z up; headings from north towards east, a right turn increases them.
+//! The ownship is at the origin; each intruder is placed either at a random range and bearing, or
+//! on a near-collision course (a chosen time to the closest point of approach and miss distance),
+//! so that every flag and every encounter type is exercised (see `generators_cover_every_branch`).
+
+use proptest::prelude::*;
+use proptest::strategy::ValueTree;
+use proptest::test_runner::TestRunner;
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use vfrcas_core::bezier::BezierCurve;
+use vfrcas_core::dms::advise::{side_allowed, Ra, Rule};
+use vfrcas_core::dms::assess::Encounter;
+use vfrcas_core::dms::manoeuvre::{choose_turn, return_plan, ManoeuvreKind, Plan};
+use vfrcas_core::dms::profile::ProfileGenerator;
+use vfrcas_core::dms::{Advisory, CycleOutput, Dms, DmsConfig, IntruderReport, OwnshipConfig};
+use vfrcas_core::geometry::{heading_unit, right_unit, wrap_pi, Vec3, FT_M, NM_M};
+use vfrcas_core::traffic::{AircraftState, Category, Intruder, Relative};
+
+// ------------------------------------------------------------------------------------------
+// Generators
+// ------------------------------------------------------------------------------------------
+
+/// The ownship: at the origin, level or climbing / descending.
+#[derive(Clone, Copy, Debug)]
+struct Own {
+    speed: f64,
+    heading: f64,
+    vz: f64,
+}
+
+impl Own {
+    fn state(&self) -> AircraftState {
+        let v = heading_unit(self.heading) * self.speed;
+        AircraftState { pos_m: Vec3::ZERO, vel_m_s: Vec3::new(v.x, v.y, self.vz) }
+    }
+}
+
+fn own_strategy() -> impl Strategy<Value = Own> {
+    (20.0..250.0f64, -PI..PI, prop_oneof![3 => Just(0.0), 1 => -8.0..8.0f64]).prop_map(|(speed, heading, vz)| Own { speed, heading, vz })
+}
+
+fn category() -> impl Strategy<Value = Category> {
+    prop::sample::select(Category::ALL.to_vec())
+}
+
+/// One intruder, relative to the ownship's track.
+#[derive(Clone, Copy, Debug)]
+struct IntruderParams {
+    /// Near-collision placement (`t_cpa`, `miss`, `dz_cpa`) instead of range and bearing.
+    collision: bool,
+    /// Horizontal range, m (random placement).
+    range: f64,
+    /// Bearing relative to the ownship's track, rad (random placement).
+    beta: f64,
+    /// Altitude offset, m (random placement).
+    dz: f64,
+    /// Ground speed, m/s.
+    speed: f64,
+    /// Track relative to the ownship's, rad.
+    track_rel: f64,
+    /// Vertical speed, m/s.
+    vz: f64,
+    /// Time to the CPA, s (collision placement).
+    t_cpa: f64,
+    /// Signed horizontal miss distance, m (collision placement).
+    miss: f64,
+    /// Altitude offset at the CPA, m (collision placement).
+    dz_cpa: f64,
+    category: Category,
+}
+
+fn intruder_strategy(t_cpa_max: f64) -> impl Strategy<Value = IntruderParams> {
+    (
+        (any::<bool>(), (50f64.ln()..20_000f64.ln()).prop_map(|l| l.exp().clamp(50.0, 20_000.0)), -PI..PI, -600.0..600.0f64),
+        (prop_oneof![1 => Just(0.0), 9 => 0.0..300.0f64], -PI..PI, prop_oneof![3 => Just(0.0), 1 => -10.0..10.0f64]),
+        (1.0..t_cpa_max, -800.0..800.0f64, -250.0..250.0f64, category()),
+    )
+        .prop_map(|((collision, range, beta, dz), (speed, track_rel, vz), (t_cpa, miss, dz_cpa, category))| IntruderParams {
+            collision,
+            range,
+            beta,
+            dz,
+            speed,
+            track_rel,
+            vz,
+            t_cpa,
+            miss,
+            dz_cpa,
+            category,
+        })
+}
+
+/// The intruder's state for the ownship `own` (at the origin).
+fn place(own: &Own, p: &IntruderParams) -> AircraftState {
+    let o = own.state();
+    let hv = heading_unit(own.heading + p.track_rel) * p.speed;
+    let vel = Vec3::new(hv.x, hv.y, p.vz);
+    let random = |p: &IntruderParams| {
+        let d = heading_unit(own.heading + p.beta) * p.range;
+        Vec3::new(d.x, d.y, p.dz)
+    };
+    let pos = if p.collision {
+        let dv = vel - o.vel_m_s;
+        let dvh = Vec3::new(dv.x, dv.y, 0.0);
+        let s = dvh.horizontal_norm();
+        if s < 1.0 {
+            random(p)
+        } else {
+            // keep the range within 50 m .. 20 km
+            let lo = (50f64.powi(2) - p.miss * p.miss).max(0.0).sqrt() / s;
+            let hi = (20_000f64.powi(2) - p.miss * p.miss).sqrt() / s;
+            let t = p.t_cpa.clamp(lo, hi);
+            let n = Vec3::new(-dvh.y / s, dvh.x / s, 0.0);
+            let h = dvh * -t + n * p.miss;
+            Vec3::new(h.x, h.y, (p.dz_cpa - dv.z * t).clamp(-600.0, 600.0))
+        }
+    } else {
+        random(p)
+    };
+    AircraftState { pos_m: pos, vel_m_s: vel }
+}
+
+fn make_intruder(id: &str, own: &Own, p: &IntruderParams) -> Intruder {
+    Intruder { id: id.into(), state: place(own, p), category: p.category }
+}
+
+/// The default configuration's last-resort time, s.
+fn last_resort_s() -> f64 {
+    DmsConfig::default().advisory.last_resort_time_s
+}
+
+/// The default configuration's head-on offset, m.
+fn offset_m() -> f64 {
+    DmsConfig::default().advisory.head_on_offset_m
+}
+
+/// The default configuration's manoeuvre trigger time, s.
+fn trigger_s() -> f64 {
+    DmsConfig::default().manoeuvre.trigger_time_s
+}
+
+fn config_for(own_category: Category) -> DmsConfig {
+    DmsConfig { ownship: OwnshipConfig { category: own_category, ..Default::default() }, ..Default::default() }
+}
+
+// ------------------------------------------------------------------------------------------
+// Knife edges: geometries where a threshold of some layer is within a tiny margin, so that the
+// rounding of a mirrored computation could flip a decision. They have measure zero under the
+// generators, so the filter rejects almost nothing (checked in `generators_cover_every_branch`).
+// ------------------------------------------------------------------------------------------
+
+const EDGE: f64 = 1e-6;
+
+fn near(a: f64, b: f64) -> bool {
+    (a - b).abs() <= EDGE * b.abs().max(1.0)
+}
+
+fn near_any(a: f64, bs: &[f64]) -> bool {
+    bs.iter().any(|&b| near(a, b))
+}
+
+/// True when no threshold of detection, assessment, advisory or manoeuvre trigger is within a
+/// small margin for this pair.
+fn clear_of_edges(own: &AircraftState, intr: &AircraftState) -> bool {
+    let cfg = DmsConfig::default();
+    let rel = Relative::new(own, intr);
+    let d = &cfg.detection;
+    let a = &cfg.assessment;
+    let beta = rel.relative_bearing_rad.abs();
+    let tail = PI - a.overtaking_sector_rad;
+    let dpsi = wrap_pi(intr.heading_rad() - own.heading_rad()).abs();
+    let back = wrap_pi(rel.bearing_rad + PI - intr.heading_rad()).abs();
+    let nf = a.nine_oclock_tolerance_rad;
+    let tc = rel.time_to_collision_s().unwrap_or(-1.0);
+    !(rel.horizontal_range_m < 1.0
+        || near_any(beta, &[0.0, PI, a.head_on_bearing_rad, tail, FRAC_PI_2, FRAC_PI_2 - nf, FRAC_PI_2 + nf])
+        || near_any(dpsi, &[0.0, FRAC_PI_2, PI, PI - a.head_on_heading_tolerance_rad])
+        || near_any(back, &[tail, 0.0, PI])
+        || near(intr.ground_speed_m_s(), a.min_track_speed_m_s)
+        || near(rel.closure_rate_m_s, 0.0)
+        || near(rel.bearing_rate_rad_s.abs(), d.bearing_rate_tolerance_rad_s)
+        || near(rel.hmd_m, d.cf_miss_distance_m)
+        || near(rel.dz_cpa_m.abs(), d.cf_vertical_miss_m)
+        || near(rel.t_cpa_s, d.cf_horizon_s)
+        || near_any(rel.range_m, &[d.af1_volume().range_m, d.af2_volume().range_m, a.resolved_range_m])
+        || near_any(rel.relative_altitude_m.abs(), &[d.af1_volume().relative_altitude_m, d.af2_volume().relative_altitude_m, a.resolved_vertical_m])
+        || near(rel.lateral_cpa_m.abs(), cfg.advisory.head_on_offset_m)
+        || near_any(tc, &[cfg.advisory.last_resort_time_s, cfg.manoeuvre.average_min_time_to_collision_s, cfg.manoeuvre.trigger_time_s])
+        || near(own.vel_m_s.z.abs(), cfg.advisory.level_vertical_speed_m_s))
+}
+
+// ------------------------------------------------------------------------------------------
+// Helpers
+// ------------------------------------------------------------------------------------------
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * a.abs().max(b.abs()).max(1.0)
+}
+
+fn rank(c: Category) -> u8 {
+    c.right_of_way_rank()
+}
+
+/// The plan of the mirror-image geometry: every heading rate negated, everything else equal.
+fn plans_mirror(p: &Plan, m: &Plan) -> Result<(), TestCaseError> {
+    prop_assert_eq!(p.direction, -m.direction);
+    prop_assert_eq!(p.style, m.style);
+    prop_assert_eq!(p.segments.len(), m.segments.len());
+    for (a, b) in p.segments.iter().zip(&m.segments) {
+        prop_assert!(close(a.heading_rate_rad_s, -b.heading_rate_rad_s, 1e-9), "{:?} vs {:?}", a, b);
+        prop_assert!(close(a.duration_s, b.duration_s, 1e-6) && close(a.cap_s, b.cap_s, 1e-6), "{:?} vs {:?}", a, b);
+        prop_assert_eq!(a.until.is_some(), b.until.is_some());
+    }
+    prop_assert!(close(p.manoeuvre_time_s, m.manoeuvre_time_s, 1e-6));
+    Ok(())
+}
+
+fn plans_equal(p: &Plan, m: &Plan) -> Result<(), TestCaseError> {
+    prop_assert_eq!(p.kind, m.kind);
+    prop_assert_eq!(p.direction, m.direction);
+    prop_assert_eq!(p.segments.len(), m.segments.len());
+    for (a, b) in p.segments.iter().zip(&m.segments) {
+        prop_assert!(close(a.heading_rate_rad_s, b.heading_rate_rad_s, 1e-9) && close(a.duration_s, b.duration_s, 1e-6), "{:?} vs {:?}", a, b);
+    }
+    Ok(())
+}
+
+/// Every f64 of a cycle's output is finite.
+fn output_finite(out: &CycleOutput) -> Result<(), TestCaseError> {
+    prop_assert!(out.t_s.is_finite());
+    for r in &out.intruders {
+        let x = &r.relative;
+        let vals = [
+            x.dp_m.x,
+            x.dp_m.y,
+            x.dp_m.z,
+            x.dv_m_s.x,
+            x.dv_m_s.y,
+            x.dv_m_s.z,
+            x.range_m,
+            x.horizontal_range_m,
+            x.relative_altitude_m,
+            x.closure_rate_m_s,
+            x.bearing_rad,
+            x.relative_bearing_rad,
+            x.bearing_rate_rad_s,
+            x.t_cpa_s,
+            x.hmd_m,
+            x.dz_cpa_m,
+            x.lateral_cpa_m,
+            x.time_to_collision_s().unwrap_or(0.0),
+        ];
+        prop_assert!(vals.iter().all(|v| v.is_finite()), "non-finite relative geometry {:?}", x);
+    }
+    if let Some(c) = &out.command {
+        let vals = [c.heading_rate_rad_s, c.heading_rad, c.elapsed_s, c.track_heading_rad, c.cross_track_m];
+        prop_assert!(vals.iter().all(|v| v.is_finite()), "non-finite command {:?}", c);
+    }
+    Ok(())
+}
+
+fn plan_finite(p: &Plan) -> bool {
+    let mut v = vec![p.heading_rate_rad_s, p.heading_change_rad, p.turn_radius_m, p.speed_m_s, p.manoeuvre_time_s];
+    v.extend(&p.periods_s);
+    v.extend(p.segments.iter().flat_map(|s| [s.heading_rate_rad_s, s.duration_s, s.cap_s]));
+    v.iter().all(|x| x.is_finite())
+}
+
+/// The report and plan of one fresh-DMS cycle for a single intruder.
+fn single_cycle(own: &AircraftState, intr: &Intruder, own_category: Category) -> (CycleOutput, Option<Plan>) {
+    let mut dms = Dms::new(config_for(own_category)).expect("default configuration is valid");
+    let out = dms.step(0.0, own, std::slice::from_ref(intr)).expect("a valid cycle");
+    (out, dms.plan().cloned())
+}
+
+// ------------------------------------------------------------------------------------------
+// Property 1: left-right mirror
+// ------------------------------------------------------------------------------------------
+
+/// What the rules say about an encounter and its mirror image, `r` the original and `m` the
+/// mirrored report, the ownship of category rank `own_rank`.
+fn check_mirror_pair(r: &IntruderReport, m: &IntruderReport, own_rank: u8, int_rank: u8) -> Result<(), TestCaseError> {
+    let e = r.assessment.encounter;
+    prop_assert_eq!(m.assessment.encounter, e.mirrored());
+    prop_assert_eq!(m.detection, r.detection);
+    prop_assert_eq!(m.assessment.nf, r.assessment.three_oclock);
+    prop_assert_eq!(m.assessment.three_oclock, r.assessment.nf);
+    prop_assert_eq!(m.assessment.rf, r.assessment.rf);
+    let (a, b) = (&r.relative, &m.relative);
+    prop_assert!(close(a.range_m, b.range_m, 1e-12) && close(a.closure_rate_m_s, b.closure_rate_m_s, 1e-9));
+    prop_assert!(close(a.relative_bearing_rad, -b.relative_bearing_rad, 1e-9));
+    prop_assert!((a.bearing_rate_rad_s + b.bearing_rate_rad_s).abs() <= 1e-12 + 1e-9 * a.bearing_rate_rad_s.abs());
+    prop_assert!(close(a.lateral_cpa_m, -b.lateral_cpa_m, 1e-9), "lateral {} vs {}", a.lateral_cpa_m, b.lateral_cpa_m);
+    let double = r.detection.af2 || r.detection.cf;
+    let last_resort = r.detection.cf && a.time_to_collision_s().is_some_and(|tc| tc <= last_resort_s());
+    // the stand-on advisory: hold, or the last-resort turn (right when converging)
+    let stand_on_converging = if last_resort { (Ra::RightRight, Rule::LastResort) } else { (Ra::Hold, Rule::StandOn) };
+    let (ra, ra_m) = ((r.ra, r.rule), (m.ra, m.rule));
+    match e {
+        _ if !r.detection.any() || e == Encounter::None => {
+            prop_assert_eq!(ra, (Ra::None, Rule::NoConflict));
+            prop_assert_eq!(ra_m, (Ra::None, Rule::NoConflict));
+        }
+        Encounter::HeadOn => {
+            if ra.1 == Rule::HeadOnLevelOff {
+                prop_assert_eq!(ra.0, Ra::LevelOff);
+                prop_assert_eq!(ra_m, ra);
+            } else if a.lateral_cpa_m > offset_m() {
+                // the offset case on the original side only
+                prop_assert_eq!(ra, (Ra::turn(-1, double), Rule::HeadOnOffset));
+                prop_assert_eq!(ra_m, (Ra::turn(1, double), Rule::HeadOnRight));
+            } else if a.lateral_cpa_m < -offset_m() {
+                prop_assert_eq!(ra, (Ra::turn(1, double), Rule::HeadOnRight));
+                prop_assert_eq!(ra_m, (Ra::turn(-1, double), Rule::HeadOnOffset));
+            } else {
+                // both alter course to the right: not mirrored
+                prop_assert_eq!(ra, (Ra::turn(1, double), Rule::HeadOnRight));
+                prop_assert_eq!(ra_m, ra);
+            }
+        }
+        Encounter::Overtaking => {
+            // pass on the right in both
+            prop_assert_eq!(ra, (Ra::turn(1, double), Rule::OvertakeRight));
+            prop_assert_eq!(ra_m, ra);
+        }
+        Encounter::Overtaken => {
+            let expect = if last_resort { (Ra::LeftLeft, Rule::LastResort) } else { (Ra::Hold, Rule::StandOn) };
+            prop_assert_eq!(ra, expect);
+            prop_assert_eq!(ra_m, expect);
+        }
+        Encounter::ConvergingRight | Encounter::ConvergingLeft => {
+            // (the side with the intruder on the right, the side with it on the left)
+            let (rr, ll) = if e == Encounter::ConvergingRight { (ra, ra_m) } else { (ra_m, ra) };
+            if int_rank > own_rank {
+                // give way on both sides, passing behind: mirrored
+                prop_assert_eq!(rr, (Ra::turn(1, double), Rule::GiveWayRight));
+                prop_assert_eq!(ll, (Ra::turn(-1, double), Rule::GiveWayLeft));
+            } else if int_rank == own_rank {
+                // the aircraft with the other on its right gives way; the other stands on
+                prop_assert_eq!(rr, (Ra::turn(1, double), Rule::GiveWayRight));
+                prop_assert_eq!(ll, stand_on_converging);
+            } else {
+                // the ownship has the right of way by category on both sides
+                prop_assert_eq!(rr, stand_on_converging);
+                prop_assert_eq!(ll, stand_on_converging);
+            }
+        }
+        Encounter::None => unreachable!(),
+    }
+    Ok(())
+}
+
+fn mirror_property(own: Own, p: IntruderParams, own_category: Category) -> Result<(), TestCaseError> {
+    let o = own.state();
+    let intr = make_intruder("B", &own, &p);
+    prop_assume!(clear_of_edges(&o, &intr.state));
+    let intr_m = Intruder { state: intr.state.mirror_y(), ..intr.clone() };
+    let (out, plan) = single_cycle(&o, &intr, own_category);
+    let (out_m, plan_m) = single_cycle(&o.mirror_y(), &intr_m, own_category);
+    let (r, m) = (&out.intruders[0], &out_m.intruders[0]);
+    check_mirror_pair(r, m, rank(own_category), rank(p.category))?;
+    // one intruder: the cycle's advisory is its own
+    for (o, r) in [(&out, r), (&out_m, m)] {
+        prop_assert_eq!(o.advisory.ra, r.ra);
+        prop_assert_eq!(o.advisory.rule, r.rule);
+        if r.ra == Ra::None {
+            prop_assert_eq!(o.advisory, Advisory::default());
+        } else {
+            prop_assert_eq!(o.advisory.encounter, r.assessment.encounter);
+            prop_assert_eq!(o.advisory.intruder, Some(0));
+        }
+    }
+    // a manoeuvre starts exactly for a turn with CF set within the trigger time
+    for (r, plan) in [(r, &plan), (m, &plan_m)] {
+        let wants = r.ra.turn_sign() != 0 && r.detection.cf && r.relative.time_to_collision_s().is_some_and(|tc| tc <= trigger_s());
+        prop_assert_eq!(plan.is_some(), wants, "plan {:?} for {:?}", plan, r);
+        if let Some(p) = plan {
+            prop_assert_eq!(p.direction, r.ra.turn_sign());
+        }
+    }
+    match (&plan, &plan_m) {
+        (Some(p), Some(pm)) if m.ra == r.ra.mirrored() => {
+            if p.kind != pm.kind {
+                // only the circle condition (eq. 10) may tell them apart, and only at its edge
+                let g = p.approach.expect("approach geometry");
+                prop_assert!(near(g.rx0_m, g.circle_limit_m), "kinds {:?} / {:?}, eq. 10 {} vs {}", p.kind, pm.kind, g.rx0_m, g.circle_limit_m);
+            } else {
+                plans_mirror(p, pm)?;
+            }
+        }
+        (Some(p), Some(pm)) if m.ra == r.ra => {
+            prop_assert!(matches!(p.kind, ManoeuvreKind::HeadOn | ManoeuvreKind::Overtaking | ManoeuvreKind::LastResort), "{:?}", p.kind);
+            plans_equal(p, pm)?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// Property 2: the side a turn goes to
+// ------------------------------------------------------------------------------------------
+
+/// The side rules for one intruder's report, `own_rank` / `int_rank` the categories' ranks.
+fn check_sides(r: &IntruderReport, own_vz: f64, own_rank: u8, int_rank: u8) -> Result<(), TestCaseError> {
+    let (e, ra, rule) = (r.assessment.encounter, r.ra, r.rule);
+    let s = ra.turn_sign();
+    prop_assert!(side_allowed(e, rule, ra), "{:?} {:?} {:?}", e, rule, ra);
+    let det = r.detection;
+    prop_assert_eq!(ra == Ra::None, !det.any() || e == Encounter::None);
+    if ra == Ra::None {
+        prop_assert_eq!(rule, Rule::NoConflict);
+        return Ok(());
+    }
+    let double = det.af2 || det.cf;
+    if s != 0 && rule != Rule::LastResort {
+        prop_assert_eq!(ra.is_double(), double, "single / double turn for {:?}", det);
+    }
+    if rule == Rule::LastResort {
+        prop_assert!(ra.is_double() && det.cf && r.relative.time_to_collision_s().is_some_and(|tc| tc <= last_resort_s()));
+    }
+    match e {
+        Encounter::None => prop_assert_eq!(ra, Ra::None),
+        Encounter::HeadOn => {
+            match rule {
+                Rule::HeadOnRight => prop_assert_eq!(s, 1),
+                Rule::HeadOnOffset => prop_assert!(s == -1 && r.relative.lateral_cpa_m > offset_m()),
+                Rule::HeadOnLevelOff => prop_assert!(ra == Ra::LevelOff && !det.af2 && !det.cf && own_vz.abs() > DmsConfig::default().advisory.level_vertical_speed_m_s),
+                other => prop_assert!(false, "head-on with rule {:?}", other),
+            }
+            if rule != Rule::HeadOnOffset {
+                prop_assert!(s >= 0, "head-on without the offset case turns {:?}", ra);
+            }
+        }
+        Encounter::ConvergingRight => {
+            prop_assert!(s >= 0, "converging right turns left: {:?}", ra);
+            if int_rank >= own_rank {
+                prop_assert_eq!((s, rule), (1, Rule::GiveWayRight));
+            } else {
+                prop_assert!(matches!(rule, Rule::StandOn | Rule::LastResort));
+            }
+        }
+        Encounter::ConvergingLeft => {
+            if int_rank > own_rank {
+                prop_assert_eq!((s, rule), (-1, Rule::GiveWayLeft));
+            } else {
+                prop_assert!(s >= 0, "stand-on on a converging-left intruder turns left: {:?}", ra);
+                prop_assert!(matches!(rule, Rule::StandOn | Rule::LastResort));
+            }
+        }
+        Encounter::Overtaking => prop_assert_eq!((s, rule), (1, Rule::OvertakeRight)),
+        Encounter::Overtaken => {
+            prop_assert!(s <= 0, "overtaken turns right: {:?}", ra);
+            prop_assert!(matches!(rule, Rule::StandOn | Rule::LastResort));
+        }
+    }
+    Ok(())
+}
+
+/// A few cycles, both aircraft flying straight: every report and every advisory keeps to the
+/// rules' side.
+fn sides_property(own: Own, p: IntruderParams, own_category: Category) -> Result<(), TestCaseError> {
+    let o0 = own.state();
+    let i0 = make_intruder("B", &own, &p);
+    let mut dms = Dms::new(config_for(own_category)).unwrap();
+    for k in 0..6 {
+        let t = f64::from(k) * 1.5;
+        let o = AircraftState { pos_m: o0.projected_m(t), ..o0 };
+        let i = Intruder { state: AircraftState { pos_m: i0.state.projected_m(t), ..i0.state }, ..i0.clone() };
+        let out = dms.step(t, &o, std::slice::from_ref(&i)).unwrap();
+        let r = &out.intruders[0];
+        // an exactly-at-threshold cycle may still decide either way; the side rules hold regardless
+        check_sides(r, own.vz, rank(own_category), rank(p.category))?;
+        let a = out.advisory;
+        prop_assert!(side_allowed(a.encounter, a.rule, a.ra), "advisory {:?}", a);
+        if a.ra.turn_sign() != 0 {
+            prop_assert!(a.rule != Rule::AvoidOther, "a single intruder never needs the override");
+        }
+        if let Some(plan) = dms.plan().filter(|p| p.kind != ManoeuvreKind::Return) {
+            prop_assert_eq!(plan.direction, a.ra.turn_sign(), "the plan turns to the advisory's side");
+        }
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// Property 3: no panic, no NaN, errors change nothing
+// ------------------------------------------------------------------------------------------
+
+fn nasty_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        2 => prop::sample::select(vec![
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            -0.0,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            1e-300,
+            1e-9,
+            1e7,
+            -1e7,
+            1.0000001e7,
+            400.0,
+            -400.0,
+            400.0001,
+            150.0,
+            -150.0,
+            1.0,
+            0.999_999,
+            1e300,
+        ]),
+        1 => any::<f64>(),
+        2 => -1e7..1e7f64,
+        2 => -500.0..500.0f64,
+        1 => -2.0..2.0f64,
+    ]
+}
+
+fn nasty_state() -> impl Strategy<Value = AircraftState> {
+    prop::array::uniform6(nasty_f64()).prop_map(|a| AircraftState::new([a[0], a[1], a[2]], [a[3], a[4], a[5]]))
+}
+
+/// One cycle of a sequence: a valid continuation of the scenario, a corrupted copy of it, or
+/// arbitrary values.
+#[derive(Clone, Debug)]
+enum CycleSpec {
+    /// The scenario at `dt` after the previous good cycle.
+    Good(f64),
+    /// The next good cycle with one input scalar (index into the flattened states) replaced.
+    Field(usize, f64),
+    /// The next good cycle at this time instead.
+    Time(f64),
+    /// The next good cycle with an intruder's id emptied (`false`) or duplicated (`true`).
+    Id(usize, bool),
+    /// Arbitrary values.
+    Raw(f64, AircraftState, Vec<(u8, AircraftState, Category)>),
+}
+
+fn cycle_spec() -> impl Strategy<Value = CycleSpec> {
+    prop_oneof![
+        6 => (0.0..3.0f64).prop_map(CycleSpec::Good),
+        3 => (0usize..24, nasty_f64()).prop_map(|(i, v)| CycleSpec::Field(i, v)),
+        1 => nasty_f64().prop_map(CycleSpec::Time),
+        1 => (0usize..3, any::<bool>()).prop_map(|(i, d)| CycleSpec::Id(i, d)),
+        2 => (nasty_f64(), nasty_state(), prop::collection::vec((0u8..4, nasty_state(), category()), 0..4))
+            .prop_map(|(t, o, v)| CycleSpec::Raw(t, o, v)),
+    ]
+}
+
+fn set_scalar(s: &mut AircraftState, i: usize, v: f64) {
+    match i {
+        0 => s.pos_m.x = v,
+        1 => s.pos_m.y = v,
+        2 => s.pos_m.z = v,
+        3 => s.vel_m_s.x = v,
+        4 => s.vel_m_s.y = v,
+        _ => s.vel_m_s.z = v,
+    }
+}
+
+fn robustness_property(own: Own, params: Vec<IntruderParams>, specs: Vec<CycleSpec>) -> Result<(), TestCaseError> {
+    let o0 = own.state();
+    let i0: Vec<Intruder> = params.iter().enumerate().map(|(k, p)| make_intruder(&format!("I{k}"), &own, p)).collect();
+    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let mut clean = Dms::new(DmsConfig::default()).unwrap();
+    let mut buf = CycleOutput::default();
+    let mut t_good = 0.0;
+    for spec in specs {
+        let at = |t: f64| {
+            let own = AircraftState { pos_m: o0.projected_m(t), ..o0 };
+            let intr: Vec<Intruder> = i0.iter().map(|i| Intruder { state: AircraftState { pos_m: i.state.projected_m(t), ..i.state }, ..i.clone() }).collect();
+            (t, own, intr)
+        };
+        let (t, own, intr) = match spec {
+            CycleSpec::Good(dt) => {
+                t_good += dt;
+                at(t_good)
+            }
+            CycleSpec::Field(i, v) => {
+                let (t, mut own, mut intr) = at(t_good + 0.5);
+                match i / 6 {
+                    0 => set_scalar(&mut own, i % 6, v),
+                    k if k <= intr.len() => set_scalar(&mut intr[k - 1].state, i % 6, v),
+                    _ => set_scalar(&mut own, i % 6, v),
+                }
+                (t, own, intr)
+            }
+            CycleSpec::Time(t) => {
+                let (_, own, intr) = at(t_good + 0.5);
+                (t, own, intr)
+            }
+            CycleSpec::Id(i, dup) => {
+                let (t, own, mut intr) = at(t_good + 0.5);
+                let i = i % intr.len();
+                intr[i].id = if dup { intr[(i + 1) % intr.len()].id.clone() } else { String::new() };
+                (t, own, intr)
+            }
+            CycleSpec::Raw(t, own, v) => {
+                let ids = ["A", "B", "", "A"];
+                (t, own, v.into_iter().map(|(id, s, c)| Intruder { id: ids[usize::from(id)].into(), state: s, category: c }).collect())
+            }
+        };
+        let before = buf.clone();
+        match dms.step_into(t, &own, &intr, &mut buf) {
+            Ok(()) => {
+                output_finite(&buf)?;
+                if let Some(p) = dms.plan() {
+                    prop_assert!(plan_finite(p), "non-finite plan {:?}", p);
+                }
+                // the clean system saw only the cycles that succeeded
+                let reference = clean.step(t, &own, &intr);
+                prop_assert_eq!(reference.as_ref(), Ok(&buf), "t {} own {:?} intruders {:?}", t, own, intr);
+                prop_assert_eq!(dms.plan(), clean.plan());
+                prop_assert_eq!(dms.plan_target(), clean.plan_target());
+                if t.is_finite() && t > t_good {
+                    t_good = t;
+                }
+            }
+            Err(_) => {
+                prop_assert_eq!(&buf, &before, "an error changed the output buffer");
+                prop_assert_eq!(dms.plan(), clean.plan());
+            }
+        }
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// Property 4: several intruders
+// ------------------------------------------------------------------------------------------
+
+fn tc_or_inf(r: &IntruderReport) -> f64 {
+    r.relative.time_to_collision_s().unwrap_or(f64::INFINITY)
+}
+
+fn multi_property(own: Own, params: Vec<IntruderParams>) -> Result<(), TestCaseError> {
+    let o0 = own.state();
+    let i0: Vec<Intruder> = params.iter().enumerate().map(|(k, p)| make_intruder(&format!("I{k}"), &own, p)).collect();
+    let n = i0.len();
+    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    for k in 0..4 {
+        let t = f64::from(k) * 2.0;
+        let o = AircraftState { pos_m: o0.projected_m(t), ..o0 };
+        let intr: Vec<Intruder> = i0.iter().map(|i| Intruder { state: AircraftState { pos_m: i.state.projected_m(t), ..i.state }, ..i.clone() }).collect();
+        let active_before = dms.plan().is_some_and(|p| p.kind != ManoeuvreKind::Return);
+        let out = dms.step(t, &o, &intr).unwrap();
+        output_finite(&out)?;
+        prop_assert_eq!(out.intruders.len(), n);
+        let mut seen = vec![false; n];
+        for (pos, r) in out.intruders.iter().enumerate() {
+            prop_assert_eq!(r.priority, pos + 1, "priorities are 1..n in output order");
+            prop_assert!(r.index < n && !seen[r.index], "intruder {} twice", r.index);
+            seen[r.index] = true;
+            check_sides(r, own.vz, 0, rank(intr[r.index].category))?;
+        }
+        // the default method: alerted intruders first, then the smaller time to collision
+        for w in out.intruders.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            prop_assert!(a.detection.any() >= b.detection.any(), "unalerted before alerted");
+            if a.detection.any() == b.detection.any() {
+                prop_assert!(tc_or_inf(a) <= tc_or_inf(b), "Tc {} before {}", tc_or_inf(a), tc_or_inf(b));
+            }
+        }
+        let adv = out.advisory;
+        let active = dms.plan().filter(|p| p.kind != ManoeuvreKind::Return);
+        if let (Some(_), true) = (active, active_before || k == 0) {
+            // a manoeuvre in progress keeps serving its target
+            let target = dms.plan_target().unwrap();
+            prop_assert_eq!(adv.intruder, intr.iter().position(|i| i.id == target));
+        }
+        if !active_before {
+            // the highest-priority intruder that has an advisory
+            let top = out.intruders.iter().find(|r| r.ra != Ra::None);
+            prop_assert_eq!(adv.intruder, top.map(|r| r.index));
+            match top {
+                None => prop_assert_eq!(adv.ra, Ra::None),
+                Some(top) => {
+                    prop_assert_eq!(adv.encounter, top.assessment.encounter);
+                    if adv.rule == Rule::AvoidOther {
+                        prop_assert!(top.ra.turn_sign() != 0, "the override only changes a turn");
+                        // the mirrored turn, holding, or (nothing better found) the rule's own turn
+                        prop_assert!([top.ra.mirrored(), Ra::Hold, top.ra].contains(&adv.ra), "override {:?} of {:?}", adv.ra, top.ra);
+                    } else {
+                        prop_assert_eq!((adv.ra, adv.rule), (top.ra, top.rule));
+                        prop_assert!(side_allowed(adv.encounter, adv.rule, adv.ra));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// Property 5: closed loop
+// ------------------------------------------------------------------------------------------
+
+/// A level collision-course encounter for the closed loop.
+#[derive(Clone, Copy, Debug)]
+struct LoopCase {
+    psi0: f64,
+    v: f64,
+    vi: f64,
+    head_on: bool,
+    /// Intruder track minus ownship track, rad.
+    dpsi: f64,
+    /// Time to the collision point, s.
+    tc: f64,
+    /// Miss distance at the collision point, m.
+    miss: f64,
+    category: Category,
+}
+
+fn loop_strategy() -> impl Strategy<Value = LoopCase> {
+    (-PI..PI, 30.0..80.0f64, 30.0..80.0f64, any::<bool>(), -0.6..0.6f64, -2.4..-0.3f64, 15.0..40.0f64, -30.0..30.0f64, category()).prop_map(
+        |(psi0, v, vi, head_on, d_head_on, d_conv, tc, miss, category)| LoopCase {
+            psi0,
+            v,
+            vi,
+            head_on,
+            dpsi: if head_on { PI + d_head_on } else { d_conv },
+            tc,
+            miss,
+            category,
+        },
+    )
+}
+
+impl LoopCase {
+    fn own(&self) -> AircraftState {
+        AircraftState { pos_m: Vec3::ZERO, vel_m_s: heading_unit(self.psi0) * self.v }
+    }
+
+    fn intruder(&self) -> AircraftState {
+        let vel = heading_unit(self.psi0 + self.dpsi) * self.vi;
+        let dv = vel - self.own().vel_m_s;
+        let n = Vec3::new(-dv.y, dv.x, 0.0) * (1.0 / dv.horizontal_norm());
+        let meet = heading_unit(self.psi0) * (self.v * self.tc);
+        AircraftState { pos_m: meet - vel * self.tc + n * self.miss, vel_m_s: vel }
+    }
+
+    /// Classified as intended, on a collision course, with a manoeuvre at once.
+    fn valid(&self) -> bool {
+        let (mut own, intr) = (self.own(), self.intruder());
+        let (out, plan) = single_cycle(&own, &Intruder { id: "B".into(), state: intr, category: self.category }, Category::Powered);
+        own.vel_m_s.z = 0.0;
+        let want = if self.head_on { Encounter::HeadOn } else { Encounter::ConvergingRight };
+        out.intruders[0].assessment.encounter == want && plan.is_some() && clear_of_edges(&own, &intr)
+    }
+}
+
+/// Minimum horizontal distance from the origin of the segment `a`-`b`.
+fn segment_min(a: Vec3, b: Vec3) -> f64 {
+    let d = b - a;
+    let dd = d.x * d.x + d.y * d.y;
+    let s = if dd > 0.0 { (-(a.x * d.x + a.y * d.y) / dd).clamp(0.0, 1.0) } else { 0.0 };
+    (a + d * s).horizontal_norm()
+}
+
+/// What a closed-loop flight gives.
+#[derive(Clone, Debug)]
+struct Flight {
+    min_separation_m: f64,
+    /// Distance from the original track line at the end, m, positive right.
+    final_cross_track_m: f64,
+    /// Heading minus the original, at the end, rad.
+    final_heading_error_rad: f64,
+    /// Kinds flown, in order.
+    kinds: Vec<ManoeuvreKind>,
+    /// The last cycle with a command.
+    last_command_t_s: f64,
+    /// Minimum horizontal separation until the first avoidance manoeuvre ended, m.
+    first_manoeuvre_min_separation_m: f64,
+    /// Cross-track distance when the last return ended, m.
+    return_end_cross_track_m: Option<f64>,
+    /// Largest commanded heading-rate magnitude, rad/s.
+    max_rate_rad_s: f64,
+}
+
+/// Flies the encounter for `t_end_s`: the ownship follows the commanded heading rate exactly
+/// (or flies straight), explicit Euler at `dt = 0.2 s`; the intruder flies straight.
+fn fly(case: &LoopCase, follow: bool, t_end_s: f64) -> Flight {
+    let dt = 0.2;
+    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let int0 = case.intruder();
+    let (mut pos, mut psi) = (Vec3::ZERO, case.psi0);
+    let mut f = Flight { min_separation_m: f64::INFINITY, final_cross_track_m: 0.0, final_heading_error_rad: 0.0, kinds: Vec::new(), last_command_t_s: 0.0, first_manoeuvre_min_separation_m: f64::INFINITY, return_end_cross_track_m: None, max_rate_rad_s: 0.0 };
+    let mut first_done = false;
+    let steps = (t_end_s / dt).round() as usize;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let own = AircraftState { pos_m: pos, vel_m_s: heading_unit(psi) * case.v };
+        let ip = int0.projected_m(t);
+        let intr = Intruder { id: "B".into(), state: AircraftState { pos_m: ip, vel_m_s: int0.vel_m_s }, category: case.category };
+        let out = dms.step(t, &own, &[intr]).expect("a valid cycle");
+        let rate = match out.command {
+            Some(c) if follow => {
+                f.last_command_t_s = t;
+                c.heading_rate_rad_s
+            }
+            _ => 0.0,
+        };
+        if let Some(p) = dms.plan() {
+            if f.kinds.last() != Some(&p.kind) {
+                f.kinds.push(p.kind);
+            }
+        }
+        if out.finished.is_some() {
+            first_done = true;
+        }
+        if out.finished == Some(ManoeuvreKind::Return) {
+            f.return_end_cross_track_m = Some(pos.dot(right_unit(case.psi0)));
+        }
+        f.max_rate_rad_s = f.max_rate_rad_s.max(rate.abs());
+        let next = pos + heading_unit(psi) * (case.v * dt);
+        f.min_separation_m = f.min_separation_m.min(segment_min(ip - pos, int0.projected_m(t + dt) - next));
+        if !first_done {
+            f.first_manoeuvre_min_separation_m = f.min_separation_m;
+        }
+        pos = next;
+        psi += rate * dt;
+    }
+    f.final_cross_track_m = pos.dot(right_unit(case.psi0));
+    f.final_heading_error_rad = wrap_pi(psi - case.psi0);
+    f
+}
+
+/// The separation bound that holds for the default configuration over the generator's range.
+const CLOSED_LOOP_MIN_SEPARATION_M: f64 = 150.0;
+
+fn closed_loop_property(case: LoopCase) -> Result<(), TestCaseError> {
+    prop_assume!(case.valid());
+    let flown = fly(&case, true, 150.0);
+    let straight = fly(&case, false, 150.0);
+    prop_assert!(flown.min_separation_m > straight.min_separation_m, "manoeuvre {} m vs straight {} m", flown.min_separation_m, straight.min_separation_m);
+    prop_assert!(flown.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M, "separation {} m, {:?}", flown.min_separation_m, flown);
+    // the manoeuvre ended with a return, and the DMS went quiet well before the end
+    prop_assert_eq!(flown.kinds.last(), Some(&ManoeuvreKind::Return), "{:?}", flown.kinds);
+    prop_assert!(flown.last_command_t_s < 140.0, "still manoeuvring at {} s", flown.last_command_t_s);
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// Property 6: profiles
+// ------------------------------------------------------------------------------------------
+
+/// The trapezoid rule on the fitted speeds reproduces the fitted positions within its error
+/// bound `t h^2 / 12 max|u''|`, `u''` (the jerk) bounded on a fine grid of the curve itself.
+fn check_profile_integrates(plan: &Plan, start: Vec3, heading: f64) -> Result<(), TestCaseError> {
+    let ts = 0.2;
+    let prof = ProfileGenerator::new().generate(plan, start, heading, ts).expect("a profile");
+    let n = prof.t_s.len();
+    prop_assert_eq!(n, (plan.manoeuvre_time_s / ts).round() as usize + 1);
+    let duration = (n - 1) as f64 * ts;
+    for axis in 0..2 {
+        let curve = BezierCurve::new(prof.coeffs[axis], duration).expect("finite coefficients");
+        let fine = 10 * n;
+        let max_jerk = (0..=fine).map(|k| curve.rate2(duration * k as f64 / fine as f64).abs()).fold(0.0, f64::max);
+        let scale = prof.pos_m.iter().map(|p| p[axis].abs()).fold(1.0, f64::max);
+        let mut x = prof.pos_m[0][axis];
+        prop_assert!((x - start.to_array()[axis]).abs() <= 1e-9 * scale);
+        for k in 1..n {
+            x += 0.5 * ts * (prof.vel_m_s[k - 1][axis] + prof.vel_m_s[k][axis]);
+            let bound = prof.t_s[k] * ts * ts / 12.0 * max_jerk * (1.0 + 1e-6) + 1e-9 * scale;
+            prop_assert!((x - prof.pos_m[k][axis]).abs() <= bound, "axis {} k {}: {} vs {} (bound {})", axis, k, x, prof.pos_m[k][axis], bound);
+        }
+    }
+    prop_assert!(prof.jerk_m_s3.iter().all(|j| j[2] == 0.0) && prof.pos_m.iter().all(|p| p[2] == start.z));
+    Ok(())
+}
+
+/// The Euler heading (eq. 13) at the end of the profile, minus the start, wrapped.
+fn profile_heading_error(plan: &Plan, heading: f64) -> f64 {
+    let prof = ProfileGenerator::new().generate(plan, Vec3::ZERO, heading, 0.2).expect("a profile");
+    // eq. 13 integrates the last sample too: psi(n+1) = psi(n) + T_s U(n)
+    let last = prof.heading_rad.last().unwrap() + 0.2 * prof.heading_rate_rad_s.last().unwrap();
+    wrap_pi(last - heading)
+}
+
+/// The plan a fresh DMS makes for a near-collision geometry, if it makes one.
+fn dms_plan(own: &Own, p: &IntruderParams, own_category: Category) -> Option<(AircraftState, Plan)> {
+    let o = own.state();
+    let (_, plan) = single_cycle(&o, &make_intruder("B", own, p), own_category);
+    plan.map(|plan| (o, plan))
+}
+
+// ------------------------------------------------------------------------------------------
+// The properties
+// ------------------------------------------------------------------------------------------
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// 1. Mirroring the geometry mirrors the encounter, keeps the flags and mirrors the advisory
+    /// except where the rules are asymmetric.
+    #[test]
+    fn mirror_mirrors_encounter_and_advisory(own in own_strategy(), p in intruder_strategy(150.0), own_category in category()) {
+        mirror_property(own, p, own_category)?;
+    }
+
+    /// 2. No advisory turns to a side that the rules forbid.
+    #[test]
+    fn advisories_keep_to_the_rules_side(own in own_strategy(), p in intruder_strategy(150.0), own_category in category()) {
+        sides_property(own, p, own_category)?;
+    }
+
+    /// 3. Arbitrary inputs: no panic, finite outputs, an error changes nothing.
+    #[test]
+    fn arbitrary_inputs_never_panic_or_leak_state(
+        own in own_strategy(),
+        params in prop::collection::vec(intruder_strategy(60.0), 1..4),
+        specs in prop::collection::vec(cycle_spec(), 1..12),
+    ) {
+        robustness_property(own, params, specs)?;
+    }
+
+    /// 4. Several intruders: the advisory serves the highest-priority intruder that has one.
+    #[test]
+    fn multi_intruder_advisory_serves_the_top_priority(own in own_strategy(), params in prop::collection::vec(intruder_strategy(60.0), 2..=5)) {
+        multi_property(own, params)?;
+    }
+
+    /// 5. Closed loop: the commanded manoeuvre separates the aircraft.
+    #[test]
+    fn closed_loop_manoeuvre_separates(case in loop_strategy()) {
+        closed_loop_property(case)?;
+    }
+
+    /// 6a. Profiles of the DMS's plans: positions integrate speeds.
+    #[test]
+    fn profiles_positions_integrate_speeds(own in own_strategy(), p in intruder_strategy(40.0), own_category in category()) {
+        let Some((o, plan)) = dms_plan(&own, &p, own_category) else { return Err(TestCaseError::reject("no plan")) };
+        check_profile_integrates(&plan, o.pos_m, o.heading_rad())?;
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+// Exploration (temporary)
+// ------------------------------------------------------------------------------------------
+
+#[test]
+#[ignore]
+fn explore() {
+    let mut runner = TestRunner::deterministic();
+    let s = loop_strategy();
+    let (mut n, mut fails, mut xt_bad, mut no_return) = (0, 0, 0, 0);
+    let (mut worst_ho, mut worst_conv) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..20000 {
+        let case = s.new_tree(&mut runner).unwrap().current();
+        if !case.valid() {
+            continue;
+        }
+        n += 1;
+        let f = fly(&case, true, 150.0);
+        if case.head_on { worst_ho = worst_ho.min(f.min_separation_m) } else if case.dpsi < -0.7 { worst_conv = worst_conv.min(f.min_separation_m) }
+        if f.min_separation_m < 150.0 {
+            fails += 1;
+            if fails < 40 {
+                println!("FAIL dpsi {:.3} head_on {} sep {:.1} first {:.1} kinds {:?} {:?}", case.dpsi, case.head_on, f.min_separation_m, f.first_manoeuvre_min_separation_m, f.kinds, case);
+            }
+        }
+        if f.final_cross_track_m.abs() > 50.0 { xt_bad += 1; }
+        if !f.kinds.contains(&ManoeuvreKind::Return) { no_return += 1; }
+    }
+    println!("n {n} fails {fails} xt>50 {xt_bad} no_return {no_return} worst head-on {worst_ho:.1} worst conv(dpsi<-0.7) {worst_conv:.1}");
+}
+
+#[test]
+#[ignore]
+fn explore_case() {
+    let case = LoopCase { psi0: -0.47463550681747924, v: 52.345731054819005, vi: 39.47020323996538, head_on: true, dpsi: 3.6256446994817133, tc: 19.422388390594804, miss: 22.297081176456995, category: Category::Towing };
+    let dt = 0.2;
+    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let int0 = case.intruder();
+    let (mut pos, mut psi) = (Vec3::ZERO, case.psi0);
+    let mut last = None;
+    for k in 0..750 {
+        let t = k as f64 * dt;
+        let own = AircraftState { pos_m: pos, vel_m_s: heading_unit(psi) * case.v };
+        let ip = int0.projected_m(t);
+        let intr = Intruder { id: "B".into(), state: AircraftState { pos_m: ip, vel_m_s: int0.vel_m_s }, category: case.category };
+        let out = dms.step(t, &own, &[intr]).unwrap();
+        let rate = out.command.map(|c| c.heading_rate_rad_s).unwrap_or(0.0);
+        let r0 = &out.intruders[0];
+        let key = (dms.plan().map(|p| p.kind), out.command.map(|c| c.segment), r0.assessment.rf, r0.detection, r0.assessment.encounter, out.advisory.ra);
+        if Some(key) != last {
+            println!("t {t:.1} {key:?} fin {:?} sep {:.0} psi {:.3} xt {:.1} range {:.0} closure {:.1}", out.finished, (ip - pos).horizontal_norm(), psi, pos.dot(right_unit(case.psi0)), out.intruders[0].relative.range_m, out.intruders[0].relative.closure_rate_m_s);
+            last = Some(key);
+        }
+        pos = pos + heading_unit(psi) * (case.v * dt);
+        psi += rate * dt;
+    }
+}
+
+#[test]
+#[ignore]
+fn explore_stall() {
+    use vfrcas_core::aircraft::AircraftLimits;
+    let cfg = DmsConfig { ownship: OwnshipConfig { limits: AircraftLimits { stall_speed_m_s: 30.0, ..Default::default() }, ..Default::default() }, ..Default::default() };
+    let mut dms = Dms::new(cfg.clone()).unwrap();
+    let slow = AircraftState::new([0.0, 0.0, 1000.0], [20.0, 0.0, 0.0]);
+    let head_on = |t: f64| Intruder { id: "B".into(), state: AircraftState::new([2000.0 - 40.0 * t, 0.0, 1000.0], [-40.0, 0.0, 0.0]), category: Category::Powered };
+    let mut buf = CycleOutput::default();
+    let r = dms.step_into(10.0, &slow, &[head_on(10.0)], &mut buf);
+    println!("bad: {r:?} buf t {} n {}", buf.t_s, buf.intruders.len());
+    let fast = AircraftState::new([0.0, 0.0, 1000.0], [60.0, 0.0, 0.0]);
+    let r2 = dms.step(5.0, &fast, &[head_on(5.0)]);
+    let r3 = Dms::new(cfg).unwrap().step(5.0, &fast, &[head_on(5.0)]);
+    println!("after: {:?}\nfresh: {:?}", r2.map(|o| o.advisory), r3.map(|o| o.advisory));
+}

@@ -1,0 +1,390 @@
+//! The closed loop: every aircraft flies coordinated turns with a first-order, rate-limited
+//! bank response; equipped aircraft run their own DMS every `dms_period_s` on the others' true
+//! states and follow its heading command through a heading-hold loop, so they lag the plan as a
+//! real aircraft would instead of teleporting onto it.
+
+use crate::scenario::{AircraftInit, Scenario};
+use thiserror::Error;
+use vfrcas_core::aircraft::{bank_for_heading_rate_rad, load_factor};
+use vfrcas_core::dms::advise::{Ra, Rule};
+use vfrcas_core::dms::assess::Encounter;
+use vfrcas_core::dms::manoeuvre::{ManoeuvreKind, Plan};
+use vfrcas_core::dms::{Command, CycleOutput, Dms, DmsError};
+use vfrcas_core::geometry::{heading_unit, right_unit, wrap_pi, wrap_two_pi, Vec3, G_M_S2};
+use vfrcas_core::separation::{is_nmac, WellClear};
+use vfrcas_core::traffic::{AircraftState, Intruder};
+
+/// Gain of the heading-hold loop, 1/s: with the default bank time constant of 0.3 s the loop
+/// is critically damped (`tau s^2 + s + K`, `zeta = 1 / (2 sqrt(K tau))`).
+pub const HEADING_GAIN_1_S: f64 = 0.8;
+/// Look-ahead time of the mission's line following (`psi = track - atan(e / (V t_L))`), s.
+pub const LINE_LOOKAHEAD_S: f64 = 8.0;
+/// Vertical acceleration used to change vertical speed (level-off, scripts), m/s^2.
+pub const VERTICAL_ACCEL_M_S2: f64 = 2.0;
+
+/// A run that cannot go on.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// An aircraft's DMS refused its input or configuration.
+    #[error("aircraft '{aircraft}' at t = {t_s:.2} s: {source}")]
+    Dms {
+        /// Which aircraft.
+        aircraft: String,
+        /// When.
+        t_s: f64,
+        /// What the DMS said.
+        source: DmsError,
+    },
+}
+
+/// One recorded step of one aircraft.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub t_s: f64,
+    /// Position, m.
+    pub pos_m: Vec3,
+    /// Heading, rad in `[0, 2 pi)`.
+    pub heading_rad: f64,
+    /// The heading the guidance asks for, rad.
+    pub heading_ref_rad: f64,
+    /// Speed, m/s.
+    pub speed_m_s: f64,
+    /// Vertical speed, m/s.
+    pub vertical_speed_m_s: f64,
+    /// Bank angle, rad.
+    pub bank_rad: f64,
+    /// Commanded bank angle, rad.
+    pub bank_cmd_rad: f64,
+    /// Actual heading rate, rad/s.
+    pub heading_rate_rad_s: f64,
+    /// Heading rate the plan demands (feed-forward), rad/s.
+    pub heading_rate_cmd_rad_s: f64,
+    /// The advisory in force.
+    pub ra: Ra,
+    /// The manoeuvre in progress.
+    pub manoeuvre: Option<ManoeuvreKind>,
+}
+
+/// An advisory change of one aircraft.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdvisoryEvent {
+    /// When.
+    pub t_s: f64,
+    /// Which aircraft.
+    pub aircraft: String,
+    /// The intruder it serves.
+    pub intruder: Option<String>,
+    /// Encounter type.
+    pub encounter: Encounter,
+    /// The advisory.
+    pub ra: Ra,
+    /// Its rule.
+    pub rule: Rule,
+}
+
+/// A manoeuvre started by one aircraft's DMS.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ManoeuvreEvent {
+    /// When.
+    pub t_s: f64,
+    /// Which aircraft.
+    pub aircraft: String,
+    /// The intruder it avoids (`None` for a return).
+    pub intruder: Option<String>,
+    /// The plan.
+    pub plan: Plan,
+    /// Position at the start, m.
+    pub start_pos_m: Vec3,
+    /// Heading at the start, rad.
+    pub start_heading_rad: f64,
+}
+
+/// The closest approach of a pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairResult {
+    /// One aircraft.
+    pub a: String,
+    /// The other.
+    pub b: String,
+    /// Minimum 3-D distance, m.
+    pub min_distance_m: f64,
+    /// Minimum horizontal distance, m.
+    pub min_horizontal_m: f64,
+    /// Vertical separation at the minimum 3-D distance, m.
+    pub min_vertical_m: f64,
+    /// Time of the minimum 3-D distance, s.
+    pub t_min_s: f64,
+    /// Positions of a and b then, m.
+    pub at_min_m: (Vec3, Vec3),
+    /// Ever inside the NMAC volume.
+    pub nmac: bool,
+    /// Ever lost DO-365 well clear.
+    pub loss_of_well_clear: bool,
+}
+
+/// One aircraft's summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AircraftResult {
+    /// Id.
+    pub id: String,
+    /// Flew with a DMS.
+    pub equipped: bool,
+    /// Largest bank magnitude, rad.
+    pub max_bank_rad: f64,
+    /// Largest load factor `1 / cos(phi)` (eq. 5), -.
+    pub max_load_factor: f64,
+    /// Largest distance from the initial track line, m.
+    pub max_cross_track_m: f64,
+    /// Distance from the initial track line at the end, m (positive right).
+    pub final_cross_track_m: f64,
+}
+
+/// Everything a run produced.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunResult {
+    /// Per aircraft, every step.
+    pub tracks: Vec<(String, Vec<Sample>)>,
+    /// Advisory changes.
+    pub advisories: Vec<AdvisoryEvent>,
+    /// Manoeuvres started.
+    pub manoeuvres: Vec<ManoeuvreEvent>,
+    /// Every pair.
+    pub pairs: Vec<PairResult>,
+    /// Every aircraft.
+    pub aircraft: Vec<AircraftResult>,
+    /// The scenario's expectations, each checked.
+    pub checks: Vec<Check>,
+    /// DMS cycles run, all aircraft.
+    pub dms_cycles: usize,
+}
+
+/// One expectation and whether the run met it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    /// What was expected.
+    pub what: String,
+    /// Met.
+    pub ok: bool,
+    /// Expected and got.
+    pub detail: String,
+}
+
+struct Body {
+    init: AircraftInit,
+    pos: Vec3,
+    psi: f64,
+    v: f64,
+    vz: f64,
+    vz_target: f64,
+    phi: f64,
+    /// Heading the mission asks for, and the slewing reference towards it (scripted turns).
+    mission_heading: f64,
+    mission_ref: f64,
+    mission_rate: f64,
+    /// The mission's track line: a point on it (the line's heading is `mission_heading`).
+    line_origin: Vec3,
+    dms: Option<Dms>,
+    cmd: Option<(Command, f64)>,
+    ra: Ra,
+    manoeuvre: Option<ManoeuvreKind>,
+    script_next: usize,
+    samples: Vec<Sample>,
+}
+
+impl Body {
+    fn state(&self) -> AircraftState {
+        let h = heading_unit(self.psi) * self.v;
+        AircraftState { pos_m: self.pos, vel_m_s: Vec3::new(h.x, h.y, self.vz) }
+    }
+}
+
+/// Runs a scenario.
+pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
+    let mut bodies: Vec<Body> = s
+        .aircraft
+        .iter()
+        .map(|a| {
+            let dms = a.spec.equipped.then(|| {
+                let mut cfg = s.dms.clone();
+                cfg.ownship.category = a.spec.category;
+                cfg.ownship.limits = a.spec.limits.clone();
+                Dms::new(cfg)
+            });
+            Ok(Body {
+                init: a.clone(),
+                pos: a.pos_m,
+                psi: wrap_two_pi(a.heading_rad),
+                v: a.spec.speed_m_s,
+                vz: a.spec.vertical_speed_m_s,
+                vz_target: a.spec.vertical_speed_m_s,
+                phi: 0.0,
+                mission_heading: a.heading_rad,
+                mission_ref: a.heading_rad,
+                mission_rate: 0.0,
+                line_origin: a.pos_m,
+                dms: dms.transpose().map_err(|source| SimError::Dms { aircraft: a.spec.id.clone(), t_s: 0.0, source })?,
+                cmd: None,
+                ra: Ra::None,
+                manoeuvre: None,
+                script_next: 0,
+                samples: Vec::new(),
+            })
+        })
+        .collect::<Result<_, SimError>>()?;
+    let n = bodies.len();
+    let mut res = RunResult::default();
+    let mut pairs: Vec<PairResult> = (0..n)
+        .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
+        .map(|(i, j)| PairResult {
+            a: bodies[i].init.spec.id.clone(),
+            b: bodies[j].init.spec.id.clone(),
+            min_distance_m: f64::INFINITY,
+            min_horizontal_m: f64::INFINITY,
+            min_vertical_m: 0.0,
+            t_min_s: 0.0,
+            at_min_m: (Vec3::ZERO, Vec3::ZERO),
+            nmac: false,
+            loss_of_well_clear: false,
+        })
+        .collect();
+    let well_clear = WellClear::default();
+    let steps = (s.duration_s / s.dt_s).round() as usize;
+    let dms_every = ((s.dms_period_s / s.dt_s).round() as usize).max(1);
+    let mut out = CycleOutput::default();
+    let mut intruders: Vec<Intruder> = Vec::with_capacity(n);
+    for k in 0..=steps {
+        let t = k as f64 * s.dt_s;
+        if k % dms_every == 0 {
+            let states: Vec<AircraftState> = bodies.iter().map(Body::state).collect();
+            for i in 0..n {
+                if bodies[i].dms.is_none() {
+                    continue;
+                }
+                intruders.clear();
+                intruders.extend((0..n).filter(|&j| j != i).map(|j| Intruder { id: bodies[j].init.spec.id.clone(), state: states[j], category: bodies[j].init.spec.category }));
+                let b = &mut bodies[i];
+                let dms = b.dms.as_mut().expect("checked");
+                dms.step_into(t, &states[i], &intruders, &mut out).map_err(|source| SimError::Dms { aircraft: b.init.spec.id.clone(), t_s: t, source })?;
+                res.dms_cycles += 1;
+                let adv = out.advisory;
+                if adv.ra != b.ra {
+                    res.advisories.push(AdvisoryEvent { t_s: t, aircraft: b.init.spec.id.clone(), intruder: adv.intruder.map(|x| intruders[x].id.clone()), encounter: adv.encounter, ra: adv.ra, rule: adv.rule });
+                    b.ra = adv.ra;
+                }
+                b.vz_target = if adv.ra == Ra::LevelOff { 0.0 } else { b.vz_target };
+                b.cmd = out.command.map(|c| (c, t));
+                b.manoeuvre = dms.plan().map(|p| p.kind);
+                if let (Some(c), Some(p)) = (out.command, dms.plan()) {
+                    if c.started || (c.segment == 0 && c.elapsed_s == 0.0) {
+                        let target = dms.plan_target().filter(|x| !x.is_empty()).map(str::to_string);
+                        res.manoeuvres.push(ManoeuvreEvent { t_s: t, aircraft: b.init.spec.id.clone(), intruder: target, plan: p.clone(), start_pos_m: b.pos, start_heading_rad: b.psi });
+                    }
+                }
+            }
+        }
+        for b in bodies.iter_mut() {
+            apply_script(b, t);
+            fly(b, t, s.dt_s);
+        }
+        for (p, (i, j)) in pairs.iter_mut().zip((0..n).flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))) {
+            let (a, b) = (bodies[i].state(), bodies[j].state());
+            let d = b.pos_m - a.pos_m;
+            let (dist, h) = (d.norm(), d.horizontal_norm());
+            if dist < p.min_distance_m {
+                p.min_distance_m = dist;
+                p.min_vertical_m = d.z.abs();
+                p.t_min_s = t;
+                p.at_min_m = (a.pos_m, b.pos_m);
+            }
+            p.min_horizontal_m = p.min_horizontal_m.min(h);
+            p.nmac |= is_nmac(h, d.z);
+            p.loss_of_well_clear |= well_clear.lost(&a, &b);
+        }
+    }
+    res.pairs = pairs;
+    for b in bodies {
+        let (origin, psi0) = (b.init.pos_m, b.init.heading_rad);
+        let xt = |p: Vec3| (p - origin).dot(right_unit(psi0));
+        let max_bank = b.samples.iter().map(|x| x.bank_rad.abs()).fold(0.0, f64::max);
+        res.aircraft.push(AircraftResult {
+            id: b.init.spec.id.clone(),
+            equipped: b.init.spec.equipped,
+            max_bank_rad: max_bank,
+            max_load_factor: load_factor(max_bank),
+            max_cross_track_m: b.samples.iter().map(|x| xt(x.pos_m).abs()).fold(0.0, f64::max),
+            final_cross_track_m: b.samples.last().map_or(0.0, |x| xt(x.pos_m)),
+        });
+        res.tracks.push((b.init.spec.id.clone(), b.samples));
+    }
+    res.checks = crate::checks::evaluate(s, &res);
+    Ok(res)
+}
+
+fn apply_script(b: &mut Body, t: f64) {
+    while let Some(step) = b.init.spec.script.get(b.script_next) {
+        if step.t_s > t + 1e-9 {
+            break;
+        }
+        if let Some(turn) = step.turn_deg {
+            b.mission_heading += turn.to_radians();
+            b.line_origin = b.pos;
+            b.mission_rate = step.turn_rate_deg_s.unwrap_or(3.0).to_radians();
+        }
+        if let Some(vz) = step.vertical_speed_m_s {
+            b.vz_target = vz;
+        }
+        if let Some(v) = step.speed_m_s {
+            b.v = v;
+        }
+        b.script_next += 1;
+    }
+}
+
+/// One integration step: guidance, bank dynamics, coordinated-turn kinematics (eq. 4, 12).
+fn fly(b: &mut Body, t: f64, dt: f64) {
+    let lim = &b.init.spec.limits;
+    // the mission reference slews towards the mission heading at the scripted turn rate
+    let gap = b.mission_heading - b.mission_ref;
+    let slew = gap.clamp(-b.mission_rate * dt, b.mission_rate * dt);
+    b.mission_ref += slew;
+    let (psi_ref, rate_ff) = match b.cmd {
+        Some((c, t_cmd)) => (c.heading_rad + c.heading_rate_rad_s * (t - t_cmd), c.heading_rate_rad_s),
+        // an equipped aircraft's autopilot follows its mission line once the DMS hands back;
+        // a scripted turn in progress is flown as a heading slew
+        None if b.dms.is_some() && gap.abs() < 1e-9 => {
+            let e = (b.pos - b.line_origin).dot(right_unit(b.mission_heading));
+            (b.mission_heading - (e / (b.v.max(1.0) * LINE_LOOKAHEAD_S)).atan(), 0.0)
+        }
+        None => (b.mission_ref, slew / dt),
+    };
+    let v = b.v.max(0.1);
+    let usable = lim.usable_bank_rad(v);
+    let max_rate = G_M_S2 * usable.tan() / v;
+    let rate_des = (rate_ff + HEADING_GAIN_1_S * wrap_pi(psi_ref - b.psi)).clamp(-max_rate, max_rate);
+    let phi_cmd = bank_for_heading_rate_rad(v, rate_des).clamp(-usable, usable);
+    let phi_dot = ((phi_cmd - b.phi) / lim.bank_time_constant_s).clamp(-lim.max_bank_rate_rad_s, lim.max_bank_rate_rad_s);
+    b.phi += phi_dot * dt;
+    let psi_dot = if b.v > 0.1 { G_M_S2 * b.phi.tan() / b.v } else { 0.0 };
+    b.samples.push(Sample {
+        t_s: t,
+        pos_m: b.pos,
+        heading_rad: wrap_two_pi(b.psi),
+        heading_ref_rad: wrap_two_pi(psi_ref),
+        speed_m_s: b.v,
+        vertical_speed_m_s: b.vz,
+        bank_rad: b.phi,
+        bank_cmd_rad: phi_cmd,
+        heading_rate_rad_s: psi_dot,
+        heading_rate_cmd_rad_s: rate_ff,
+        ra: b.ra,
+        manoeuvre: b.manoeuvre,
+    });
+    let mid = b.psi + 0.5 * psi_dot * dt;
+    let dvz = (b.vz_target - b.vz).clamp(-VERTICAL_ACCEL_M_S2 * dt, VERTICAL_ACCEL_M_S2 * dt);
+    let vz_mid = b.vz + 0.5 * dvz;
+    b.vz += dvz;
+    b.pos = b.pos + heading_unit(mid) * (b.v * dt) + Vec3::new(0.0, 0.0, vz_mid * dt);
+    b.psi = wrap_two_pi(b.psi + psi_dot * dt);
+}
