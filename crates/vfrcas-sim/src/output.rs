@@ -65,19 +65,20 @@ fn history_csv(r: &RunResult, stride: usize) -> String {
 
 /// Top view of every path (east to the right, north up) with the closest approach of each pair.
 pub fn paths_svg(s: &Scenario, r: &RunResult) -> String {
-    let mut c = Chart::new(format!("{}: paths seen from above", s.name), "east y [m]", "north x [m]");
+    let mut c = Chart::new(format!("{}: paths seen from above (solid: equipped, dashed: unequipped)", s.name), "east y [m]", "north x [m]");
     c.equal_aspect = true;
     c.width_px = 900.0;
     c.height_px = 800.0;
     for (k, (id, samples)) in r.tracks.iter().enumerate() {
         let pts = samples.iter().step_by(5).map(|x| (x.pos_m.y, x.pos_m.x)).collect();
         let style = if s.aircraft[k].spec.equipped { LineStyle::Solid } else { LineStyle::Dashed };
-        c.series.push(Series::new(format!("{id}{}", if s.aircraft[k].spec.equipped { " (equipped)" } else { "" }), pts).style(style).colour(k));
+        c.series.push(Series::new(id.clone(), pts).style(style).colour(k));
         if let Some(first) = samples.first() {
             c.markers.push(Marker::new(first.pos_m.y, first.pos_m.x, format!("{id} start"), MarkerShape::Circle));
         }
     }
-    for p in &r.pairs {
+    let equipped = |id: &str| s.aircraft.iter().any(|a| a.spec.id == id && a.spec.equipped);
+    for p in r.pairs.iter().filter(|p| equipped(&p.a) || equipped(&p.b)) {
         let (a, b) = p.at_min_m;
         c.segments.push(Segment::new((a.y, a.x), (b.y, b.x), format!("{} / {}: {:.0} m at {:.1} s", p.a, p.b, p.min_distance_m, p.t_min_s)));
     }
@@ -94,10 +95,27 @@ pub fn attitude_svg(title: &str, samples: &[Sample]) -> String {
         c
     };
     let deg = 180.0 / std::f64::consts::PI;
+    // headings unwrapped, so a turn through north is a line and not a jump of 360 deg
+    let unwrap = |f: &dyn Fn(&Sample) -> f64| -> Vec<(f64, f64)> {
+        let mut last: Option<(f64, f64)> = None;
+        samples
+            .iter()
+            .step_by(2)
+            .map(|x| {
+                let raw = f(x);
+                let v = match last {
+                    Some((prev_raw, prev)) => prev + vfrcas_core::geometry::wrap_pi(raw - prev_raw),
+                    None => vfrcas_core::geometry::wrap_pi(raw),
+                };
+                last = Some((raw, v));
+                (x.t_s, v * deg)
+            })
+            .collect()
+    };
     let panels = vec![
         chart("heading rate", "psi_dot [rad/s]", vec![Series::new("demanded", t(&|x| x.heading_rate_cmd_rad_s)), Series::new("flown", t(&|x| x.heading_rate_rad_s)).style(LineStyle::Dashed)]),
         chart("speed", "V [m/s]", vec![Series::new("V", t(&|x| x.speed_m_s))]),
-        chart("heading", "psi [deg]", vec![Series::new("demanded", t(&|x| x.heading_ref_rad * deg)), Series::new("flown", t(&|x| x.heading_rad * deg)).style(LineStyle::Dashed)]),
+        chart("heading", "psi [deg]", vec![Series::new("demanded", unwrap(&|x| x.heading_ref_rad)), Series::new("flown", unwrap(&|x| x.heading_rad)).style(LineStyle::Dashed)]),
         chart("forward speed (north)", "u [m/s]", vec![Series::new("u", t(&|x| x.speed_m_s * x.heading_rad.cos()))]),
         chart("bank", "phi [deg]", vec![Series::new("demanded", t(&|x| x.bank_cmd_rad * deg)), Series::new("flown", t(&|x| x.bank_rad * deg)).style(LineStyle::Dashed)]),
         chart("lateral speed (east)", "v [m/s]", vec![Series::new("v", t(&|x| x.speed_m_s * x.heading_rad.sin()))]),
@@ -110,6 +128,14 @@ pub fn attitude_svg(title: &str, samples: &[Sample]) -> String {
 /// Writes every output of a run into `dir`.
 pub fn write_all(s: &Scenario, r: &RunResult, dir: &Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
+    // profiles of an earlier run in the same folder would be mistaken for this run's
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if name.starts_with("profile-") && (name.ends_with(".csv") || name.ends_with(".svg")) {
+            std::fs::remove_file(&path)?;
+        }
+    }
     let stride = ((0.1 / s.dt_s).round() as usize).max(1);
     std::fs::write(dir.join("history.csv"), history_csv(r, stride))?;
     let summary = serde_json::to_string_pretty(&summary_json(s, r)).map_err(std::io::Error::other)?;

@@ -233,10 +233,11 @@ mod tests {
         let rel = Relative::new(&own, &int);
         let g = assess(&own, Category::Powered, &int, Category::Glider, &rel, &AssessmentConfig::default());
         assert_eq!(g.right_of_way, RightOfWay::Intruder);
-        // NF: intruder abeam left; RF: 900 m away and opening
+        // NF: intruder abeam left; RF: 1200 m away (over the 1000 m default) and opening
         let nf = run([0.0, -900.0, 1000.0], [60.0, 10.0, 0.0]);
         assert!(nf.nf && !nf.three_oclock);
-        let rf = run([-900.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]);
-        assert!(rf.rf);
+        assert!(run([-1200.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]).rf);
+        assert!(!run([-900.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]).rf);
+        assert!(!run([1200.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]).rf, "closing is never resolved");
     }
 }
