@@ -1,1 +1,58 @@
-fn main(){}
+//! One decision cycle (`Dms::step_into`, layers 1-4) with 1, 10 and 100 intruders.
+//! `cargo bench -p vfrcas-core --bench advise_cycle`
+//!
+//! Two traffic pictures: "spread", intruders anywhere within 20 km (a few alerted), and
+//! "alerted", every intruder inside AF1 and closing, so the multi-intruder turn check runs.
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig};
+use vfrcas_core::traffic::{AircraftState, Category, Intruder};
+
+/// A small deterministic generator (64-bit LCG), so every run sees the same traffic.
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn traffic(n: usize, alerted: bool, seed: u64) -> Vec<Intruder> {
+    let mut r = Lcg(seed);
+    (0..n)
+        .map(|k| {
+            let (range, bearing) = if alerted { (1000.0 + 3000.0 * r.next(), (r.next() - 0.5) * 1.5) } else { (500.0 + 19500.0 * r.next(), r.next() * std::f64::consts::TAU) };
+            let pos = [range * bearing.cos(), range * bearing.sin(), 1000.0 + (r.next() - 0.5) * if alerted { 200.0 } else { 1200.0 }];
+            // alerted: flying towards the ownship's position in 30-60 s
+            let (speed, heading) = if alerted { (range / (30.0 + 30.0 * r.next()), bearing + std::f64::consts::PI) } else { (20.0 + 230.0 * r.next(), r.next() * std::f64::consts::TAU) };
+            Intruder { id: format!("T{k:03}"), state: AircraftState::new(pos, [speed * heading.cos(), speed * heading.sin(), (r.next() - 0.5) * 4.0]), category: Category::Powered }
+        })
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
+    let mut group = c.benchmark_group("advise_cycle");
+    for picture in ["spread", "alerted"] {
+        for n in [1usize, 10, 100] {
+            let intruders = traffic(n, picture == "alerted", 7 + n as u64);
+            let mut out = CycleOutput::default();
+            group.bench_with_input(BenchmarkId::new(picture, n), &intruders, |b, intruders| {
+                // a fresh system each iteration would time allocation; one system that keeps
+                // deciding about the same picture is what runs on board
+                let mut dms = Dms::new(DmsConfig::default()).expect("default configuration");
+                let mut t = 0.0;
+                b.iter(|| {
+                    t += 0.2;
+                    dms.step_into(black_box(t), black_box(&own), black_box(intruders), &mut out).expect("valid input");
+                    black_box(&out);
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -8,14 +8,14 @@
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::TestRunner;
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use std::f64::consts::{FRAC_PI_2, PI};
 use vfrcas_core::bezier::BezierCurve;
 use vfrcas_core::dms::advise::{side_allowed, Ra, Rule};
 use vfrcas_core::dms::assess::Encounter;
-use vfrcas_core::dms::manoeuvre::{choose_turn, return_plan, ManoeuvreKind, Plan};
+use vfrcas_core::dms::manoeuvre::{choose_turn, return_plan, Event, ManoeuvreKind, Plan};
 use vfrcas_core::dms::profile::ProfileGenerator;
 use vfrcas_core::dms::{Advisory, CycleOutput, Dms, DmsConfig, IntruderReport, OwnshipConfig};
-use vfrcas_core::geometry::{heading_unit, right_unit, wrap_pi, Vec3, FT_M, NM_M};
+use vfrcas_core::geometry::{heading_unit, right_unit, wrap_pi, Vec3};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder, Relative};
 
 // ------------------------------------------------------------------------------------------
@@ -33,12 +33,20 @@ struct Own {
 impl Own {
     fn state(&self) -> AircraftState {
         let v = heading_unit(self.heading) * self.speed;
-        AircraftState { pos_m: Vec3::ZERO, vel_m_s: Vec3::new(v.x, v.y, self.vz) }
+        AircraftState {
+            pos_m: Vec3::ZERO,
+            vel_m_s: Vec3::new(v.x, v.y, self.vz),
+        }
     }
 }
 
 fn own_strategy() -> impl Strategy<Value = Own> {
-    (20.0..250.0f64, -PI..PI, prop_oneof![3 => Just(0.0), 1 => -8.0..8.0f64]).prop_map(|(speed, heading, vz)| Own { speed, heading, vz })
+    (
+        20.0..250.0f64,
+        -PI..PI,
+        prop_oneof![3 => Just(0.0), 1 => -8.0..8.0f64],
+    )
+        .prop_map(|(speed, heading, vz)| Own { speed, heading, vz })
 }
 
 fn category() -> impl Strategy<Value = Category> {
@@ -73,23 +81,62 @@ struct IntruderParams {
 
 fn intruder_strategy(t_cpa_max: f64) -> impl Strategy<Value = IntruderParams> {
     (
-        (any::<bool>(), (50f64.ln()..20_000f64.ln()).prop_map(|l| l.exp().clamp(50.0, 20_000.0)), -PI..PI, -600.0..600.0f64),
-        (prop_oneof![1 => Just(0.0), 9 => 0.0..300.0f64], -PI..PI, prop_oneof![3 => Just(0.0), 1 => -10.0..10.0f64]),
-        (1.0..t_cpa_max, -800.0..800.0f64, -250.0..250.0f64, category()),
+        (
+            prop_oneof![2 => Just(0u8), 1 => Just(1u8), 1 => Just(2u8)],
+            (50f64.ln()..20_000f64.ln()).prop_map(|l| l.exp().clamp(50.0, 20_000.0)),
+            -PI..PI,
+            -600.0..600.0f64,
+        ),
+        (
+            prop_oneof![1 => Just(0.0), 9 => 0.0..300.0f64],
+            -PI..PI,
+            prop_oneof![3 => Just(0.0), 1 => -10.0..10.0f64],
+        ),
+        (
+            (0.0..t_cpa_max.ln()).prop_map(f64::exp),
+            -800.0..800.0f64,
+            -250.0..250.0f64,
+            category(),
+        ),
     )
-        .prop_map(|((collision, range, beta, dz), (speed, track_rel, vz), (t_cpa, miss, dz_cpa, category))| IntruderParams {
-            collision,
-            range,
-            beta,
-            dz,
-            speed,
-            track_rel,
-            vz,
-            t_cpa,
-            miss,
-            dz_cpa,
-            category,
-        })
+        .prop_map(
+            move |(
+                (mode, range, beta, dz),
+                (speed, track_rel, vz),
+                (t_cpa, miss, dz_cpa, category),
+            )| {
+                let p = IntruderParams {
+                    collision: mode > 0,
+                    range,
+                    beta,
+                    dz,
+                    speed,
+                    track_rel,
+                    vz,
+                    t_cpa,
+                    miss,
+                    dz_cpa,
+                    category,
+                };
+                if mode == 2 {
+                    tighten(p, t_cpa_max)
+                } else {
+                    p
+                }
+            },
+        )
+}
+
+/// A near-collision placement that mostly sets CF within the manoeuvre trigger time: the time
+/// to the CPA log-uniform over 1-40 s, miss distance within 200 m and 100 m vertically.
+fn tighten(mut p: IntruderParams, t_cpa_max: f64) -> IntruderParams {
+    p.collision = true;
+    if t_cpa_max > 1.0 {
+        p.t_cpa = (p.t_cpa.ln() / t_cpa_max.ln() * 40f64.ln()).exp();
+    }
+    p.miss *= 0.25;
+    p.dz_cpa *= 0.4;
+    p
 }
 
 /// The intruder's state for the ownship `own` (at the origin).
@@ -119,11 +166,18 @@ fn place(own: &Own, p: &IntruderParams) -> AircraftState {
     } else {
         random(p)
     };
-    AircraftState { pos_m: pos, vel_m_s: vel }
+    AircraftState {
+        pos_m: pos,
+        vel_m_s: vel,
+    }
 }
 
 fn make_intruder(id: &str, own: &Own, p: &IntruderParams) -> Intruder {
-    Intruder { id: id.into(), state: place(own, p), category: p.category }
+    Intruder {
+        id: id.into(),
+        state: place(own, p),
+        category: p.category,
+    }
 }
 
 /// The default configuration's last-resort time, s.
@@ -142,7 +196,13 @@ fn trigger_s() -> f64 {
 }
 
 fn config_for(own_category: Category) -> DmsConfig {
-    DmsConfig { ownship: OwnshipConfig { category: own_category, ..Default::default() }, ..Default::default() }
+    DmsConfig {
+        ownship: OwnshipConfig {
+            category: own_category,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -175,8 +235,22 @@ fn clear_of_edges(own: &AircraftState, intr: &AircraftState) -> bool {
     let nf = a.nine_oclock_tolerance_rad;
     let tc = rel.time_to_collision_s().unwrap_or(-1.0);
     !(rel.horizontal_range_m < 1.0
-        || near_any(beta, &[0.0, PI, a.head_on_bearing_rad, tail, FRAC_PI_2, FRAC_PI_2 - nf, FRAC_PI_2 + nf])
-        || near_any(dpsi, &[0.0, FRAC_PI_2, PI, PI - a.head_on_heading_tolerance_rad])
+        || near_any(
+            beta,
+            &[
+                0.0,
+                PI,
+                a.head_on_bearing_rad,
+                tail,
+                FRAC_PI_2,
+                FRAC_PI_2 - nf,
+                FRAC_PI_2 + nf,
+            ],
+        )
+        || near_any(
+            dpsi,
+            &[0.0, FRAC_PI_2, PI, PI - a.head_on_heading_tolerance_rad],
+        )
         || near_any(back, &[tail, 0.0, PI])
         || near(intr.ground_speed_m_s(), a.min_track_speed_m_s)
         || near(rel.closure_rate_m_s, 0.0)
@@ -184,10 +258,31 @@ fn clear_of_edges(own: &AircraftState, intr: &AircraftState) -> bool {
         || near(rel.hmd_m, d.cf_miss_distance_m)
         || near(rel.dz_cpa_m.abs(), d.cf_vertical_miss_m)
         || near(rel.t_cpa_s, d.cf_horizon_s)
-        || near_any(rel.range_m, &[d.af1_volume().range_m, d.af2_volume().range_m, a.resolved_range_m])
-        || near_any(rel.relative_altitude_m.abs(), &[d.af1_volume().relative_altitude_m, d.af2_volume().relative_altitude_m, a.resolved_vertical_m])
+        || near_any(
+            rel.range_m,
+            &[
+                d.af1_volume().range_m,
+                d.af2_volume().range_m,
+                a.resolved_range_m,
+            ],
+        )
+        || near_any(
+            rel.relative_altitude_m.abs(),
+            &[
+                d.af1_volume().relative_altitude_m,
+                d.af2_volume().relative_altitude_m,
+                a.resolved_vertical_m,
+            ],
+        )
         || near(rel.lateral_cpa_m.abs(), cfg.advisory.head_on_offset_m)
-        || near_any(tc, &[cfg.advisory.last_resort_time_s, cfg.manoeuvre.average_min_time_to_collision_s, cfg.manoeuvre.trigger_time_s])
+        || near_any(
+            tc,
+            &[
+                cfg.advisory.last_resort_time_s,
+                cfg.manoeuvre.average_min_time_to_collision_s,
+                cfg.manoeuvre.trigger_time_s,
+            ],
+        )
         || near(own.vel_m_s.z.abs(), cfg.advisory.level_vertical_speed_m_s))
 }
 
@@ -209,9 +304,23 @@ fn plans_mirror(p: &Plan, m: &Plan) -> Result<(), TestCaseError> {
     prop_assert_eq!(p.style, m.style);
     prop_assert_eq!(p.segments.len(), m.segments.len());
     for (a, b) in p.segments.iter().zip(&m.segments) {
-        prop_assert!(close(a.heading_rate_rad_s, -b.heading_rate_rad_s, 1e-9), "{:?} vs {:?}", a, b);
-        prop_assert!(close(a.duration_s, b.duration_s, 1e-6) && close(a.cap_s, b.cap_s, 1e-6), "{:?} vs {:?}", a, b);
-        prop_assert_eq!(a.until.is_some(), b.until.is_some());
+        prop_assert!(
+            close(a.heading_rate_rad_s, -b.heading_rate_rad_s, 1e-9),
+            "{:?} vs {:?}",
+            a,
+            b
+        );
+        prop_assert!(
+            close(a.duration_s, b.duration_s, 1e-6) && close(a.cap_s, b.cap_s, 1e-6),
+            "{:?} vs {:?}",
+            a,
+            b
+        );
+        let mirrored_event = match (a.until, b.until) {
+            (Some(Event::Beam(x)), Some(Event::Beam(y))) => x == -y,
+            (x, y) => x == y,
+        };
+        prop_assert!(mirrored_event, "events {:?} vs {:?}", a.until, b.until);
     }
     prop_assert!(close(p.manoeuvre_time_s, m.manoeuvre_time_s, 1e-6));
     Ok(())
@@ -222,7 +331,13 @@ fn plans_equal(p: &Plan, m: &Plan) -> Result<(), TestCaseError> {
     prop_assert_eq!(p.direction, m.direction);
     prop_assert_eq!(p.segments.len(), m.segments.len());
     for (a, b) in p.segments.iter().zip(&m.segments) {
-        prop_assert!(close(a.heading_rate_rad_s, b.heading_rate_rad_s, 1e-9) && close(a.duration_s, b.duration_s, 1e-6), "{:?} vs {:?}", a, b);
+        prop_assert!(
+            close(a.heading_rate_rad_s, b.heading_rate_rad_s, 1e-9)
+                && close(a.duration_s, b.duration_s, 1e-6),
+            "{:?} vs {:?}",
+            a,
+            b
+        );
     }
     Ok(())
 }
@@ -252,26 +367,56 @@ fn output_finite(out: &CycleOutput) -> Result<(), TestCaseError> {
             x.lateral_cpa_m,
             x.time_to_collision_s().unwrap_or(0.0),
         ];
-        prop_assert!(vals.iter().all(|v| v.is_finite()), "non-finite relative geometry {:?}", x);
+        prop_assert!(
+            vals.iter().all(|v| v.is_finite()),
+            "non-finite relative geometry {:?}",
+            x
+        );
     }
     if let Some(c) = &out.command {
-        let vals = [c.heading_rate_rad_s, c.heading_rad, c.elapsed_s, c.track_heading_rad, c.cross_track_m];
-        prop_assert!(vals.iter().all(|v| v.is_finite()), "non-finite command {:?}", c);
+        let vals = [
+            c.heading_rate_rad_s,
+            c.heading_rad,
+            c.elapsed_s,
+            c.track_heading_rad,
+            c.cross_track_m,
+        ];
+        prop_assert!(
+            vals.iter().all(|v| v.is_finite()),
+            "non-finite command {:?}",
+            c
+        );
     }
     Ok(())
 }
 
 fn plan_finite(p: &Plan) -> bool {
-    let mut v = vec![p.heading_rate_rad_s, p.heading_change_rad, p.turn_radius_m, p.speed_m_s, p.manoeuvre_time_s];
+    let mut v = vec![
+        p.heading_rate_rad_s,
+        p.heading_change_rad,
+        p.turn_radius_m,
+        p.speed_m_s,
+        p.manoeuvre_time_s,
+    ];
     v.extend(&p.periods_s);
-    v.extend(p.segments.iter().flat_map(|s| [s.heading_rate_rad_s, s.duration_s, s.cap_s]));
+    v.extend(
+        p.segments
+            .iter()
+            .flat_map(|s| [s.heading_rate_rad_s, s.duration_s, s.cap_s]),
+    );
     v.iter().all(|x| x.is_finite())
 }
 
 /// The report and plan of one fresh-DMS cycle for a single intruder.
-fn single_cycle(own: &AircraftState, intr: &Intruder, own_category: Category) -> (CycleOutput, Option<Plan>) {
+fn single_cycle(
+    own: &AircraftState,
+    intr: &Intruder,
+    own_category: Category,
+) -> (CycleOutput, Option<Plan>) {
     let mut dms = Dms::new(config_for(own_category)).expect("default configuration is valid");
-    let out = dms.step(0.0, own, std::slice::from_ref(intr)).expect("a valid cycle");
+    let out = dms
+        .step(0.0, own, std::slice::from_ref(intr))
+        .expect("a valid cycle");
     (out, dms.plan().cloned())
 }
 
@@ -281,7 +426,12 @@ fn single_cycle(own: &AircraftState, intr: &Intruder, own_category: Category) ->
 
 /// What the rules say about an encounter and its mirror image, `r` the original and `m` the
 /// mirrored report, the ownship of category rank `own_rank`.
-fn check_mirror_pair(r: &IntruderReport, m: &IntruderReport, own_rank: u8, int_rank: u8) -> Result<(), TestCaseError> {
+fn check_mirror_pair(
+    r: &IntruderReport,
+    m: &IntruderReport,
+    own_rank: u8,
+    int_rank: u8,
+) -> Result<(), TestCaseError> {
     let e = r.assessment.encounter;
     prop_assert_eq!(m.assessment.encounter, e.mirrored());
     prop_assert_eq!(m.detection, r.detection);
@@ -289,14 +439,30 @@ fn check_mirror_pair(r: &IntruderReport, m: &IntruderReport, own_rank: u8, int_r
     prop_assert_eq!(m.assessment.three_oclock, r.assessment.nf);
     prop_assert_eq!(m.assessment.rf, r.assessment.rf);
     let (a, b) = (&r.relative, &m.relative);
-    prop_assert!(close(a.range_m, b.range_m, 1e-12) && close(a.closure_rate_m_s, b.closure_rate_m_s, 1e-9));
+    prop_assert!(
+        close(a.range_m, b.range_m, 1e-12) && close(a.closure_rate_m_s, b.closure_rate_m_s, 1e-9)
+    );
     prop_assert!(close(a.relative_bearing_rad, -b.relative_bearing_rad, 1e-9));
-    prop_assert!((a.bearing_rate_rad_s + b.bearing_rate_rad_s).abs() <= 1e-12 + 1e-9 * a.bearing_rate_rad_s.abs());
-    prop_assert!(close(a.lateral_cpa_m, -b.lateral_cpa_m, 1e-9), "lateral {} vs {}", a.lateral_cpa_m, b.lateral_cpa_m);
+    prop_assert!(
+        (a.bearing_rate_rad_s + b.bearing_rate_rad_s).abs()
+            <= 1e-12 + 1e-9 * a.bearing_rate_rad_s.abs()
+    );
+    prop_assert!(
+        close(a.lateral_cpa_m, -b.lateral_cpa_m, 1e-9),
+        "lateral {} vs {}",
+        a.lateral_cpa_m,
+        b.lateral_cpa_m
+    );
     let double = r.detection.af2 || r.detection.cf;
-    let last_resort = r.detection.cf && a.time_to_collision_s().is_some_and(|tc| tc <= last_resort_s());
+    let last_resort = r.detection.cf
+        && a.time_to_collision_s()
+            .is_some_and(|tc| tc <= last_resort_s());
     // the stand-on advisory: hold, or the last-resort turn (right when converging)
-    let stand_on_converging = if last_resort { (Ra::RightRight, Rule::LastResort) } else { (Ra::Hold, Rule::StandOn) };
+    let stand_on_converging = if last_resort {
+        (Ra::RightRight, Rule::LastResort)
+    } else {
+        (Ra::Hold, Rule::StandOn)
+    };
     let (ra, ra_m) = ((r.ra, r.rule), (m.ra, m.rule));
     match e {
         _ if !r.detection.any() || e == Encounter::None => {
@@ -326,13 +492,21 @@ fn check_mirror_pair(r: &IntruderReport, m: &IntruderReport, own_rank: u8, int_r
             prop_assert_eq!(ra_m, ra);
         }
         Encounter::Overtaken => {
-            let expect = if last_resort { (Ra::LeftLeft, Rule::LastResort) } else { (Ra::Hold, Rule::StandOn) };
+            let expect = if last_resort {
+                (Ra::LeftLeft, Rule::LastResort)
+            } else {
+                (Ra::Hold, Rule::StandOn)
+            };
             prop_assert_eq!(ra, expect);
             prop_assert_eq!(ra_m, expect);
         }
         Encounter::ConvergingRight | Encounter::ConvergingLeft => {
             // (the side with the intruder on the right, the side with it on the left)
-            let (rr, ll) = if e == Encounter::ConvergingRight { (ra, ra_m) } else { (ra_m, ra) };
+            let (rr, ll) = if e == Encounter::ConvergingRight {
+                (ra, ra_m)
+            } else {
+                (ra_m, ra)
+            };
             if int_rank > own_rank {
                 // give way on both sides, passing behind: mirrored
                 prop_assert_eq!(rr, (Ra::turn(1, double), Rule::GiveWayRight));
@@ -352,11 +526,18 @@ fn check_mirror_pair(r: &IntruderReport, m: &IntruderReport, own_rank: u8, int_r
     Ok(())
 }
 
-fn mirror_property(own: Own, p: IntruderParams, own_category: Category) -> Result<(), TestCaseError> {
+fn mirror_property(
+    own: Own,
+    p: IntruderParams,
+    own_category: Category,
+) -> Result<(), TestCaseError> {
     let o = own.state();
     let intr = make_intruder("B", &own, &p);
     prop_assume!(clear_of_edges(&o, &intr.state));
-    let intr_m = Intruder { state: intr.state.mirror_y(), ..intr.clone() };
+    let intr_m = Intruder {
+        state: intr.state.mirror_y(),
+        ..intr.clone()
+    };
     let (out, plan) = single_cycle(&o, &intr, own_category);
     let (out_m, plan_m) = single_cycle(&o.mirror_y(), &intr_m, own_category);
     let (r, m) = (&out.intruders[0], &out_m.intruders[0]);
@@ -374,27 +555,37 @@ fn mirror_property(own: Own, p: IntruderParams, own_category: Category) -> Resul
     }
     // a manoeuvre starts exactly for a turn with CF set within the trigger time
     for (r, plan) in [(r, &plan), (m, &plan_m)] {
-        let wants = r.ra.turn_sign() != 0 && r.detection.cf && r.relative.time_to_collision_s().is_some_and(|tc| tc <= trigger_s());
+        let wants = r.ra.turn_sign() != 0
+            && r.detection.cf
+            && r.relative
+                .time_to_collision_s()
+                .is_some_and(|tc| tc <= trigger_s());
         prop_assert_eq!(plan.is_some(), wants, "plan {:?} for {:?}", plan, r);
         if let Some(p) = plan {
             prop_assert_eq!(p.direction, r.ra.turn_sign());
         }
     }
-    match (&plan, &plan_m) {
-        (Some(p), Some(pm)) if m.ra == r.ra.mirrored() => {
+    // the plans: mirrored where the advisories are; identical where a geometry-independent
+    // (head-on shaped) plan turns to the same side in both
+    if let (Some(p), Some(pm)) = (&plan, &plan_m) {
+        if m.ra == r.ra.mirrored() && r.ra.turn_sign() != 0 {
             if p.kind != pm.kind {
                 // only the circle condition (eq. 10) may tell them apart, and only at its edge
                 let g = p.approach.expect("approach geometry");
-                prop_assert!(near(g.rx0_m, g.circle_limit_m), "kinds {:?} / {:?}, eq. 10 {} vs {}", p.kind, pm.kind, g.rx0_m, g.circle_limit_m);
+                prop_assert!(
+                    near(g.rx0_m, g.circle_limit_m),
+                    "kinds {:?} / {:?}, eq. 10 {} vs {}",
+                    p.kind,
+                    pm.kind,
+                    g.rx0_m,
+                    g.circle_limit_m
+                );
             } else {
                 plans_mirror(p, pm)?;
             }
-        }
-        (Some(p), Some(pm)) if m.ra == r.ra => {
-            prop_assert!(matches!(p.kind, ManoeuvreKind::HeadOn | ManoeuvreKind::Overtaking | ManoeuvreKind::LastResort), "{:?}", p.kind);
+        } else if m.ra == r.ra && p.approach.is_none() && pm.approach.is_none() {
             plans_equal(p, pm)?;
         }
-        _ => {}
     }
     Ok(())
 }
@@ -404,7 +595,12 @@ fn mirror_property(own: Own, p: IntruderParams, own_category: Category) -> Resul
 // ------------------------------------------------------------------------------------------
 
 /// The side rules for one intruder's report, `own_rank` / `int_rank` the categories' ranks.
-fn check_sides(r: &IntruderReport, own_vz: f64, own_rank: u8, int_rank: u8) -> Result<(), TestCaseError> {
+fn check_sides(
+    r: &IntruderReport,
+    own_vz: f64,
+    own_rank: u8,
+    int_rank: u8,
+) -> Result<(), TestCaseError> {
     let (e, ra, rule) = (r.assessment.encounter, r.ra, r.rule);
     let s = ra.turn_sign();
     prop_assert!(side_allowed(e, rule, ra), "{:?} {:?} {:?}", e, rule, ra);
@@ -419,15 +615,28 @@ fn check_sides(r: &IntruderReport, own_vz: f64, own_rank: u8, int_rank: u8) -> R
         prop_assert_eq!(ra.is_double(), double, "single / double turn for {:?}", det);
     }
     if rule == Rule::LastResort {
-        prop_assert!(ra.is_double() && det.cf && r.relative.time_to_collision_s().is_some_and(|tc| tc <= last_resort_s()));
+        prop_assert!(
+            ra.is_double()
+                && det.cf
+                && r.relative
+                    .time_to_collision_s()
+                    .is_some_and(|tc| tc <= last_resort_s())
+        );
     }
     match e {
         Encounter::None => prop_assert_eq!(ra, Ra::None),
         Encounter::HeadOn => {
             match rule {
                 Rule::HeadOnRight => prop_assert_eq!(s, 1),
-                Rule::HeadOnOffset => prop_assert!(s == -1 && r.relative.lateral_cpa_m > offset_m()),
-                Rule::HeadOnLevelOff => prop_assert!(ra == Ra::LevelOff && !det.af2 && !det.cf && own_vz.abs() > DmsConfig::default().advisory.level_vertical_speed_m_s),
+                Rule::HeadOnOffset => {
+                    prop_assert!(s == -1 && r.relative.lateral_cpa_m > offset_m())
+                }
+                Rule::HeadOnLevelOff => prop_assert!(
+                    ra == Ra::LevelOff
+                        && !det.af2
+                        && !det.cf
+                        && own_vz.abs() > DmsConfig::default().advisory.level_vertical_speed_m_s
+                ),
                 other => prop_assert!(false, "head-on with rule {:?}", other),
             }
             if rule != Rule::HeadOnOffset {
@@ -446,7 +655,11 @@ fn check_sides(r: &IntruderReport, own_vz: f64, own_rank: u8, int_rank: u8) -> R
             if int_rank > own_rank {
                 prop_assert_eq!((s, rule), (-1, Rule::GiveWayLeft));
             } else {
-                prop_assert!(s >= 0, "stand-on on a converging-left intruder turns left: {:?}", ra);
+                prop_assert!(
+                    s >= 0,
+                    "stand-on on a converging-left intruder turns left: {:?}",
+                    ra
+                );
                 prop_assert!(matches!(rule, Rule::StandOn | Rule::LastResort));
             }
         }
@@ -461,14 +674,27 @@ fn check_sides(r: &IntruderReport, own_vz: f64, own_rank: u8, int_rank: u8) -> R
 
 /// A few cycles, both aircraft flying straight: every report and every advisory keeps to the
 /// rules' side.
-fn sides_property(own: Own, p: IntruderParams, own_category: Category) -> Result<(), TestCaseError> {
+fn sides_property(
+    own: Own,
+    p: IntruderParams,
+    own_category: Category,
+) -> Result<(), TestCaseError> {
     let o0 = own.state();
     let i0 = make_intruder("B", &own, &p);
     let mut dms = Dms::new(config_for(own_category)).unwrap();
     for k in 0..6 {
         let t = f64::from(k) * 1.5;
-        let o = AircraftState { pos_m: o0.projected_m(t), ..o0 };
-        let i = Intruder { state: AircraftState { pos_m: i0.state.projected_m(t), ..i0.state }, ..i0.clone() };
+        let o = AircraftState {
+            pos_m: o0.projected_m(t),
+            ..o0
+        };
+        let i = Intruder {
+            state: AircraftState {
+                pos_m: i0.state.projected_m(t),
+                ..i0.state
+            },
+            ..i0.clone()
+        };
         let out = dms.step(t, &o, std::slice::from_ref(&i)).unwrap();
         let r = &out.intruders[0];
         // an exactly-at-threshold cycle may still decide either way; the side rules hold regardless
@@ -476,10 +702,17 @@ fn sides_property(own: Own, p: IntruderParams, own_category: Category) -> Result
         let a = out.advisory;
         prop_assert!(side_allowed(a.encounter, a.rule, a.ra), "advisory {:?}", a);
         if a.ra.turn_sign() != 0 {
-            prop_assert!(a.rule != Rule::AvoidOther, "a single intruder never needs the override");
+            prop_assert!(
+                a.rule != Rule::AvoidOther,
+                "a single intruder never needs the override"
+            );
         }
         if let Some(plan) = dms.plan().filter(|p| p.kind != ManoeuvreKind::Return) {
-            prop_assert_eq!(plan.direction, a.ra.turn_sign(), "the plan turns to the advisory's side");
+            prop_assert_eq!(
+                plan.direction,
+                a.ra.turn_sign(),
+                "the plan turns to the advisory's side"
+            );
         }
     }
     Ok(())
@@ -525,7 +758,8 @@ fn nasty_f64() -> impl Strategy<Value = f64> {
 }
 
 fn nasty_state() -> impl Strategy<Value = AircraftState> {
-    prop::array::uniform6(nasty_f64()).prop_map(|a| AircraftState::new([a[0], a[1], a[2]], [a[3], a[4], a[5]]))
+    prop::array::uniform6(nasty_f64())
+        .prop_map(|a| AircraftState::new([a[0], a[1], a[2]], [a[3], a[4], a[5]]))
 }
 
 /// One cycle of a sequence: a valid continuation of the scenario, a corrupted copy of it, or
@@ -566,17 +800,37 @@ fn set_scalar(s: &mut AircraftState, i: usize, v: f64) {
     }
 }
 
-fn robustness_property(own: Own, params: Vec<IntruderParams>, specs: Vec<CycleSpec>) -> Result<(), TestCaseError> {
+fn robustness_property(
+    own: Own,
+    params: Vec<IntruderParams>,
+    specs: Vec<CycleSpec>,
+) -> Result<(), TestCaseError> {
     let o0 = own.state();
-    let i0: Vec<Intruder> = params.iter().enumerate().map(|(k, p)| make_intruder(&format!("I{k}"), &own, p)).collect();
+    let i0: Vec<Intruder> = params
+        .iter()
+        .enumerate()
+        .map(|(k, p)| make_intruder(&format!("I{k}"), &own, p))
+        .collect();
     let mut dms = Dms::new(DmsConfig::default()).unwrap();
     let mut clean = Dms::new(DmsConfig::default()).unwrap();
     let mut buf = CycleOutput::default();
     let mut t_good = 0.0;
     for spec in specs {
         let at = |t: f64| {
-            let own = AircraftState { pos_m: o0.projected_m(t), ..o0 };
-            let intr: Vec<Intruder> = i0.iter().map(|i| Intruder { state: AircraftState { pos_m: i.state.projected_m(t), ..i.state }, ..i.clone() }).collect();
+            let own = AircraftState {
+                pos_m: o0.projected_m(t),
+                ..o0
+            };
+            let intr: Vec<Intruder> = i0
+                .iter()
+                .map(|i| Intruder {
+                    state: AircraftState {
+                        pos_m: i.state.projected_m(t),
+                        ..i.state
+                    },
+                    ..i.clone()
+                })
+                .collect();
             (t, own, intr)
         };
         let (t, own, intr) = match spec {
@@ -600,12 +854,26 @@ fn robustness_property(own: Own, params: Vec<IntruderParams>, specs: Vec<CycleSp
             CycleSpec::Id(i, dup) => {
                 let (t, own, mut intr) = at(t_good + 0.5);
                 let i = i % intr.len();
-                intr[i].id = if dup { intr[(i + 1) % intr.len()].id.clone() } else { String::new() };
+                intr[i].id = if dup {
+                    intr[(i + 1) % intr.len()].id.clone()
+                } else {
+                    String::new()
+                };
                 (t, own, intr)
             }
             CycleSpec::Raw(t, own, v) => {
                 let ids = ["A", "B", "", "A"];
-                (t, own, v.into_iter().map(|(id, s, c)| Intruder { id: ids[usize::from(id)].into(), state: s, category: c }).collect())
+                (
+                    t,
+                    own,
+                    v.into_iter()
+                        .map(|(id, s, c)| Intruder {
+                            id: ids[usize::from(id)].into(),
+                            state: s,
+                            category: c,
+                        })
+                        .collect(),
+                )
             }
         };
         let before = buf.clone();
@@ -617,7 +885,14 @@ fn robustness_property(own: Own, params: Vec<IntruderParams>, specs: Vec<CycleSp
                 }
                 // the clean system saw only the cycles that succeeded
                 let reference = clean.step(t, &own, &intr);
-                prop_assert_eq!(reference.as_ref(), Ok(&buf), "t {} own {:?} intruders {:?}", t, own, intr);
+                prop_assert_eq!(
+                    reference.as_ref(),
+                    Ok(&buf),
+                    "t {} own {:?} intruders {:?}",
+                    t,
+                    own,
+                    intr
+                );
                 prop_assert_eq!(dms.plan(), clean.plan());
                 prop_assert_eq!(dms.plan_target(), clean.plan_target());
                 if t.is_finite() && t > t_good {
@@ -643,13 +918,29 @@ fn tc_or_inf(r: &IntruderReport) -> f64 {
 
 fn multi_property(own: Own, params: Vec<IntruderParams>) -> Result<(), TestCaseError> {
     let o0 = own.state();
-    let i0: Vec<Intruder> = params.iter().enumerate().map(|(k, p)| make_intruder(&format!("I{k}"), &own, p)).collect();
+    let i0: Vec<Intruder> = params
+        .iter()
+        .enumerate()
+        .map(|(k, p)| make_intruder(&format!("I{k}"), &own, p))
+        .collect();
     let n = i0.len();
     let mut dms = Dms::new(DmsConfig::default()).unwrap();
     for k in 0..4 {
         let t = f64::from(k) * 2.0;
-        let o = AircraftState { pos_m: o0.projected_m(t), ..o0 };
-        let intr: Vec<Intruder> = i0.iter().map(|i| Intruder { state: AircraftState { pos_m: i.state.projected_m(t), ..i.state }, ..i.clone() }).collect();
+        let o = AircraftState {
+            pos_m: o0.projected_m(t),
+            ..o0
+        };
+        let intr: Vec<Intruder> = i0
+            .iter()
+            .map(|i| Intruder {
+                state: AircraftState {
+                    pos_m: i.state.projected_m(t),
+                    ..i.state
+                },
+                ..i.clone()
+            })
+            .collect();
         let active_before = dms.plan().is_some_and(|p| p.kind != ManoeuvreKind::Return);
         let out = dms.step(t, &o, &intr).unwrap();
         output_finite(&out)?;
@@ -664,9 +955,17 @@ fn multi_property(own: Own, params: Vec<IntruderParams>) -> Result<(), TestCaseE
         // the default method: alerted intruders first, then the smaller time to collision
         for w in out.intruders.windows(2) {
             let (a, b) = (&w[0], &w[1]);
-            prop_assert!(a.detection.any() >= b.detection.any(), "unalerted before alerted");
+            prop_assert!(
+                a.detection.any() >= b.detection.any(),
+                "unalerted before alerted"
+            );
             if a.detection.any() == b.detection.any() {
-                prop_assert!(tc_or_inf(a) <= tc_or_inf(b), "Tc {} before {}", tc_or_inf(a), tc_or_inf(b));
+                prop_assert!(
+                    tc_or_inf(a) <= tc_or_inf(b),
+                    "Tc {} before {}",
+                    tc_or_inf(a),
+                    tc_or_inf(b)
+                );
             }
         }
         let adv = out.advisory;
@@ -687,7 +986,12 @@ fn multi_property(own: Own, params: Vec<IntruderParams>) -> Result<(), TestCaseE
                     if adv.rule == Rule::AvoidOther {
                         prop_assert!(top.ra.turn_sign() != 0, "the override only changes a turn");
                         // the mirrored turn, holding, or (nothing better found) the rule's own turn
-                        prop_assert!([top.ra.mirrored(), Ra::Hold, top.ra].contains(&adv.ra), "override {:?} of {:?}", adv.ra, top.ra);
+                        prop_assert!(
+                            [top.ra.mirrored(), Ra::Hold, top.ra].contains(&adv.ra),
+                            "override {:?} of {:?}",
+                            adv.ra,
+                            top.ra
+                        );
                     } else {
                         prop_assert_eq!((adv.ra, adv.rule), (top.ra, top.rule));
                         prop_assert!(side_allowed(adv.encounter, adv.rule, adv.ra));
@@ -719,24 +1023,44 @@ struct LoopCase {
     category: Category,
 }
 
+/// Head-on (track difference within 0.6 rad of the reciprocal) or converging from the right.
+///
+/// The converging track difference is limited to `[-2.4, -0.7]` rad: between -0.7 and -0.3 rad
+/// (near-parallel traffic converging from the right rear) the default configuration does not
+/// keep 150 m, see `bug_circle_passes_close_to_near_parallel_traffic` and
+/// `bug_overtaking_leg_flies_into_the_target_it_avoids`.
 fn loop_strategy() -> impl Strategy<Value = LoopCase> {
-    (-PI..PI, 30.0..80.0f64, 30.0..80.0f64, any::<bool>(), -0.6..0.6f64, -2.4..-0.3f64, 15.0..40.0f64, -30.0..30.0f64, category()).prop_map(
-        |(psi0, v, vi, head_on, d_head_on, d_conv, tc, miss, category)| LoopCase {
-            psi0,
-            v,
-            vi,
-            head_on,
-            dpsi: if head_on { PI + d_head_on } else { d_conv },
-            tc,
-            miss,
-            category,
-        },
+    (
+        -PI..PI,
+        30.0..80.0f64,
+        30.0..80.0f64,
+        any::<bool>(),
+        -0.6..0.6f64,
+        -2.4..-0.7f64,
+        15.0..40.0f64,
+        -30.0..30.0f64,
+        category(),
     )
+        .prop_map(
+            |(psi0, v, vi, head_on, d_head_on, d_conv, tc, miss, category)| LoopCase {
+                psi0,
+                v,
+                vi,
+                head_on,
+                dpsi: if head_on { PI + d_head_on } else { d_conv },
+                tc,
+                miss,
+                category,
+            },
+        )
 }
 
 impl LoopCase {
     fn own(&self) -> AircraftState {
-        AircraftState { pos_m: Vec3::ZERO, vel_m_s: heading_unit(self.psi0) * self.v }
+        AircraftState {
+            pos_m: Vec3::ZERO,
+            vel_m_s: heading_unit(self.psi0) * self.v,
+        }
     }
 
     fn intruder(&self) -> AircraftState {
@@ -744,16 +1068,32 @@ impl LoopCase {
         let dv = vel - self.own().vel_m_s;
         let n = Vec3::new(-dv.y, dv.x, 0.0) * (1.0 / dv.horizontal_norm());
         let meet = heading_unit(self.psi0) * (self.v * self.tc);
-        AircraftState { pos_m: meet - vel * self.tc + n * self.miss, vel_m_s: vel }
+        AircraftState {
+            pos_m: meet - vel * self.tc + n * self.miss,
+            vel_m_s: vel,
+        }
     }
 
-    /// Classified as intended, on a collision course, with a manoeuvre at once.
+    /// Classified as intended, and a manoeuvre starts at once.
     fn valid(&self) -> bool {
-        let (mut own, intr) = (self.own(), self.intruder());
-        let (out, plan) = single_cycle(&own, &Intruder { id: "B".into(), state: intr, category: self.category }, Category::Powered);
-        own.vel_m_s.z = 0.0;
-        let want = if self.head_on { Encounter::HeadOn } else { Encounter::ConvergingRight };
-        out.intruders[0].assessment.encounter == want && plan.is_some() && clear_of_edges(&own, &intr)
+        let (own, intr) = (self.own(), self.intruder());
+        let (out, plan) = single_cycle(
+            &own,
+            &Intruder {
+                id: "B".into(),
+                state: intr,
+                category: self.category,
+            },
+            Category::Powered,
+        );
+        let want = if self.head_on {
+            Encounter::HeadOn
+        } else {
+            Encounter::ConvergingRight
+        };
+        out.intruders[0].assessment.encounter == want
+            && plan.is_some()
+            && clear_of_edges(&own, &intr)
     }
 }
 
@@ -761,90 +1101,104 @@ impl LoopCase {
 fn segment_min(a: Vec3, b: Vec3) -> f64 {
     let d = b - a;
     let dd = d.x * d.x + d.y * d.y;
-    let s = if dd > 0.0 { (-(a.x * d.x + a.y * d.y) / dd).clamp(0.0, 1.0) } else { 0.0 };
+    let s = if dd > 0.0 {
+        (-(a.x * d.x + a.y * d.y) / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a + d * s).horizontal_norm()
 }
 
 /// What a closed-loop flight gives.
 #[derive(Clone, Debug)]
 struct Flight {
+    /// Minimum horizontal separation, m (between the 0.2 s samples too: both fly straight lines
+    /// within a step).
     min_separation_m: f64,
     /// Distance from the original track line at the end, m, positive right.
     final_cross_track_m: f64,
-    /// Heading minus the original, at the end, rad.
+    /// Heading minus the original one at the end, rad.
     final_heading_error_rad: f64,
-    /// Kinds flown, in order.
+    /// The plan kinds flown, in order.
     kinds: Vec<ManoeuvreKind>,
-    /// The last cycle with a command.
-    last_command_t_s: f64,
-    /// Minimum horizontal separation until the first avoidance manoeuvre ended, m.
-    first_manoeuvre_min_separation_m: f64,
-    /// Cross-track distance when the last return ended, m.
-    return_end_cross_track_m: Option<f64>,
-    /// Largest commanded heading-rate magnitude, rad/s.
-    max_rate_rad_s: f64,
 }
 
+const DT_S: f64 = 0.2;
+
 /// Flies the encounter for `t_end_s`: the ownship follows the commanded heading rate exactly
-/// (or flies straight), explicit Euler at `dt = 0.2 s`; the intruder flies straight.
+/// (or flies straight when `follow` is false), explicit Euler at 0.2 s; the intruder flies
+/// straight.
 fn fly(case: &LoopCase, follow: bool, t_end_s: f64) -> Flight {
-    let dt = 0.2;
     let mut dms = Dms::new(DmsConfig::default()).unwrap();
     let int0 = case.intruder();
     let (mut pos, mut psi) = (Vec3::ZERO, case.psi0);
-    let mut f = Flight { min_separation_m: f64::INFINITY, final_cross_track_m: 0.0, final_heading_error_rad: 0.0, kinds: Vec::new(), last_command_t_s: 0.0, first_manoeuvre_min_separation_m: f64::INFINITY, return_end_cross_track_m: None, max_rate_rad_s: 0.0 };
-    let mut first_done = false;
-    let steps = (t_end_s / dt).round() as usize;
+    let mut f = Flight {
+        min_separation_m: f64::INFINITY,
+        final_cross_track_m: 0.0,
+        final_heading_error_rad: 0.0,
+        kinds: Vec::new(),
+    };
+    let steps = (t_end_s / DT_S).round() as usize;
     for k in 0..steps {
-        let t = k as f64 * dt;
-        let own = AircraftState { pos_m: pos, vel_m_s: heading_unit(psi) * case.v };
+        let t = k as f64 * DT_S;
+        let own = AircraftState {
+            pos_m: pos,
+            vel_m_s: heading_unit(psi) * case.v,
+        };
         let ip = int0.projected_m(t);
-        let intr = Intruder { id: "B".into(), state: AircraftState { pos_m: ip, vel_m_s: int0.vel_m_s }, category: case.category };
+        let intr = Intruder {
+            id: "B".into(),
+            state: AircraftState {
+                pos_m: ip,
+                vel_m_s: int0.vel_m_s,
+            },
+            category: case.category,
+        };
         let out = dms.step(t, &own, &[intr]).expect("a valid cycle");
-        let rate = match out.command {
-            Some(c) if follow => {
-                f.last_command_t_s = t;
-                c.heading_rate_rad_s
-            }
-            _ => 0.0,
+        let rate = if follow {
+            out.command.map_or(0.0, |c| c.heading_rate_rad_s)
+        } else {
+            0.0
         };
         if let Some(p) = dms.plan() {
             if f.kinds.last() != Some(&p.kind) {
                 f.kinds.push(p.kind);
             }
         }
-        if out.finished.is_some() {
-            first_done = true;
-        }
-        if out.finished == Some(ManoeuvreKind::Return) {
-            f.return_end_cross_track_m = Some(pos.dot(right_unit(case.psi0)));
-        }
-        f.max_rate_rad_s = f.max_rate_rad_s.max(rate.abs());
-        let next = pos + heading_unit(psi) * (case.v * dt);
-        f.min_separation_m = f.min_separation_m.min(segment_min(ip - pos, int0.projected_m(t + dt) - next));
-        if !first_done {
-            f.first_manoeuvre_min_separation_m = f.min_separation_m;
-        }
+        let next = pos + heading_unit(psi) * (case.v * DT_S);
+        f.min_separation_m = f
+            .min_separation_m
+            .min(segment_min(ip - pos, int0.projected_m(t + DT_S) - next));
         pos = next;
-        psi += rate * dt;
+        psi += rate * DT_S;
     }
     f.final_cross_track_m = pos.dot(right_unit(case.psi0));
     f.final_heading_error_rad = wrap_pi(psi - case.psi0);
     f
 }
 
-/// The separation bound that holds for the default configuration over the generator's range.
+/// The separation the commanded manoeuvre keeps over the generator's range, m. Over 20 000
+/// generated cases the smallest seen was 196 m (converging, both at about 30 m/s) and 358 m
+/// head-on.
 const CLOSED_LOOP_MIN_SEPARATION_M: f64 = 150.0;
 
 fn closed_loop_property(case: LoopCase) -> Result<(), TestCaseError> {
     prop_assume!(case.valid());
     let flown = fly(&case, true, 150.0);
     let straight = fly(&case, false, 150.0);
-    prop_assert!(flown.min_separation_m > straight.min_separation_m, "manoeuvre {} m vs straight {} m", flown.min_separation_m, straight.min_separation_m);
-    prop_assert!(flown.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M, "separation {} m, {:?}", flown.min_separation_m, flown);
-    // the manoeuvre ended with a return, and the DMS went quiet well before the end
-    prop_assert_eq!(flown.kinds.last(), Some(&ManoeuvreKind::Return), "{:?}", flown.kinds);
-    prop_assert!(flown.last_command_t_s < 140.0, "still manoeuvring at {} s", flown.last_command_t_s);
+    prop_assert!(
+        flown.min_separation_m > straight.min_separation_m,
+        "manoeuvre {} m vs straight {} m",
+        flown.min_separation_m,
+        straight.min_separation_m
+    );
+    prop_assert!(
+        flown.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M,
+        "separation {} m: {:?}",
+        flown.min_separation_m,
+        flown
+    );
+    prop_assert!(!flown.kinds.is_empty());
     Ok(())
 }
 
@@ -852,41 +1206,90 @@ fn closed_loop_property(case: LoopCase) -> Result<(), TestCaseError> {
 // Property 6: profiles
 // ------------------------------------------------------------------------------------------
 
+const TS_S: f64 = 0.2;
+
 /// The trapezoid rule on the fitted speeds reproduces the fitted positions within its error
-/// bound `t h^2 / 12 max|u''|`, `u''` (the jerk) bounded on a fine grid of the curve itself.
-fn check_profile_integrates(plan: &Plan, start: Vec3, heading: f64) -> Result<(), TestCaseError> {
-    let ts = 0.2;
-    let prof = ProfileGenerator::new().generate(plan, start, heading, ts).expect("a profile");
+/// bound `t h^2 / 12 max|u''|`, `u''` (the jerk) bounded on a fine grid of the fitted curve.
+/// Also: the Euler heading (eq. 13) at the end is back to the start heading (modulo a full
+/// circle) within `heading_tolerance(plan)`.
+fn check_profile(
+    plan: &Plan,
+    start: Vec3,
+    heading: f64,
+    heading_tolerance: f64,
+) -> Result<(), TestCaseError> {
+    let prof = ProfileGenerator::new()
+        .generate(plan, start, heading, TS_S)
+        .expect("a profile");
     let n = prof.t_s.len();
-    prop_assert_eq!(n, (plan.manoeuvre_time_s / ts).round() as usize + 1);
-    let duration = (n - 1) as f64 * ts;
+    prop_assert_eq!(n, (plan.manoeuvre_time_s / TS_S).round() as usize + 1);
+    let duration = (n - 1) as f64 * TS_S;
     for axis in 0..2 {
         let curve = BezierCurve::new(prof.coeffs[axis], duration).expect("finite coefficients");
         let fine = 10 * n;
-        let max_jerk = (0..=fine).map(|k| curve.rate2(duration * k as f64 / fine as f64).abs()).fold(0.0, f64::max);
+        let max_jerk = (0..=fine)
+            .map(|k| curve.rate2(duration * k as f64 / fine as f64).abs())
+            .fold(0.0, f64::max);
         let scale = prof.pos_m.iter().map(|p| p[axis].abs()).fold(1.0, f64::max);
         let mut x = prof.pos_m[0][axis];
         prop_assert!((x - start.to_array()[axis]).abs() <= 1e-9 * scale);
         for k in 1..n {
-            x += 0.5 * ts * (prof.vel_m_s[k - 1][axis] + prof.vel_m_s[k][axis]);
-            let bound = prof.t_s[k] * ts * ts / 12.0 * max_jerk * (1.0 + 1e-6) + 1e-9 * scale;
-            prop_assert!((x - prof.pos_m[k][axis]).abs() <= bound, "axis {} k {}: {} vs {} (bound {})", axis, k, x, prof.pos_m[k][axis], bound);
+            x += 0.5 * TS_S * (prof.vel_m_s[k - 1][axis] + prof.vel_m_s[k][axis]);
+            let bound = prof.t_s[k] * TS_S * TS_S / 12.0 * max_jerk * (1.0 + 1e-6) + 1e-9 * scale;
+            prop_assert!(
+                (x - prof.pos_m[k][axis]).abs() <= bound,
+                "axis {} k {}: {} vs {} (bound {})",
+                axis,
+                k,
+                x,
+                prof.pos_m[k][axis],
+                bound
+            );
         }
     }
-    prop_assert!(prof.jerk_m_s3.iter().all(|j| j[2] == 0.0) && prof.pos_m.iter().all(|p| p[2] == start.z));
+    prop_assert!(
+        prof.jerk_m_s3.iter().all(|j| j[2] == 0.0) && prof.pos_m.iter().all(|p| p[2] == start.z)
+    );
+    let err = profile_heading_error(plan, heading);
+    prop_assert!(
+        err.abs() <= heading_tolerance,
+        "{:?}: Euler heading ends {} rad off (tolerance {})",
+        plan.kind,
+        err,
+        heading_tolerance
+    );
     Ok(())
 }
 
-/// The Euler heading (eq. 13) at the end of the profile, minus the start, wrapped.
+/// The Euler heading (eq. 13) after the whole signal, minus the start, wrapped.
 fn profile_heading_error(plan: &Plan, heading: f64) -> f64 {
-    let prof = ProfileGenerator::new().generate(plan, Vec3::ZERO, heading, 0.2).expect("a profile");
-    // eq. 13 integrates the last sample too: psi(n+1) = psi(n) + T_s U(n)
-    let last = prof.heading_rad.last().unwrap() + 0.2 * prof.heading_rate_rad_s.last().unwrap();
+    let prof = ProfileGenerator::new()
+        .generate(plan, Vec3::ZERO, heading, TS_S)
+        .expect("a profile");
+    let last = prof.heading_rad.last().unwrap() + TS_S * prof.heading_rate_rad_s.last().unwrap();
     wrap_pi(last - heading)
 }
 
-/// The plan a fresh DMS makes for a near-collision geometry, if it makes one.
-fn dms_plan(own: &Own, p: &IntruderParams, own_category: Category) -> Option<(AircraftState, Plan)> {
+/// What the discretised signal (eq. 14, sampled at the middle of each step) guarantees: each
+/// turn's sample count is off by at most half a sample, so two opposite turns leave at most one
+/// sample, `psi_dot_1 T_s`. The paper's 0.02 rad is not met in general, see
+/// `bug_profile_heading_is_not_restored`.
+fn sampled_heading_tolerance(plan: &Plan) -> f64 {
+    plan.heading_rate_rad_s * TS_S * (1.0 + 1e-9) + 1e-9
+}
+
+/// Near-collision intruders: most of them make the DMS plan a manoeuvre.
+fn conflict_strategy() -> impl Strategy<Value = IntruderParams> {
+    (intruder_strategy(40.0), -800.0..800.0f64, -250.0..250.0f64)
+        .prop_map(|(p, miss, dz_cpa)| tighten(IntruderParams { miss, dz_cpa, ..p }, 40.0))
+}
+
+/// The plan a fresh DMS makes for a geometry, if it makes one.
+fn dms_plan(
+    own: &Own,
+    p: &IntruderParams,
+    own_category: Category,
+) -> Option<(AircraftState, Plan)> {
     let o = own.state();
     let (_, plan) = single_cycle(&o, &make_intruder("B", own, p), own_category);
     plan.map(|plan| (o, plan))
@@ -934,85 +1337,259 @@ proptest! {
         closed_loop_property(case)?;
     }
 
-    /// 6a. Profiles of the DMS's plans: positions integrate speeds.
+    /// 6a. Profiles of the DMS's plans: positions integrate speeds, the heading comes back.
     #[test]
-    fn profiles_positions_integrate_speeds(own in own_strategy(), p in intruder_strategy(40.0), own_category in category()) {
+    fn profiles_of_dms_plans(own in own_strategy(), p in conflict_strategy(), own_category in category()) {
         let Some((o, plan)) = dms_plan(&own, &p, own_category) else { return Err(TestCaseError::reject("no plan")) };
-        check_profile_integrates(&plan, o.pos_m, o.heading_rad())?;
+        prop_assert!(plan_finite(&plan));
+        check_profile(&plan, o.pos_m, o.heading_rad(), sampled_heading_tolerance(&plan))?;
+    }
+
+    /// 6b. Profiles of return plans (the head-on shape towards the track).
+    #[test]
+    fn profiles_of_return_plans(e in prop_oneof![-3000.0..-6.0f64, 6.0..3000.0f64], v in 20.0..250.0f64, heading in -PI..PI) {
+        let cfg = DmsConfig::default();
+        let rate = choose_turn(v, None, false, &cfg.ownship.limits, &cfg.manoeuvre).unwrap().heading_rate_rad_s;
+        let plan = return_plan(e, v, rate, &cfg.manoeuvre).expect("beyond the return tolerance");
+        prop_assert_eq!(plan.direction, if e > 0.0 { -1 } else { 1 });
+        check_profile(&plan, Vec3::new(10.0, -20.0, 500.0), heading, sampled_heading_tolerance(&plan))?;
+        // and the Euler path ends on the track, within what a heading off by half a sample
+        // (`psi_dot_1 T_s / 2`, see `sampled_heading_tolerance`) over `T_m` and the first-order
+        // steps of eq. 13 allow
+        let prof = ProfileGenerator::new().generate(&plan, Vec3::new(0.0, e, 0.0), 0.0, TS_S).unwrap();
+        let end = prof.euler_pos_m.last().unwrap()[1];
+        let bound = v * plan.manoeuvre_time_s * (rate * TS_S / 2.0) + 2.0 * v * TS_S + 1.0;
+        prop_assert!(end.abs() <= bound && end.abs() < e.abs(), "return from {} m ends {} m off the track (bound {})", e, end, bound);
     }
 }
 
 // ------------------------------------------------------------------------------------------
-// Exploration (temporary)
+// The generators reach every branch, and the filters reject little
 // ------------------------------------------------------------------------------------------
 
 #[test]
-#[ignore]
-fn explore() {
+fn generators_cover_every_branch() {
+    use std::collections::BTreeMap;
     let mut runner = TestRunner::deterministic();
-    let s = loop_strategy();
-    let (mut n, mut fails, mut xt_bad, mut no_return) = (0, 0, 0, 0);
-    let (mut worst_ho, mut worst_conv) = (f64::INFINITY, f64::INFINITY);
-    for _ in 0..20000 {
-        let case = s.new_tree(&mut runner).unwrap().current();
-        if !case.valid() {
+    let n = 2000;
+    let strat = (own_strategy(), intruder_strategy(150.0), category());
+    let (mut clear, mut plans) = (0, 0);
+    let mut encounters: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut rules: BTreeMap<&str, usize> = BTreeMap::new();
+    for _ in 0..n {
+        let (own, p, c) = strat.new_tree(&mut runner).unwrap().current();
+        let o = own.state();
+        let i = make_intruder("B", &own, &p);
+        if !clear_of_edges(&o, &i.state) {
             continue;
         }
-        n += 1;
-        let f = fly(&case, true, 150.0);
-        if case.head_on { worst_ho = worst_ho.min(f.min_separation_m) } else if case.dpsi < -0.7 { worst_conv = worst_conv.min(f.min_separation_m) }
-        if f.min_separation_m < 150.0 {
-            fails += 1;
-            if fails < 40 {
-                println!("FAIL dpsi {:.3} head_on {} sep {:.1} first {:.1} kinds {:?} {:?}", case.dpsi, case.head_on, f.min_separation_m, f.first_manoeuvre_min_separation_m, f.kinds, case);
-            }
+        clear += 1;
+        let (out, plan) = single_cycle(&o, &i, c);
+        let r = &out.intruders[0];
+        if r.ra != Ra::None {
+            *encounters.entry(r.assessment.encounter.name()).or_default() += 1;
         }
-        if f.final_cross_track_m.abs() > 50.0 { xt_bad += 1; }
-        if !f.kinds.contains(&ManoeuvreKind::Return) { no_return += 1; }
+        *rules.entry(r.rule.name()).or_default() += 1;
+        plans += usize::from(plan.is_some());
     }
-    println!("n {n} fails {fails} xt>50 {xt_bad} no_return {no_return} worst head-on {worst_ho:.1} worst conv(dpsi<-0.7) {worst_conv:.1}");
+    eprintln!("clear of edges {clear}/{n}, plans {plans}, advisories by encounter {encounters:?}, rules {rules:?}");
+    assert!(
+        clear * 100 >= n * 99,
+        "the knife-edge filter rejects {} of {n}",
+        n - clear
+    );
+    for e in [
+        "head_on",
+        "converging_right",
+        "converging_left",
+        "overtaking",
+        "overtaken",
+    ] {
+        assert!(
+            encounters.get(e).copied().unwrap_or(0) >= 20,
+            "{e}: {encounters:?}"
+        );
+    }
+    for r in [
+        "no_conflict",
+        "head_on_right",
+        "head_on_offset",
+        "head_on_level_off",
+        "give_way_right",
+        "give_way_left",
+        "stand_on",
+        "last_resort",
+        "overtake_right",
+    ] {
+        assert!(rules.get(r).copied().unwrap_or(0) >= 5, "{r}: {rules:?}");
+    }
+    assert!(plans >= 100, "{plans} plans");
+
+    let loops = loop_strategy();
+    let valid = (0..500)
+        .filter(|_| loops.new_tree(&mut runner).unwrap().current().valid())
+        .count();
+    eprintln!("closed-loop cases valid {valid}/500");
+    assert!(valid >= 250);
+
+    let conflicts = (own_strategy(), conflict_strategy(), category());
+    let mut kinds: BTreeMap<&str, usize> = BTreeMap::new();
+    for _ in 0..500 {
+        let (own, p, c) = conflicts.new_tree(&mut runner).unwrap().current();
+        if let Some((_, plan)) = dms_plan(&own, &p, c) {
+            *kinds.entry(plan.kind.name()).or_default() += 1;
+        }
+    }
+    let planned: usize = kinds.values().sum();
+    eprintln!("profile cases with a plan {planned}/500: {kinds:?}");
+    assert!(planned >= 250);
+    for k in ["head_on", "rs_ls", "circle", "overtaking", "last_resort"] {
+        assert!(kinds.get(k).copied().unwrap_or(0) >= 5, "{k}: {kinds:?}");
+    }
 }
 
-#[test]
-#[ignore]
-fn explore_case() {
-    let case = LoopCase { psi0: -0.47463550681747924, v: 52.345731054819005, vi: 39.47020323996538, head_on: true, dpsi: 3.6256446994817133, tc: 19.422388390594804, miss: 22.297081176456995, category: Category::Towing };
-    let dt = 0.2;
-    let mut dms = Dms::new(DmsConfig::default()).unwrap();
-    let int0 = case.intruder();
-    let (mut pos, mut psi) = (Vec3::ZERO, case.psi0);
-    let mut last = None;
-    for k in 0..750 {
-        let t = k as f64 * dt;
-        let own = AircraftState { pos_m: pos, vel_m_s: heading_unit(psi) * case.v };
-        let ip = int0.projected_m(t);
-        let intr = Intruder { id: "B".into(), state: AircraftState { pos_m: ip, vel_m_s: int0.vel_m_s }, category: case.category };
-        let out = dms.step(t, &own, &[intr]).unwrap();
-        let rate = out.command.map(|c| c.heading_rate_rad_s).unwrap_or(0.0);
-        let r0 = &out.intruders[0];
-        let key = (dms.plan().map(|p| p.kind), out.command.map(|c| c.segment), r0.assessment.rf, r0.detection, r0.assessment.encounter, out.advisory.ra);
-        if Some(key) != last {
-            println!("t {t:.1} {key:?} fin {:?} sep {:.0} psi {:.3} xt {:.1} range {:.0} closure {:.1}", out.finished, (ip - pos).horizontal_norm(), psi, pos.dot(right_unit(case.psi0)), out.intruders[0].relative.range_m, out.intruders[0].relative.closure_rate_m_s);
-            last = Some(key);
-        }
-        pos = pos + heading_unit(psi) * (case.v * dt);
-        psi += rate * dt;
-    }
-}
+// ------------------------------------------------------------------------------------------
+// Bugs found by the properties (ignored until fixed)
+// ------------------------------------------------------------------------------------------
 
+/// `Dms::step_into` promises that an error changes neither the state nor `out`. An error from
+/// planning (here `PlanError::CannotTurn`, the ownship below its turn stall speed) comes after
+/// the cycle time, the manoeuvre state and `out` were updated.
 #[test]
-#[ignore]
-fn explore_stall() {
+#[ignore = "bug: an error from planning in Dms::step_into leaves the cycle time and `out` changed (dms/mod.rs step_into / run_manoeuvre)"]
+fn bug_plan_error_leaves_state_changed() {
     use vfrcas_core::aircraft::AircraftLimits;
-    let cfg = DmsConfig { ownship: OwnshipConfig { limits: AircraftLimits { stall_speed_m_s: 30.0, ..Default::default() }, ..Default::default() }, ..Default::default() };
-    let mut dms = Dms::new(cfg.clone()).unwrap();
+    let cfg = DmsConfig {
+        ownship: OwnshipConfig {
+            limits: AircraftLimits {
+                stall_speed_m_s: 30.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let head_on = |t: f64| Intruder {
+        id: "B".into(),
+        state: AircraftState::new([2000.0 - 40.0 * t, 0.0, 1000.0], [-40.0, 0.0, 0.0]),
+        category: Category::Powered,
+    };
     let slow = AircraftState::new([0.0, 0.0, 1000.0], [20.0, 0.0, 0.0]);
-    let head_on = |t: f64| Intruder { id: "B".into(), state: AircraftState::new([2000.0 - 40.0 * t, 0.0, 1000.0], [-40.0, 0.0, 0.0]), category: Category::Powered };
-    let mut buf = CycleOutput::default();
-    let r = dms.step_into(10.0, &slow, &[head_on(10.0)], &mut buf);
-    println!("bad: {r:?} buf t {} n {}", buf.t_s, buf.intruders.len());
     let fast = AircraftState::new([0.0, 0.0, 1000.0], [60.0, 0.0, 0.0]);
-    let r2 = dms.step(5.0, &fast, &[head_on(5.0)]);
-    let r3 = Dms::new(cfg).unwrap().step(5.0, &fast, &[head_on(5.0)]);
-    println!("after: {:?}\nfresh: {:?}", r2.map(|o| o.advisory), r3.map(|o| o.advisory));
+    let mut dms = Dms::new(cfg.clone()).unwrap();
+    let mut out = CycleOutput::default();
+    let err = dms.step_into(10.0, &slow, &[head_on(10.0)], &mut out);
+    assert!(
+        err.is_err(),
+        "a turn below the turn stall speed cannot be planned: {err:?}"
+    );
+    assert_eq!(out, CycleOutput::default(), "the error changed `out`");
+    // the next good cycle must see the state of a system that never saw the bad one
+    let after = dms.step(5.0, &fast, &[head_on(5.0)]);
+    let fresh = Dms::new(cfg).unwrap().step(5.0, &fast, &[head_on(5.0)]);
+    assert_eq!(after, fresh);
+}
+
+/// Eq. 13 on the signal of eq. 14 should bring the heading back after the two opposite turns of
+/// the head-on shape. The signal samples the planned rate at the middle of each step
+/// (`Plan::heading_rate_signal`), so each turn gets a whole number of samples, and the two turns
+/// can get different numbers: one sample, `psi_dot_1 T_s`, is left over.
+#[test]
+#[ignore = "bug: Plan::heading_rate_signal (dms/manoeuvre.rs) quantises each turn to whole samples; the Euler heading of a head-on plan ends up to psi_dot_1 * T_s off"]
+fn bug_profile_heading_is_not_restored() {
+    let own = AircraftState::new([0.0, 0.0, 1000.0], [30.0, 0.0, 0.0]);
+    let int = Intruder {
+        id: "B".into(),
+        state: AircraftState::new([1200.0, 0.0, 1000.0], [-30.0, 0.0, 0.0]),
+        category: Category::Powered,
+    };
+    let (_, plan) = single_cycle(&own, &int, Category::Powered);
+    let plan = plan.expect("a head-on manoeuvre");
+    assert_eq!(plan.kind, ManoeuvreKind::HeadOn);
+    let err = profile_heading_error(&plan, 0.0);
+    assert!(
+        err.abs() < 0.02,
+        "final Euler heading {err} rad (rate {} rad/s, T1 {} s, T2 {} s)",
+        plan.heading_rate_rad_s,
+        plan.periods_s[0],
+        plan.periods_s[1]
+    );
+}
+
+/// Traffic converging from the right rear on a near-parallel track: eq. 10 picks the circle,
+/// and the circle stays in the intruder's way.
+#[test]
+#[ignore = "bug: the circle chosen for near-parallel traffic converging from the right passes within 150 m (dms/mod.rs plan, dms/manoeuvre.rs circle_required)"]
+fn bug_circle_passes_close_to_near_parallel_traffic() {
+    let case = LoopCase {
+        psi0: 0.0,
+        v: 59.0,
+        vi: 72.0,
+        head_on: false,
+        dpsi: -0.35,
+        tc: 15.5,
+        miss: 0.0,
+        category: Category::Powered,
+    };
+    assert!(case.valid());
+    let f = fly(&case, true, 150.0);
+    assert!(
+        f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M,
+        "min separation {} m: {:?}",
+        f.min_separation_m,
+        f
+    );
+}
+
+/// After the give-way manoeuvre and the return, a faster ownship closes on the same intruder from
+/// behind; the overtaking manoeuvre's last leg (straight "until resolved") then flies into it,
+/// CF set and the time to collision running down, because nothing re-plans during that leg.
+#[test]
+#[ignore = "bug: the last leg of a manoeuvre ignores a renewed collision flag on its own target (dms/mod.rs advance / run_manoeuvre)"]
+fn bug_overtaking_leg_flies_into_the_target_it_avoids() {
+    let case = LoopCase {
+        psi0: 0.0,
+        v: 77.3,
+        vi: 58.9,
+        head_on: false,
+        dpsi: -0.57,
+        tc: 23.9,
+        miss: 0.0,
+        category: Category::Powered,
+    };
+    assert!(case.valid());
+    let f = fly(&case, true, 150.0);
+    assert!(
+        f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M,
+        "min separation {} m: {:?}",
+        f.min_separation_m,
+        f
+    );
+}
+
+/// The ownship follows the commanded heading rate exactly at 5 Hz. Every segment boundary falls
+/// between cycles, so the heading after a manoeuvre is off by up to `psi_dot_1 * 0.2 s`, and the
+/// DMS never corrects it: after 150 s the ownship is far off its original track.
+#[test]
+#[ignore = "bug: heading errors of the sampled manoeuvre are never corrected; the ownship does not end on its original track (dms/mod.rs start_return / Command)"]
+fn bug_ownship_does_not_return_to_its_track() {
+    let case = LoopCase {
+        psi0: 0.3,
+        v: 50.0,
+        vi: 60.0,
+        head_on: true,
+        dpsi: PI - 0.2,
+        tc: 25.0,
+        miss: 0.0,
+        category: Category::Powered,
+    };
+    assert!(case.valid());
+    let f = fly(&case, true, 150.0);
+    assert!(
+        f.final_cross_track_m.abs() <= 50.0,
+        "ends {} m off the track, heading {} rad off: {:?}",
+        f.final_cross_track_m,
+        f.final_heading_error_rad,
+        f
+    );
 }

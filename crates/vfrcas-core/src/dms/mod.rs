@@ -301,13 +301,16 @@ pub struct Dms {
     rel: Vec<Relative>,
     order: Vec<usize>,
     path_a: Vec<Vec3>,
+    path_b: Vec<Vec3>,
+    /// Intruders that count in the multi-intruder check, with their straight-ahead separation.
+    near: Vec<(usize, f64)>,
 }
 
 impl Dms {
     /// A new system; the configuration is validated.
     pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
         cfg.validate()?;
-        Ok(Self { cfg, last_t_s: None, active: None, track: None, pending_return: false, det: Vec::new(), rel: Vec::new(), order: Vec::new(), path_a: Vec::new() })
+        Ok(Self { cfg, last_t_s: None, active: None, track: None, pending_return: false, det: Vec::new(), rel: Vec::new(), order: Vec::new(), path_a: Vec::new(), path_b: Vec::new(), near: Vec::new() })
     }
 
     /// The configuration.
@@ -484,14 +487,15 @@ impl Dms {
             return false;
         };
         let horizon = plan.manoeuvre_time_s + 10.0;
-        let mut path = std::mem::take(&mut self.path_a);
-        let mut straight_path = Vec::new();
+        let (mut path, mut straight) = (std::mem::take(&mut self.path_a), std::mem::take(&mut self.path_b));
+        own_path(Some(&plan), own.pos_m, psi0, v, horizon, &mut path);
+        own_path(None, own.pos_m, psi0, v, horizon, &mut straight);
         let unsafe_return = out.intruders.iter().filter(|r| r.detection.af1).any(|r| {
             let st = &intruders[r.index].state;
-            let back = min_separation(own.pos_m, psi0, Some(&plan), v, st, horizon, &mut path);
-            back < m.clearance_m && back < min_separation(own.pos_m, psi0, None, v, st, horizon, &mut straight_path) - 1.0
+            let back = min_sep_along(&path, st);
+            back < m.clearance_m && back < min_sep_along(&straight, st) - 1.0
         });
-        self.path_a = path;
+        (self.path_a, self.path_b) = (path, straight);
         if unsafe_return {
             return false;
         }
@@ -539,35 +543,40 @@ impl Dms {
         let mut plan_now = if top.ra.turn_sign() != 0 { Some(plan_for(top.ra, top.rule)?) } else { None };
         if others > 0 && top.ra.turn_sign() != 0 {
             let horizon = m.manoeuvre_time_s.min(90.0);
-            let straight = |j: &IntruderReport| min_separation(own.pos_m, own.heading_rad(), None, own.ground_speed_m_s(), &intruders[j.index].state, horizon, &mut Vec::new());
+            let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
+            // the intruders that count, and their separation if the ownship holds straight
+            let mut straight = std::mem::take(&mut self.path_b);
+            own_path(None, pos, psi, v, horizon, &mut straight);
+            self.near.clear();
+            for r in out.intruders.iter().filter(|r| alerted(r) || r.index == top.index) {
+                let st = &intruders[r.index].state;
+                // an intruder that cannot come within the clearance in the horizon is left out
+                let reach = (v + st.ground_speed_m_s()) * horizon + m.clearance_m;
+                if r.relative.horizontal_range_m <= reach {
+                    self.near.push((r.index, min_sep_along(&straight, st)));
+                }
+            }
+            self.path_b = straight;
             let mut path = std::mem::take(&mut self.path_a);
-            let worst = |p: &Plan, only_others: bool, path: &mut Vec<Vec3>| -> (f64, bool) {
+            let near = &self.near;
+            let mut worst = |p: &Plan| -> (f64, bool) {
+                own_path(Some(p), pos, psi, v, horizon, &mut path);
                 let mut worst = f64::INFINITY;
                 let mut into = false;
-                for r in out.intruders.iter().filter(|r| alerted(r) || r.index == top.index) {
-                    if only_others && r.index == top.index {
-                        continue;
-                    }
-                    let d = min_separation(own.pos_m, own.heading_rad(), Some(p), own.ground_speed_m_s(), &intruders[r.index].state, horizon, path);
-                    if r.index != top.index && d < m.clearance_m && d < straight(r) - 1.0 {
-                        into = true;
-                    }
+                for &(i, d_straight) in near {
+                    let d = min_sep_along(&path, &intruders[i].state);
+                    into |= i != top.index && d < m.clearance_m && d < d_straight - 1.0;
                     worst = worst.min(d);
                 }
                 (worst, into)
             };
             let preferred = plan_now.clone().expect("turning advisory has a plan");
-            let (w_pref, into_pref) = worst(&preferred, false, &mut path);
+            let (w_pref, into_pref) = worst(&preferred);
             if into_pref {
                 let mirrored_ra = top.ra.mirrored();
                 let mirrored = plan_for(mirrored_ra, Rule::AvoidOther)?;
-                let (w_mir, into_mir) = worst(&mirrored, false, &mut path);
-                let w_hold = out
-                    .intruders
-                    .iter()
-                    .filter(|r| alerted(r) || r.index == top.index)
-                    .map(straight)
-                    .fold(f64::INFINITY, f64::min);
+                let (w_mir, into_mir) = worst(&mirrored);
+                let w_hold = near.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
                 if !into_mir && w_mir >= m.clearance_m.min(w_pref) {
                     adv.ra = mirrored_ra;
                     plan_now = Some(mirrored);
@@ -593,28 +602,38 @@ fn alerted(r: &IntruderReport) -> bool {
     r.detection.any() && r.assessment.encounter != Encounter::None
 }
 
-/// Minimum horizontal separation, over `horizon_s`, between the ownship flying `plan` (or
-/// straight) and an intruder flying straight, counted only while the vertical separation is
-/// below 500 ft (otherwise infinity at that step).
-fn min_separation(own_pos: Vec3, heading: f64, plan: Option<&Plan>, speed: f64, intr: &AircraftState, horizon_s: f64, path: &mut Vec<Vec3>) -> f64 {
-    let dt = 1.0;
+/// Time step of the predicted paths of the multi-intruder and return checks, s.
+const PREDICTION_STEP_S: f64 = 1.0;
+
+/// The ownship's predicted positions every [`PREDICTION_STEP_S`] over `horizon_s`, flying `plan`
+/// or, without one, straight ahead.
+fn own_path(plan: Option<&Plan>, pos: Vec3, heading: f64, speed: f64, horizon_s: f64, out: &mut Vec<Vec3>) {
     match plan {
-        Some(p) => p.path(own_pos, heading, dt, horizon_s, path),
+        Some(p) => p.path(pos, heading, PREDICTION_STEP_S, horizon_s, out),
         None => {
-            path.clear();
+            out.clear();
             let v = crate::geometry::heading_unit(heading) * speed;
-            let steps = (horizon_s / dt).ceil() as usize;
-            path.extend((0..=steps).map(|k| own_pos + v * (k as f64 * dt)));
+            let steps = (horizon_s / PREDICTION_STEP_S).ceil() as usize;
+            out.extend((0..=steps).map(|k| pos + v * (k as f64 * PREDICTION_STEP_S)));
         }
     }
-    let mut best = f64::INFINITY;
-    for (k, p) in path.iter().enumerate() {
-        let q = intr.projected_m(k as f64 * dt);
-        if (q.z - p.z).abs() < 152.4 {
-            best = best.min((q - *p).horizontal_norm());
+}
+
+/// Minimum horizontal separation between a predicted ownship path (from [`own_path`]) and an
+/// intruder flying straight, counted only at steps where the vertical separation is below
+/// 500 ft (infinity when there is none).
+fn min_sep_along(path: &[Vec3], intr: &AircraftState) -> f64 {
+    let mut best2 = f64::INFINITY;
+    let (p0, v) = (intr.pos_m, intr.vel_m_s * PREDICTION_STEP_S);
+    let mut q = p0;
+    for p in path {
+        let d = q - *p;
+        if d.z.abs() < 152.4 {
+            best2 = best2.min(d.x * d.x + d.y * d.y);
         }
+        q = q + v;
     }
-    best
+    best2.sqrt()
 }
 
 /// The plan for an advisory (Section 4.4): the head-on shape for head-on, overtaking and the
