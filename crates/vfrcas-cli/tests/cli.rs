@@ -1,0 +1,112 @@
+//! The `vfrcas` command as a user runs it: real files, bad files, and the `advise` contract.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+
+fn vfrcas(args: &[&str], stdin: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas")).args(args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("the binary runs");
+    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+    child.wait_with_output().unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vfrcas-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+#[test]
+fn advise_answers_every_line_and_survives_bad_ones() {
+    let good = r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": [{"id": "T1", "pos_m": [1800, 0, 500], "vel_m_s": [-40, 0, 0]}]}"#;
+    let later = good.replace("\"t_s\": 0", "\"t_s\": 1");
+    let input = format!("{good}\nnot json\n{{}}\n\n{later}\n");
+    let out = vfrcas(&["advise"], &input);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 4, "one answer per non-blank line");
+    assert_eq!(lines[0]["advisory"]["ra"], "right_right");
+    assert_eq!(lines[0]["manoeuvre"]["kind"], "head_on");
+    assert!(lines[1]["error"].as_str().unwrap().starts_with("not JSON"));
+    assert_eq!(lines[2]["error"], "t_s: missing");
+    assert_eq!(lines[3]["manoeuvre"]["segment"], 1);
+    assert_eq!(lines[3]["manoeuvre"]["started"], false);
+}
+
+#[test]
+fn advise_with_a_config_file_and_a_bad_one() {
+    let d = tmp("cfg");
+    std::fs::create_dir_all(&d).unwrap();
+    let good = d.join("good.toml");
+    std::fs::write(&good, "[manoeuvre]\nenabled = false\n").unwrap();
+    let line = r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": [{"id": "T1", "pos_m": [1800, 0, 500], "vel_m_s": [-40, 0, 0]}]}"#;
+    let out = vfrcas(&["advise", "--config", good.to_str().unwrap()], line);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["advisory"]["ra"], "right_right");
+    assert_eq!(v["manoeuvre"], serde_json::Value::Null, "advisory-only configuration");
+    let bad = d.join("bad.toml");
+    std::fs::write(&bad, "[manoeuvre]\nenabled = false\nclearance = 3\n").unwrap();
+    let out = vfrcas(&["advise", "--config", bad.to_str().unwrap()], line);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml") && err.contains("clearance") && err.contains("line 3"), "{err}");
+}
+
+#[test]
+fn simulate_writes_plots_histories_and_summary() {
+    let d = tmp("sim");
+    let scenario = root().join("scenarios/paper-6-2-circle.toml");
+    let out = vfrcas(&["simulate", scenario.to_str().unwrap(), "--out", d.to_str().unwrap()], "");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scenario"], "paper-6-2-circle");
+    assert_eq!(summary["manoeuvres"][0]["kind"], "circle");
+    assert!((summary["manoeuvres"][0]["periods_s"][0].as_f64().unwrap() - 27.76).abs() < 0.01);
+    assert_eq!(summary["checks_passed"], true);
+    for f in ["paths.svg", "uav-attitude.svg", "history.csv", "profile-uav-1-circle.csv", "profile-uav-1-circle.svg"] {
+        let text = std::fs::read_to_string(d.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(text.len() > 200, "{f} is nearly empty");
+    }
+    let csv = std::fs::read_to_string(d.join("history.csv")).unwrap();
+    assert!(csv.starts_with("t_s,aircraft,x_m,y_m,z_m,heading_rad"));
+    assert!(!csv.contains("NaN"));
+}
+
+#[test]
+fn errors_are_clean_exits_not_panics() {
+    let out = vfrcas(&["simulate", "/no/such/file.toml"], "");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/file.toml"));
+    let d = tmp("bad");
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("s.toml");
+    std::fs::write(&f, "name = \"x\"\nduration_s = 10\n[[aircraft]]\nid = \"a\"\nspeed_m_s = -3\npos_m = [0, 0, 0]\n").unwrap();
+    let out = vfrcas(&["simulate", f.to_str().unwrap()], "");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("aircraft[0].speed_m_s"));
+    let out = vfrcas(&["show", "nonsense"], "");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("paper-6-1-rsl"));
+}
+
+#[test]
+fn shown_config_reads_back_and_demo_runs() {
+    let out = vfrcas(&["show", "config"], "");
+    assert!(out.status.success());
+    let d = tmp("show");
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("default.toml");
+    std::fs::write(&f, &out.stdout).unwrap();
+    let line = r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": []}"#;
+    let back = vfrcas(&["advise", "--config", f.to_str().unwrap()], line);
+    assert!(back.status.success(), "the printed defaults do not read back: {}", String::from_utf8_lossy(&back.stderr));
+    let demo = vfrcas(&["demo", "--out", d.join("demo").to_str().unwrap()], "");
+    assert!(demo.status.success(), "{}", String::from_utf8_lossy(&demo.stderr));
+    let table = String::from_utf8(demo.stdout).unwrap();
+    assert!(table.contains("paper-6-1-rsl") && table.contains("three-intruders") && !table.contains("FAILED"), "{table}");
+    assert!(d.join("demo/paper-6-1-rsl/summary.json").exists());
+}
