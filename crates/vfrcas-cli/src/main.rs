@@ -61,7 +61,11 @@ fn advise(config: Option<&PathBuf>) -> Result<()> {
             Ok(l) => l,
             Err(e) => {
                 // not UTF-8, for one: answer the line, go on
-                writeln!(out, "{}", serde_json::json!({"t_s": null, "error": format!("line {}: cannot be read: {e}", n + 1)}))?;
+                writeln!(
+                    out,
+                    "{}",
+                    serde_json::json!({"t_s": null, "error": format!("line {}: cannot be read: {e}", n + 1)})
+                )?;
                 continue;
             }
         };
@@ -79,7 +83,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Simulate { scenario, out } => {
             let s = vfrcas_sim::scenario::load(&scenario)?;
             let result = vfrcas_sim::run::run(&s)?;
-            vfrcas_sim::output::write_all(&s, &result, &out).with_context(|| format!("writing {}", out.display()))?;
+            vfrcas_sim::output::write_all(&s, &result, &out)
+                .with_context(|| format!("writing {}", out.display()))?;
             println!("{}", vfrcas_sim::output::table(&[(&s, &result)]));
             println!("wrote {}", out.display());
             Ok(())
@@ -90,7 +95,8 @@ fn run(cli: Cli) -> Result<()> {
                 let s = vfrcas_sim::scenario::parse(text, name)?;
                 let result = vfrcas_sim::run::run(&s)?;
                 let dir = out.join(&s.name);
-                vfrcas_sim::output::write_all(&s, &result, &dir).with_context(|| format!("writing {}", dir.display()))?;
+                vfrcas_sim::output::write_all(&s, &result, &dir)
+                    .with_context(|| format!("writing {}", dir.display()))?;
                 rows.push((s, result));
             }
             let refs: Vec<_> = rows.iter().map(|(s, r)| (s, r)).collect();
@@ -101,18 +107,30 @@ fn run(cli: Cli) -> Result<()> {
         Command::Show { what } => {
             if what == "config" {
                 println!("# vfrcas DMS configuration (contract version {CONTRACT_VERSION}); every key is optional");
-                println!("{}", vfrcas_io::config::to_toml(&DmsConfig::default()).map_err(anyhow::Error::msg)?);
+                println!(
+                    "{}",
+                    vfrcas_io::config::to_toml(&DmsConfig::default())
+                        .map_err(anyhow::Error::msg)?
+                );
                 return Ok(());
             }
-            let found = vfrcas_sim::scenario::SHIPPED.iter().find(|(n, _)| *n == what || n.trim_end_matches(".toml") == what);
+            let found = vfrcas_sim::scenario::SHIPPED
+                .iter()
+                .find(|(n, _)| *n == what || n.trim_end_matches(".toml") == what);
             match found {
                 Some((_, text)) => {
                     print!("{text}");
                     Ok(())
                 }
                 None => {
-                    let names: Vec<&str> = vfrcas_sim::scenario::SHIPPED.iter().map(|(n, _)| n.trim_end_matches(".toml")).collect();
-                    anyhow::bail!("no shipped scenario '{what}'; try `config` or one of: {}", names.join(", "))
+                    let names: Vec<&str> = vfrcas_sim::scenario::SHIPPED
+                        .iter()
+                        .map(|(n, _)| n.trim_end_matches(".toml"))
+                        .collect();
+                    anyhow::bail!(
+                        "no shipped scenario '{what}'; try `config` or one of: {}",
+                        names.join(", ")
+                    )
                 }
             }
         }

@@ -5,8 +5,19 @@ use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 
 fn vfrcas(args: &[&str], stdin: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas")).args(args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("the binary runs");
-    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdin.as_bytes())
+        .unwrap();
     child.wait_with_output().unwrap()
 }
 
@@ -26,8 +37,16 @@ fn advise_answers_every_line_and_survives_bad_ones() {
     let later = good.replace("\"t_s\": 0", "\"t_s\": 1");
     let input = format!("{good}\nnot json\n{{}}\n\n{later}\n");
     let out = vfrcas(&["advise"], &input);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     assert_eq!(lines.len(), 4, "one answer per non-blank line");
     assert_eq!(lines[0]["advisory"]["ra"], "right_right");
     assert_eq!(lines[0]["manoeuvre"]["kind"], "head_on");
@@ -47,27 +66,53 @@ fn advise_with_a_config_file_and_a_bad_one() {
     let out = vfrcas(&["advise", "--config", good.to_str().unwrap()], line);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["advisory"]["ra"], "right_right");
-    assert_eq!(v["manoeuvre"], serde_json::Value::Null, "advisory-only configuration");
+    assert_eq!(
+        v["manoeuvre"],
+        serde_json::Value::Null,
+        "advisory-only configuration"
+    );
     let bad = d.join("bad.toml");
     std::fs::write(&bad, "[manoeuvre]\nenabled = false\nclearance = 3\n").unwrap();
     let out = vfrcas(&["advise", "--config", bad.to_str().unwrap()], line);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.toml") && err.contains("clearance") && err.contains("line 3"), "{err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("clearance") && err.contains("line 3"),
+        "{err}"
+    );
 }
 
 #[test]
 fn simulate_writes_plots_histories_and_summary() {
     let d = tmp("sim");
     let scenario = root().join("scenarios/paper-6-2-circle.toml");
-    let out = vfrcas(&["simulate", scenario.to_str().unwrap(), "--out", d.to_str().unwrap()], "");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let out = vfrcas(
+        &[
+            "simulate",
+            scenario.to_str().unwrap(),
+            "--out",
+            d.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["scenario"], "paper-6-2-circle");
     assert_eq!(summary["manoeuvres"][0]["kind"], "circle");
     assert!((summary["manoeuvres"][0]["periods_s"][0].as_f64().unwrap() - 27.76).abs() < 0.01);
     assert_eq!(summary["checks_passed"], true);
-    for f in ["paths.svg", "uav-attitude.svg", "history.csv", "profile-uav-1-circle.csv", "profile-uav-1-circle.svg"] {
+    for f in [
+        "paths.svg",
+        "uav-attitude.svg",
+        "history.csv",
+        "profile-uav-1-circle.csv",
+        "profile-uav-1-circle.svg",
+    ] {
         let text = std::fs::read_to_string(d.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(text.len() > 200, "{f} is nearly empty");
     }
@@ -101,12 +146,26 @@ fn shown_config_reads_back_and_demo_runs() {
     std::fs::create_dir_all(&d).unwrap();
     let f = d.join("default.toml");
     std::fs::write(&f, &out.stdout).unwrap();
-    let line = r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": []}"#;
+    let line =
+        r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": []}"#;
     let back = vfrcas(&["advise", "--config", f.to_str().unwrap()], line);
-    assert!(back.status.success(), "the printed defaults do not read back: {}", String::from_utf8_lossy(&back.stderr));
+    assert!(
+        back.status.success(),
+        "the printed defaults do not read back: {}",
+        String::from_utf8_lossy(&back.stderr)
+    );
     let demo = vfrcas(&["demo", "--out", d.join("demo").to_str().unwrap()], "");
-    assert!(demo.status.success(), "{}", String::from_utf8_lossy(&demo.stderr));
+    assert!(
+        demo.status.success(),
+        "{}",
+        String::from_utf8_lossy(&demo.stderr)
+    );
     let table = String::from_utf8(demo.stdout).unwrap();
-    assert!(table.contains("paper-6-1-rsl") && table.contains("three-intruders") && !table.contains("FAILED"), "{table}");
+    assert!(
+        table.contains("paper-6-1-rsl")
+            && table.contains("three-intruders")
+            && !table.contains("FAILED"),
+        "{table}"
+    );
     assert!(d.join("demo/paper-6-1-rsl/summary.json").exists());
 }

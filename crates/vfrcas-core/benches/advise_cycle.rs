@@ -13,7 +13,10 @@ struct Lcg(u64);
 
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
 }
@@ -22,11 +25,37 @@ fn traffic(n: usize, alerted: bool, seed: u64) -> Vec<Intruder> {
     let mut r = Lcg(seed);
     (0..n)
         .map(|k| {
-            let (range, bearing) = if alerted { (1000.0 + 3000.0 * r.next(), (r.next() - 0.5) * 1.5) } else { (500.0 + 19500.0 * r.next(), r.next() * std::f64::consts::TAU) };
-            let pos = [range * bearing.cos(), range * bearing.sin(), 1000.0 + (r.next() - 0.5) * if alerted { 200.0 } else { 1200.0 }];
+            let (range, bearing) = if alerted {
+                (1000.0 + 3000.0 * r.next(), (r.next() - 0.5) * 1.5)
+            } else {
+                (500.0 + 19500.0 * r.next(), r.next() * std::f64::consts::TAU)
+            };
+            let pos = [
+                range * bearing.cos(),
+                range * bearing.sin(),
+                1000.0 + (r.next() - 0.5) * if alerted { 200.0 } else { 1200.0 },
+            ];
             // alerted: flying towards the ownship's position in 30-60 s
-            let (speed, heading) = if alerted { (range / (30.0 + 30.0 * r.next()), bearing + std::f64::consts::PI) } else { (20.0 + 230.0 * r.next(), r.next() * std::f64::consts::TAU) };
-            Intruder { id: format!("T{k:03}"), state: AircraftState::new(pos, [speed * heading.cos(), speed * heading.sin(), (r.next() - 0.5) * 4.0]), category: Category::Powered }
+            let (speed, heading) = if alerted {
+                (
+                    range / (30.0 + 30.0 * r.next()),
+                    bearing + std::f64::consts::PI,
+                )
+            } else {
+                (20.0 + 230.0 * r.next(), r.next() * std::f64::consts::TAU)
+            };
+            Intruder {
+                id: format!("T{k:03}"),
+                state: AircraftState::new(
+                    pos,
+                    [
+                        speed * heading.cos(),
+                        speed * heading.sin(),
+                        (r.next() - 0.5) * 4.0,
+                    ],
+                ),
+                category: Category::Powered,
+            }
         })
         .collect()
 }
@@ -45,7 +74,13 @@ fn bench(c: &mut Criterion) {
                 let mut t = 0.0;
                 b.iter(|| {
                     t += 0.2;
-                    dms.step_into(black_box(t), black_box(&own), black_box(intruders), &mut out).expect("valid input");
+                    dms.step_into(
+                        black_box(t),
+                        black_box(&own),
+                        black_box(intruders),
+                        &mut out,
+                    )
+                    .expect("valid input");
                     black_box(&out);
                 })
             });

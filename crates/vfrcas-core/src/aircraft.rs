@@ -66,7 +66,11 @@ impl AircraftLimits {
     /// `max_bank_rad`.
     pub fn usable_bank_rad(&self, speed_m_s: f64) -> f64 {
         if self.stall_speed_m_s <= 0.0 || speed_m_s <= self.stall_speed_m_s {
-            return if self.stall_speed_m_s <= 0.0 { self.max_bank_rad } else { 0.0 };
+            return if self.stall_speed_m_s <= 0.0 {
+                self.max_bank_rad
+            } else {
+                0.0
+            };
         }
         // V_stall / sqrt(cos phi) <= V  <=>  cos phi >= (V_stall / V)^2
         let r = self.stall_speed_m_s / speed_m_s;
@@ -91,7 +95,10 @@ mod tests {
     fn load_factor_and_stall() {
         assert!((load_factor(PI / 3.0) - 2.0).abs() < 1e-12);
         assert!((turn_stall_speed_m_s(20.0, PI / 3.0) - 20.0 * 2f64.sqrt()).abs() < 1e-9);
-        let lim = AircraftLimits { stall_speed_m_s: 20.0, ..Default::default() };
+        let lim = AircraftLimits {
+            stall_speed_m_s: 20.0,
+            ..Default::default()
+        };
         // at 25 m/s the turn stall speed reaches 25 m/s at cos(phi) = 0.64
         let b = lim.usable_bank_rad(25.0);
         assert!((turn_stall_speed_m_s(20.0, b) - 25.0).abs() < 1e-9);

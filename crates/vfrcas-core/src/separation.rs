@@ -29,7 +29,11 @@ pub struct WellClear {
 
 impl Default for WellClear {
     fn default() -> Self {
-        Self { horizontal_m: 0.66 * NM_M, tau_mod_s: 35.0, vertical_m: 450.0 * FT_M }
+        Self {
+            horizontal_m: 0.66 * NM_M,
+            tau_mod_s: 35.0,
+            vertical_m: 450.0 * FT_M,
+        }
     }
 }
 

@@ -16,7 +16,10 @@ pub struct AircraftState {
 impl AircraftState {
     /// A state from position and velocity arrays.
     pub const fn new(pos_m: [f64; 3], vel_m_s: [f64; 3]) -> Self {
-        Self { pos_m: Vec3::from_array(pos_m), vel_m_s: Vec3::from_array(vel_m_s) }
+        Self {
+            pos_m: Vec3::from_array(pos_m),
+            vel_m_s: Vec3::from_array(vel_m_s),
+        }
     }
 
     /// Horizontal (ground) speed, m/s.
@@ -36,7 +39,10 @@ impl AircraftState {
 
     /// The left-right mirror image of this state (`y -> -y`).
     pub fn mirror_y(&self) -> Self {
-        Self { pos_m: self.pos_m.mirror_y(), vel_m_s: self.vel_m_s.mirror_y() }
+        Self {
+            pos_m: self.pos_m.mirror_y(),
+            vel_m_s: self.vel_m_s.mirror_y(),
+        }
     }
 }
 
@@ -59,8 +65,13 @@ pub enum Category {
 
 impl Category {
     /// Every category, in the order of its name list.
-    pub const ALL: [Category; 5] =
-        [Category::Powered, Category::Glider, Category::Balloon, Category::Airship, Category::Towing];
+    pub const ALL: [Category; 5] = [
+        Category::Powered,
+        Category::Glider,
+        Category::Balloon,
+        Category::Airship,
+        Category::Towing,
+    ];
 
     /// The name used in files and on the wire.
     pub fn name(self) -> &'static str {
@@ -146,7 +157,11 @@ impl Relative {
         let range = dp.norm();
         let h2 = dp.x * dp.x + dp.y * dp.y;
         let horizontal = h2.sqrt();
-        let closure = if range > 1e-9 { -dp.dot(dv) / range } else { dv.norm() };
+        let closure = if range > 1e-9 {
+            -dp.dot(dv) / range
+        } else {
+            dv.norm()
+        };
         let own_heading = own.heading_rad();
         let (bearing, bearing_rate) = if horizontal > 1e-9 {
             (heading_of(dp), (dp.x * dv.y - dp.y * dv.x) / h2)
@@ -154,7 +169,11 @@ impl Relative {
             (own_heading, 0.0)
         };
         let dv2 = dv.x * dv.x + dv.y * dv.y;
-        let t_cpa = if dv2 > 1e-12 { (-(dp.x * dv.x + dp.y * dv.y) / dv2).max(0.0) } else { 0.0 };
+        let t_cpa = if dv2 > 1e-12 {
+            (-(dp.x * dv.x + dp.y * dv.y) / dv2).max(0.0)
+        } else {
+            0.0
+        };
         let cpa = dp + dv * t_cpa;
         let lateral = (intruder.projected_m(t_cpa) - own.pos_m).dot(right_unit(own_heading));
         Relative {
@@ -165,7 +184,11 @@ impl Relative {
             relative_altitude_m: dp.z,
             closure_rate_m_s: closure,
             bearing_rad: bearing,
-            relative_bearing_rad: if horizontal > 1e-9 { wrap_pi(bearing - own_heading) } else { 0.0 },
+            relative_bearing_rad: if horizontal > 1e-9 {
+                wrap_pi(bearing - own_heading)
+            } else {
+                0.0
+            },
             bearing_rate_rad_s: bearing_rate,
             t_cpa_s: t_cpa,
             hmd_m: cpa.horizontal_norm(),

@@ -672,6 +672,62 @@ fn check_sides(
     Ok(())
 }
 
+/// The relative geometry against its definitions, computed another way: in the ownship's
+/// track frame (forward, right) and by central differences in time.
+fn check_relative(
+    own: &AircraftState,
+    intr: &AircraftState,
+    rel: &Relative,
+) -> Result<(), TestCaseError> {
+    let psi = own.vel_m_s.y.atan2(own.vel_m_s.x);
+    let (fwd, right) = (
+        Vec3::new(psi.cos(), psi.sin(), 0.0),
+        Vec3::new(-psi.sin(), psi.cos(), 0.0),
+    );
+    let dp_at = |t: f64| intr.projected_m(t) - own.projected_m(t);
+    let dp = dp_at(0.0);
+    prop_assert!(close(rel.range_m, dp.norm(), 1e-12));
+    prop_assert!(close(rel.relative_altitude_m, dp.z, 1e-12));
+    let beta = dp.dot(right).atan2(dp.dot(fwd));
+    prop_assert!(
+        close(rel.relative_bearing_rad, beta, 1e-9),
+        "relative bearing {} vs {}",
+        rel.relative_bearing_rad,
+        beta
+    );
+    let h = 1e-3;
+    let closure = -(dp_at(h).norm() - dp_at(-h).norm()) / (2.0 * h);
+    prop_assert!(
+        (rel.closure_rate_m_s - closure).abs() <= 1e-4 * closure.abs().max(1.0),
+        "closure {} vs {}",
+        rel.closure_rate_m_s,
+        closure
+    );
+    let bearing = |t: f64| dp_at(t).y.atan2(dp_at(t).x);
+    let rate = wrap_pi(bearing(h) - bearing(-h)) / (2.0 * h);
+    prop_assert!(
+        (rel.bearing_rate_rad_s - rate).abs() <= 1e-4 * rate.abs().max(1e-3),
+        "bearing rate {} vs {}",
+        rel.bearing_rate_rad_s,
+        rate
+    );
+    // the CPA: the horizontal distance is smallest there, and the lateral offset is the
+    // intruder's position then, seen from the ownship's present position and track
+    let hd = |t: f64| dp_at(t).horizontal_norm();
+    let t = rel.t_cpa_s;
+    prop_assert!(close(rel.hmd_m, hd(t), 1e-9));
+    prop_assert!(hd(t) <= hd(t + 0.5) + 1e-9 && (t == 0.0 || hd(t) <= hd(t - 0.5) + 1e-9));
+    prop_assert!(t > 0.0 || hd(0.5) >= hd(0.0) - 1e-9);
+    let lateral = (intr.projected_m(t) - own.pos_m).dot(right);
+    prop_assert!(
+        close(rel.lateral_cpa_m, lateral, 1e-9),
+        "lateral CPA {} vs {}",
+        rel.lateral_cpa_m,
+        lateral
+    );
+    Ok(())
+}
+
 /// A few cycles, both aircraft flying straight: every report and every advisory keeps to the
 /// rules' side.
 fn sides_property(
@@ -697,6 +753,9 @@ fn sides_property(
         };
         let out = dms.step(t, &o, std::slice::from_ref(&i)).unwrap();
         let r = &out.intruders[0];
+        if k == 0 && clear_of_edges(&o, &i.state) {
+            check_relative(&o, &i.state, &r.relative)?;
+        }
         // an exactly-at-threshold cycle may still decide either way; the side rules hold regardless
         check_sides(r, own.vz, rank(own_category), rank(p.category))?;
         let a = out.advisory;

@@ -30,7 +30,10 @@ pub struct LineError {
 
 fn number(v: &Value, path: &str) -> Result<f64, String> {
     match v {
-        Value::Number(n) => n.as_f64().filter(|x| x.is_finite()).ok_or_else(|| format!("{path}: {n} is not a finite number")),
+        Value::Number(n) => n
+            .as_f64()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("{path}: {n} is not a finite number")),
         Value::Null => Err(format!("{path}: is null, expected a number")),
         other => Err(format!("{path}: expected a number, got {}", kind(other))),
     }
@@ -52,9 +55,14 @@ fn field<'a>(obj: &'a Map<String, Value>, key: &str, path: &str) -> Result<&'a V
 }
 
 fn vec3(v: &Value, path: &str) -> Result<[f64; 3], String> {
-    let arr = v.as_array().ok_or_else(|| format!("{path}: expected an array of 3 numbers, got {}", kind(v)))?;
+    let arr = v
+        .as_array()
+        .ok_or_else(|| format!("{path}: expected an array of 3 numbers, got {}", kind(v)))?;
     if arr.len() != 3 {
-        return Err(format!("{path}: expected 3 numbers [x north, y east, z up], got {}", arr.len()));
+        return Err(format!(
+            "{path}: expected 3 numbers [x north, y east, z up], got {}",
+            arr.len()
+        ));
     }
     let mut out = [0.0; 3];
     for (i, x) in arr.iter().enumerate() {
@@ -64,9 +72,17 @@ fn vec3(v: &Value, path: &str) -> Result<[f64; 3], String> {
 }
 
 fn state(v: &Value, path: &str) -> Result<AircraftState, String> {
-    let obj = v.as_object().ok_or_else(|| format!("{path}: expected an object, got {}", kind(v)))?;
-    let pos = vec3(field(obj, "pos_m", &format!("{path}."))?, &format!("{path}.pos_m"))?;
-    let vel = vec3(field(obj, "vel_m_s", &format!("{path}."))?, &format!("{path}.vel_m_s"))?;
+    let obj = v
+        .as_object()
+        .ok_or_else(|| format!("{path}: expected an object, got {}", kind(v)))?;
+    let pos = vec3(
+        field(obj, "pos_m", &format!("{path}."))?,
+        &format!("{path}.pos_m"),
+    )?;
+    let vel = vec3(
+        field(obj, "vel_m_s", &format!("{path}."))?,
+        &format!("{path}.vel_m_s"),
+    )?;
     Ok(AircraftState::new(pos, vel))
 }
 
@@ -74,12 +90,18 @@ fn state(v: &Value, path: &str) -> Result<AircraftState, String> {
 pub fn parse_line(line: &str) -> Result<CycleInput, LineError> {
     let err = |t_s: Option<f64>, message: String| LineError { t_s, message };
     let v: Value = serde_json::from_str(line).map_err(|e| err(None, format!("not JSON: {e}")))?;
-    let obj = v.as_object().ok_or_else(|| err(None, format!("expected a JSON object, got {}", kind(&v))))?;
-    let t_s = field(obj, "t_s", "").and_then(|t| number(t, "t_s")).map_err(|m| err(None, m))?;
+    let obj = v
+        .as_object()
+        .ok_or_else(|| err(None, format!("expected a JSON object, got {}", kind(&v))))?;
+    let t_s = field(obj, "t_s", "")
+        .and_then(|t| number(t, "t_s"))
+        .map_err(|m| err(None, m))?;
     let e = |m: String| err(Some(t_s), m);
     let ownship = state(field(obj, "ownship", "").map_err(e)?, "ownship").map_err(e)?;
     let list = field(obj, "intruders", "").map_err(e)?;
-    let list = list.as_array().ok_or_else(|| e(format!("intruders: expected an array, got {}", kind(list))))?;
+    let list = list
+        .as_array()
+        .ok_or_else(|| e(format!("intruders: expected an array, got {}", kind(list))))?;
     let mut intruders = Vec::with_capacity(list.len());
     for (k, item) in list.iter().enumerate() {
         let path = format!("intruders[{k}]");
@@ -88,19 +110,40 @@ pub fn parse_line(line: &str) -> Result<CycleInput, LineError> {
         let id = match field(obj, "id", &format!("{path}.")).map_err(e)? {
             Value::String(s) => s.clone(),
             Value::Number(n) => n.to_string(),
-            other => return Err(e(format!("{path}.id: expected a string, got {}", kind(other)))),
+            other => {
+                return Err(e(format!(
+                    "{path}.id: expected a string, got {}",
+                    kind(other)
+                )))
+            }
         };
         let category = match obj.get("category") {
             None | Some(Value::Null) => Category::Powered,
             Some(Value::String(s)) => Category::from_name(s).ok_or_else(|| {
                 let names: Vec<&str> = Category::ALL.iter().map(|c| c.name()).collect();
-                e(format!("{path}.category: unknown category '{s}', expected one of {}", names.join(", ")))
+                e(format!(
+                    "{path}.category: unknown category '{s}', expected one of {}",
+                    names.join(", ")
+                ))
             })?,
-            Some(other) => return Err(e(format!("{path}.category: expected a string, got {}", kind(other)))),
+            Some(other) => {
+                return Err(e(format!(
+                    "{path}.category: expected a string, got {}",
+                    kind(other)
+                )))
+            }
         };
-        intruders.push(Intruder { id, state: st, category });
+        intruders.push(Intruder {
+            id,
+            state: st,
+            category,
+        });
     }
-    Ok(CycleInput { t_s, ownship, intruders })
+    Ok(CycleInput {
+        t_s,
+        ownship,
+        intruders,
+    })
 }
 
 fn opt(x: Option<f64>) -> Value {
@@ -178,7 +221,10 @@ pub struct Session {
 impl Session {
     /// A session with the given configuration.
     pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
-        Ok(Self { dms: Dms::new(cfg)?, out: CycleOutput::default() })
+        Ok(Self {
+            dms: Dms::new(cfg)?,
+            out: CycleOutput::default(),
+        })
     }
 
     /// Answers one line: the cycle's output, or an error object. Blank lines give `None`.
@@ -188,10 +234,15 @@ impl Session {
         }
         let reply = match parse_line(line) {
             Err(e) => json!({"t_s": opt(e.t_s), "error": e.message}),
-            Ok(input) => match self.dms.step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out) {
-                Ok(()) => output_json(&input, &self.out, &self.dms),
-                Err(e) => json!({"t_s": input.t_s, "error": e.to_string()}),
-            },
+            Ok(input) => {
+                match self
+                    .dms
+                    .step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out)
+                {
+                    Ok(()) => output_json(&input, &self.out, &self.dms),
+                    Err(e) => json!({"t_s": input.t_s, "error": e.to_string()}),
+                }
+            }
         };
         Some(reply)
     }
@@ -217,11 +268,18 @@ mod tests {
         assert_eq!(i["range_m"], 3000.0);
         assert_eq!(i["closure_rate_m_s"], 100.0);
         assert_eq!(i["time_to_collision_s"], 30.0);
-        assert_eq!(i["flags"], json!({"af1": true, "af2": false, "cf": true, "nf": false, "rf": false}));
+        assert_eq!(
+            i["flags"],
+            json!({"af1": true, "af2": false, "cf": true, "nf": false, "rf": false})
+        );
         assert_eq!(a["advisory"]["ra"], "right_right");
         assert_eq!(a["advisory"]["intruder"], "N123");
         assert_eq!(a["manoeuvre"]["kind"], "head_on");
-        assert!((a["manoeuvre"]["heading_change_rad"].as_f64().unwrap() - std::f64::consts::PI / 4.0).abs() < 1e-12);
+        assert!(
+            (a["manoeuvre"]["heading_change_rad"].as_f64().unwrap() - std::f64::consts::PI / 4.0)
+                .abs()
+                < 1e-12
+        );
     }
 
     #[test]
@@ -230,26 +288,58 @@ mod tests {
             ("not json", "not JSON"),
             ("{}", "t_s: missing"),
             ("[1]", "expected a JSON object"),
-            (r#"{"t_s": 13, "ownship": {"pos_m": [0, 0], "vel_m_s": [1, 0, 0]}, "intruders": []}"#, "ownship.pos_m: expected 3 numbers"),
-            (r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [1, 0, "x"]}, "intruders": []}"#, "ownship.vel_m_s[2]: expected a number"),
-            (r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [0, 0, 0]}, "intruders": []}"#, "ownship.vel_m_s: ground speed 0"),
-            (r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [900, 0, 0]}, "intruders": []}"#, "above the plausible maximum"),
-            (r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]}, "intruders": [{"id": "A", "pos_m": [1, 2, 3], "vel_m_s": [1, 1, 1], "category": "ufo"}]}"#, "intruders[0].category: unknown category 'ufo'"),
-            (r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]}, "intruders": [{"pos_m": [1, 2, 3], "vel_m_s": [1, 1, 1]}]}"#, "intruders[0].id: missing"),
-            (r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]}, "intruders": [{"id": "A", "pos_m": [1, 2, 3], "vel_m_s": [1, 1, 1]}, {"id": "A", "pos_m": [1, 2, 3], "vel_m_s": [1, 1, 1]}]}"#, "intruders[1].id: 'A' repeats"),
-            (r#"{"t_s": 1e999, "ownship": {}, "intruders": []}"#, "not JSON"),
-            (r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]}, "intruders": {}}"#, "intruders: expected an array"),
+            (
+                r#"{"t_s": 13, "ownship": {"pos_m": [0, 0], "vel_m_s": [1, 0, 0]}, "intruders": []}"#,
+                "ownship.pos_m: expected 3 numbers",
+            ),
+            (
+                r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [1, 0, "x"]}, "intruders": []}"#,
+                "ownship.vel_m_s[2]: expected a number",
+            ),
+            (
+                r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [0, 0, 0]}, "intruders": []}"#,
+                "ownship.vel_m_s: ground speed 0",
+            ),
+            (
+                r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [900, 0, 0]}, "intruders": []}"#,
+                "above the plausible maximum",
+            ),
+            (
+                r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]}, "intruders": [{"id": "A", "pos_m": [1, 2, 3], "vel_m_s": [1, 1, 1], "category": "ufo"}]}"#,
+                "intruders[0].category: unknown category 'ufo'",
+            ),
+            (
+                r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]}, "intruders": [{"pos_m": [1, 2, 3], "vel_m_s": [1, 1, 1]}]}"#,
+                "intruders[0].id: missing",
+            ),
+            (
+                r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]}, "intruders": [{"id": "A", "pos_m": [1, 2, 3], "vel_m_s": [1, 1, 1]}, {"id": "A", "pos_m": [1, 2, 3], "vel_m_s": [1, 1, 1]}]}"#,
+                "intruders[1].id: 'A' repeats",
+            ),
+            (
+                r#"{"t_s": 1e999, "ownship": {}, "intruders": []}"#,
+                "not JSON",
+            ),
+            (
+                r#"{"t_s": 13, "ownship": {"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]}, "intruders": {}}"#,
+                "intruders: expected an array",
+            ),
         ];
         let mut s = session();
         let first = s.answer(HEAD_ON).unwrap();
         for (line, want) in cases {
             let a = s.answer(line).unwrap();
-            let msg = a["error"].as_str().unwrap_or_else(|| panic!("no error for {line}: {a}"));
+            let msg = a["error"]
+                .as_str()
+                .unwrap_or_else(|| panic!("no error for {line}: {a}"));
             assert!(msg.contains(want), "{line}: {msg}");
         }
         // time going back is an error too, and the state is as after the first line
         let back = s.answer(&HEAD_ON.replace("12.0", "11.0")).unwrap();
-        assert!(back["error"].as_str().unwrap().contains("before the previous"));
+        assert!(back["error"]
+            .as_str()
+            .unwrap()
+            .contains("before the previous"));
         let again = s.answer(HEAD_ON).unwrap();
         assert_eq!(again["advisory"], first["advisory"]);
         assert_eq!(again["manoeuvre"]["kind"], "head_on");

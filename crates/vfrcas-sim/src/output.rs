@@ -11,7 +11,11 @@ use vfrcas_core::dms::profile::ProfileGenerator;
 
 /// `summary.json` of a run (interface.md), with the checks of the scenario's expectations.
 pub fn summary_json(s: &Scenario, r: &RunResult) -> Value {
-    let first_equipped = r.aircraft.iter().find(|a| a.equipped).or(r.aircraft.first());
+    let first_equipped = r
+        .aircraft
+        .iter()
+        .find(|a| a.equipped)
+        .or(r.aircraft.first());
     json!({
         "scenario": s.name,
         "description": s.description,
@@ -65,22 +69,54 @@ fn history_csv(r: &RunResult, stride: usize) -> String {
 
 /// Top view of every path (east to the right, north up) with the closest approach of each pair.
 pub fn paths_svg(s: &Scenario, r: &RunResult) -> String {
-    let mut c = Chart::new(format!("{}: paths seen from above (solid: equipped, dashed: unequipped)", s.name), "east y [m]", "north x [m]");
+    let mut c = Chart::new(
+        format!(
+            "{}: paths seen from above (solid: equipped, dashed: unequipped)",
+            s.name
+        ),
+        "east y [m]",
+        "north x [m]",
+    );
     c.equal_aspect = true;
     c.width_px = 900.0;
     c.height_px = 800.0;
     for (k, (id, samples)) in r.tracks.iter().enumerate() {
-        let pts = samples.iter().step_by(5).map(|x| (x.pos_m.y, x.pos_m.x)).collect();
-        let style = if s.aircraft[k].spec.equipped { LineStyle::Solid } else { LineStyle::Dashed };
-        c.series.push(Series::new(id.clone(), pts).style(style).colour(k));
+        let pts = samples
+            .iter()
+            .step_by(5)
+            .map(|x| (x.pos_m.y, x.pos_m.x))
+            .collect();
+        let style = if s.aircraft[k].spec.equipped {
+            LineStyle::Solid
+        } else {
+            LineStyle::Dashed
+        };
+        c.series
+            .push(Series::new(id.clone(), pts).style(style).colour(k));
         if let Some(first) = samples.first() {
-            c.markers.push(Marker::new(first.pos_m.y, first.pos_m.x, format!("{id} start"), MarkerShape::Circle));
+            c.markers.push(Marker::new(
+                first.pos_m.y,
+                first.pos_m.x,
+                format!("{id} start"),
+                MarkerShape::Circle,
+            ));
         }
     }
-    let equipped = |id: &str| s.aircraft.iter().any(|a| a.spec.id == id && a.spec.equipped);
+    let equipped = |id: &str| {
+        s.aircraft
+            .iter()
+            .any(|a| a.spec.id == id && a.spec.equipped)
+    };
     for p in r.pairs.iter().filter(|p| equipped(&p.a) || equipped(&p.b)) {
         let (a, b) = p.at_min_m;
-        c.segments.push(Segment::new((a.y, a.x), (b.y, b.x), format!("{} / {}: {:.0} m at {:.1} s", p.a, p.b, p.min_distance_m, p.t_min_s)));
+        c.segments.push(Segment::new(
+            (a.y, a.x),
+            (b.y, b.x),
+            format!(
+                "{} / {}: {:.0} m at {:.1} s",
+                p.a, p.b, p.min_distance_m, p.t_min_s
+            ),
+        ));
     }
     c.to_svg()
 }
@@ -88,7 +124,9 @@ pub fn paths_svg(s: &Scenario, r: &RunResult) -> String {
 /// The paper's Figure 20 / 23 layout for one aircraft: heading rate, heading, bank and flight-path
 /// angle on the left; speed and its north, east and up components on the right.
 pub fn attitude_svg(title: &str, samples: &[Sample]) -> String {
-    let t = |f: &dyn Fn(&Sample) -> f64| -> Vec<(f64, f64)> { samples.iter().step_by(2).map(|x| (x.t_s, f(x))).collect() };
+    let t = |f: &dyn Fn(&Sample) -> f64| -> Vec<(f64, f64)> {
+        samples.iter().step_by(2).map(|x| (x.t_s, f(x))).collect()
+    };
     let chart = |title: &str, y: &str, series: Vec<Series>| {
         let mut c = Chart::new(title, "t [s]", y);
         c.series = series;
@@ -113,14 +151,58 @@ pub fn attitude_svg(title: &str, samples: &[Sample]) -> String {
             .collect()
     };
     let panels = vec![
-        chart("heading rate", "psi_dot [rad/s]", vec![Series::new("demanded", t(&|x| x.heading_rate_cmd_rad_s)), Series::new("flown", t(&|x| x.heading_rate_rad_s)).style(LineStyle::Dashed)]),
-        chart("speed", "V [m/s]", vec![Series::new("V", t(&|x| x.speed_m_s))]),
-        chart("heading", "psi [deg]", vec![Series::new("demanded", unwrap(&|x| x.heading_ref_rad)), Series::new("flown", unwrap(&|x| x.heading_rad)).style(LineStyle::Dashed)]),
-        chart("forward speed (north)", "u [m/s]", vec![Series::new("u", t(&|x| x.speed_m_s * x.heading_rad.cos()))]),
-        chart("bank", "phi [deg]", vec![Series::new("demanded", t(&|x| x.bank_cmd_rad * deg)), Series::new("flown", t(&|x| x.bank_rad * deg)).style(LineStyle::Dashed)]),
-        chart("lateral speed (east)", "v [m/s]", vec![Series::new("v", t(&|x| x.speed_m_s * x.heading_rad.sin()))]),
-        chart("flight-path angle", "gamma [deg]", vec![Series::new("gamma", t(&|x| x.vertical_speed_m_s.atan2(x.speed_m_s) * deg))]),
-        chart("vertical speed", "w [m/s]", vec![Series::new("w", t(&|x| x.vertical_speed_m_s))]),
+        chart(
+            "heading rate",
+            "psi_dot [rad/s]",
+            vec![
+                Series::new("demanded", t(&|x| x.heading_rate_cmd_rad_s)),
+                Series::new("flown", t(&|x| x.heading_rate_rad_s)).style(LineStyle::Dashed),
+            ],
+        ),
+        chart(
+            "speed",
+            "V [m/s]",
+            vec![Series::new("V", t(&|x| x.speed_m_s))],
+        ),
+        chart(
+            "heading",
+            "psi [deg]",
+            vec![
+                Series::new("demanded", unwrap(&|x| x.heading_ref_rad)),
+                Series::new("flown", unwrap(&|x| x.heading_rad)).style(LineStyle::Dashed),
+            ],
+        ),
+        chart(
+            "forward speed (north)",
+            "u [m/s]",
+            vec![Series::new("u", t(&|x| x.speed_m_s * x.heading_rad.cos()))],
+        ),
+        chart(
+            "bank",
+            "phi [deg]",
+            vec![
+                Series::new("demanded", t(&|x| x.bank_cmd_rad * deg)),
+                Series::new("flown", t(&|x| x.bank_rad * deg)).style(LineStyle::Dashed),
+            ],
+        ),
+        chart(
+            "lateral speed (east)",
+            "v [m/s]",
+            vec![Series::new("v", t(&|x| x.speed_m_s * x.heading_rad.sin()))],
+        ),
+        chart(
+            "flight-path angle",
+            "gamma [deg]",
+            vec![Series::new(
+                "gamma",
+                t(&|x| x.vertical_speed_m_s.atan2(x.speed_m_s) * deg),
+            )],
+        ),
+        chart(
+            "vertical speed",
+            "w [m/s]",
+            vec![Series::new("w", t(&|x| x.vertical_speed_m_s))],
+        ),
     ];
     grid(title, &panels, 2, 560.0, 230.0)
 }
@@ -138,18 +220,24 @@ pub fn write_all(s: &Scenario, r: &RunResult, dir: &Path) -> std::io::Result<()>
     }
     let stride = ((0.1 / s.dt_s).round() as usize).max(1);
     std::fs::write(dir.join("history.csv"), history_csv(r, stride))?;
-    let summary = serde_json::to_string_pretty(&summary_json(s, r)).map_err(std::io::Error::other)?;
+    let summary =
+        serde_json::to_string_pretty(&summary_json(s, r)).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("summary.json"), summary + "\n")?;
     std::fs::write(dir.join("paths.svg"), paths_svg(s, r))?;
     for (k, (id, samples)) in r.tracks.iter().enumerate() {
         if s.aircraft[k].spec.equipped {
-            std::fs::write(dir.join(format!("{id}-attitude.svg")), attitude_svg(&format!("{}: {id}", s.name), samples))?;
+            std::fs::write(
+                dir.join(format!("{id}-attitude.svg")),
+                attitude_svg(&format!("{}: {id}", s.name), samples),
+            )?;
         }
     }
     let mut gen = ProfileGenerator::new();
     let ts = s.dms.manoeuvre.sample_time_s;
     for (k, m) in r.manoeuvres.iter().enumerate() {
-        let Ok(p) = gen.generate(&m.plan, m.start_pos_m, m.start_heading_rad, ts) else { continue };
+        let Ok(p) = gen.generate(&m.plan, m.start_pos_m, m.start_heading_rad, ts) else {
+            continue;
+        };
         let mut csv = String::from("t_s,heading_rate_rad_s,heading_rad,euler_x_m,euler_y_m,euler_u_m_s,euler_v_m_s,u_m_s,v_m_s,w_m_s,du_m_s2,dv_m_s2,ddu_m_s3,ddv_m_s3,x_m,y_m,z_m\n");
         for i in 0..p.t_s.len() {
             let _ = writeln!(
@@ -161,26 +249,63 @@ pub fn write_all(s: &Scenario, r: &RunResult, dir: &Path) -> std::io::Result<()>
         }
         let stem = format!("profile-{}-{}-{}", m.aircraft, k + 1, m.plan.kind.name());
         std::fs::write(dir.join(format!("{stem}.csv")), csv)?;
-        let ser = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> { (0..p.t_s.len()).map(|i| (p.t_s[i], f(i))).collect() };
-        let mut speeds = Chart::new("speed profiles: Euler (eq. 13) and Bezier fit (eq. 16-17)", "t [s]", "m/s");
+        let ser = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+            (0..p.t_s.len()).map(|i| (p.t_s[i], f(i))).collect()
+        };
+        let mut speeds = Chart::new(
+            "speed profiles: Euler (eq. 13) and Bezier fit (eq. 16-17)",
+            "t [s]",
+            "m/s",
+        );
         speeds.series = vec![
             Series::new("u Euler", ser(&|i| p.euler_vel_m_s[i][0])),
             Series::new("u Bezier", ser(&|i| p.vel_m_s[i][0])).style(LineStyle::Dashed),
             Series::new("v Euler", ser(&|i| p.euler_vel_m_s[i][1])),
             Series::new("v Bezier", ser(&|i| p.vel_m_s[i][1])).style(LineStyle::Dashed),
         ];
-        let mut acc = Chart::new("accelerations from the basis derivatives (eq. 19)", "t [s]", "m/s^2");
-        acc.series = vec![Series::new("du/dt", ser(&|i| p.acc_m_s2[i][0])), Series::new("dv/dt", ser(&|i| p.acc_m_s2[i][1]))];
-        let mut path = Chart::new("positions: Euler (eq. 13) and basis integrals (eq. 21-22)", "east y [m]", "north x [m]");
+        let mut acc = Chart::new(
+            "accelerations from the basis derivatives (eq. 19)",
+            "t [s]",
+            "m/s^2",
+        );
+        acc.series = vec![
+            Series::new("du/dt", ser(&|i| p.acc_m_s2[i][0])),
+            Series::new("dv/dt", ser(&|i| p.acc_m_s2[i][1])),
+        ];
+        let mut path = Chart::new(
+            "positions: Euler (eq. 13) and basis integrals (eq. 21-22)",
+            "east y [m]",
+            "north x [m]",
+        );
         path.equal_aspect = true;
         path.series = vec![
-            Series::new("Euler", (0..p.t_s.len()).map(|i| (p.euler_pos_m[i][1], p.euler_pos_m[i][0])).collect()),
-            Series::new("Bezier", (0..p.t_s.len()).map(|i| (p.pos_m[i][1], p.pos_m[i][0])).collect()).style(LineStyle::Dashed),
+            Series::new(
+                "Euler",
+                (0..p.t_s.len())
+                    .map(|i| (p.euler_pos_m[i][1], p.euler_pos_m[i][0]))
+                    .collect(),
+            ),
+            Series::new(
+                "Bezier",
+                (0..p.t_s.len())
+                    .map(|i| (p.pos_m[i][1], p.pos_m[i][0]))
+                    .collect(),
+            )
+            .style(LineStyle::Dashed),
         ];
         let mut rate = Chart::new("heading-rate signal (eq. 14)", "t [s]", "rad/s");
         rate.series = vec![Series::new("psi_dot", ser(&|i| p.heading_rate_rad_s[i]))];
-        let title = format!("{}: {} {} profile (fit rms {:.2} m/s)", s.name, m.aircraft, m.plan.kind.name(), p.speed_fit_rms_m_s);
-        std::fs::write(dir.join(format!("{stem}.svg")), grid(&title, &[rate, speeds, acc, path], 2, 560.0, 320.0))?;
+        let title = format!(
+            "{}: {} {} profile (fit rms {:.2} m/s)",
+            s.name,
+            m.aircraft,
+            m.plan.kind.name(),
+            p.speed_fit_rms_m_s
+        );
+        std::fs::write(
+            dir.join(format!("{stem}.svg")),
+            grid(&title, &[rate, speeds, acc, path], 2, 560.0, 320.0),
+        )?;
     }
     Ok(())
 }
@@ -188,21 +313,87 @@ pub fn write_all(s: &Scenario, r: &RunResult, dir: &Path) -> std::io::Result<()>
 /// A terminal table of runs: manoeuvres with their parameters, minimum separations, checks.
 pub fn table(rows: &[(&Scenario, &RunResult)]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "{:<32} {:<10} {:<12} {:>9} {:>7} {:<26} {:>9} {:>6} {:>6} {:>8} {:>7}", "scenario", "aircraft", "manoeuvre", "psi_dot1", "R [m]", "periods [s]", "min d [m]", "NMAC", "LoWC", "xtrk [m]", "checks");
+    let _ = writeln!(
+        s,
+        "{:<32} {:<10} {:<12} {:>9} {:>7} {:<26} {:>9} {:>6} {:>6} {:>8} {:>7}",
+        "scenario",
+        "aircraft",
+        "manoeuvre",
+        "psi_dot1",
+        "R [m]",
+        "periods [s]",
+        "min d [m]",
+        "NMAC",
+        "LoWC",
+        "xtrk [m]",
+        "checks"
+    );
     for (sc, r) in rows {
-        let min_pair = r.pairs.iter().min_by(|a, b| a.min_distance_m.total_cmp(&b.min_distance_m));
+        let min_pair = r
+            .pairs
+            .iter()
+            .min_by(|a, b| a.min_distance_m.total_cmp(&b.min_distance_m));
         let passed = r.checks.iter().filter(|c| c.ok).count();
         let checks = format!("{passed}/{}", r.checks.len());
-        let mans: Vec<_> = r.manoeuvres.iter().filter(|m| m.plan.kind.name() != "return").collect();
-        let xt = r.aircraft.iter().find(|a| a.equipped).map_or(0.0, |a| a.final_cross_track_m);
-        let (d, nmac, lowc) = min_pair.map_or((f64::NAN, false, false), |p| (p.min_distance_m, p.nmac, p.loss_of_well_clear));
+        let mans: Vec<_> = r
+            .manoeuvres
+            .iter()
+            .filter(|m| m.plan.kind.name() != "return")
+            .collect();
+        let xt = r
+            .aircraft
+            .iter()
+            .find(|a| a.equipped)
+            .map_or(0.0, |a| a.final_cross_track_m);
+        let (d, nmac, lowc) = min_pair.map_or((f64::NAN, false, false), |p| {
+            (p.min_distance_m, p.nmac, p.loss_of_well_clear)
+        });
         if mans.is_empty() {
-            let _ = writeln!(s, "{:<32} {:<10} {:<12} {:>9} {:>7} {:<26} {:>9.0} {:>6} {:>6} {:>8.1} {:>7}", sc.name, "-", "none", "-", "-", "-", d, yes(nmac), yes(lowc), xt, checks);
+            let _ = writeln!(
+                s,
+                "{:<32} {:<10} {:<12} {:>9} {:>7} {:<26} {:>9.0} {:>6} {:>6} {:>8.1} {:>7}",
+                sc.name,
+                "-",
+                "none",
+                "-",
+                "-",
+                "-",
+                d,
+                yes(nmac),
+                yes(lowc),
+                xt,
+                checks
+            );
         }
         for (k, m) in mans.iter().enumerate() {
             let periods: Vec<String> = m.plan.periods_s.iter().map(|x| format!("{x:.2}")).collect();
-            let (name, d, n, l, x, c) = if k == 0 { (sc.name.as_str(), format!("{d:.0}"), yes(nmac), yes(lowc), format!("{xt:.1}"), checks.clone()) } else { ("", String::new(), "", "", String::new(), String::new()) };
-            let _ = writeln!(s, "{:<32} {:<10} {:<12} {:>9.4} {:>7.0} {:<26} {:>9} {:>6} {:>6} {:>8} {:>7}", name, m.aircraft, m.plan.kind.name(), m.plan.heading_rate_rad_s, m.plan.turn_radius_m, periods.join(" "), d, n, l, x, c);
+            let (name, d, n, l, x, c) = if k == 0 {
+                (
+                    sc.name.as_str(),
+                    format!("{d:.0}"),
+                    yes(nmac),
+                    yes(lowc),
+                    format!("{xt:.1}"),
+                    checks.clone(),
+                )
+            } else {
+                ("", String::new(), "", "", String::new(), String::new())
+            };
+            let _ = writeln!(
+                s,
+                "{:<32} {:<10} {:<12} {:>9.4} {:>7.0} {:<26} {:>9} {:>6} {:>6} {:>8} {:>7}",
+                name,
+                m.aircraft,
+                m.plan.kind.name(),
+                m.plan.heading_rate_rad_s,
+                m.plan.turn_radius_m,
+                periods.join(" "),
+                d,
+                n,
+                l,
+                x,
+                c
+            );
         }
     }
     for (sc, r) in rows {

@@ -196,7 +196,10 @@ struct Body {
 impl Body {
     fn state(&self) -> AircraftState {
         let h = heading_unit(self.psi) * self.v;
-        AircraftState { pos_m: self.pos, vel_m_s: Vec3::new(h.x, h.y, self.vz) }
+        AircraftState {
+            pos_m: self.pos,
+            vel_m_s: Vec3::new(h.x, h.y, self.vz),
+        }
     }
 }
 
@@ -224,7 +227,11 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
                 mission_ref: a.heading_rad,
                 mission_rate: 0.0,
                 line_origin: a.pos_m,
-                dms: dms.transpose().map_err(|source| SimError::Dms { aircraft: a.spec.id.clone(), t_s: 0.0, source })?,
+                dms: dms.transpose().map_err(|source| SimError::Dms {
+                    aircraft: a.spec.id.clone(),
+                    t_s: 0.0,
+                    source,
+                })?,
                 cmd: None,
                 ra: Ra::None,
                 manoeuvre: None,
@@ -263,23 +270,53 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
                     continue;
                 }
                 intruders.clear();
-                intruders.extend((0..n).filter(|&j| j != i).map(|j| Intruder { id: bodies[j].init.spec.id.clone(), state: states[j], category: bodies[j].init.spec.category }));
+                intruders.extend((0..n).filter(|&j| j != i).map(|j| Intruder {
+                    id: bodies[j].init.spec.id.clone(),
+                    state: states[j],
+                    category: bodies[j].init.spec.category,
+                }));
                 let b = &mut bodies[i];
                 let dms = b.dms.as_mut().expect("checked");
-                dms.step_into(t, &states[i], &intruders, &mut out).map_err(|source| SimError::Dms { aircraft: b.init.spec.id.clone(), t_s: t, source })?;
+                dms.step_into(t, &states[i], &intruders, &mut out)
+                    .map_err(|source| SimError::Dms {
+                        aircraft: b.init.spec.id.clone(),
+                        t_s: t,
+                        source,
+                    })?;
                 res.dms_cycles += 1;
                 let adv = out.advisory;
                 if adv.ra != b.ra {
-                    res.advisories.push(AdvisoryEvent { t_s: t, aircraft: b.init.spec.id.clone(), intruder: adv.intruder.map(|x| intruders[x].id.clone()), encounter: adv.encounter, ra: adv.ra, rule: adv.rule });
+                    res.advisories.push(AdvisoryEvent {
+                        t_s: t,
+                        aircraft: b.init.spec.id.clone(),
+                        intruder: adv.intruder.map(|x| intruders[x].id.clone()),
+                        encounter: adv.encounter,
+                        ra: adv.ra,
+                        rule: adv.rule,
+                    });
                     b.ra = adv.ra;
                 }
-                b.vz_target = if adv.ra == Ra::LevelOff { 0.0 } else { b.vz_target };
+                b.vz_target = if adv.ra == Ra::LevelOff {
+                    0.0
+                } else {
+                    b.vz_target
+                };
                 b.cmd = out.command.map(|c| (c, t));
                 b.manoeuvre = dms.plan().map(|p| p.kind);
                 if let (Some(c), Some(p)) = (out.command, dms.plan()) {
                     if c.started || (c.segment == 0 && c.elapsed_s == 0.0) {
-                        let target = dms.plan_target().filter(|x| !x.is_empty()).map(str::to_string);
-                        res.manoeuvres.push(ManoeuvreEvent { t_s: t, aircraft: b.init.spec.id.clone(), intruder: target, plan: p.clone(), start_pos_m: b.pos, start_heading_rad: b.psi });
+                        let target = dms
+                            .plan_target()
+                            .filter(|x| !x.is_empty())
+                            .map(str::to_string);
+                        res.manoeuvres.push(ManoeuvreEvent {
+                            t_s: t,
+                            aircraft: b.init.spec.id.clone(),
+                            intruder: target,
+                            plan: p.clone(),
+                            start_pos_m: b.pos,
+                            start_heading_rad: b.psi,
+                        });
                     }
                 }
             }
@@ -288,7 +325,10 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
             apply_script(b, t);
             fly(b, t, s.dt_s);
         }
-        for (p, (i, j)) in pairs.iter_mut().zip((0..n).flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))) {
+        for (p, (i, j)) in pairs
+            .iter_mut()
+            .zip((0..n).flat_map(|i| ((i + 1)..n).map(move |j| (i, j))))
+        {
             let (a, b) = (bodies[i].state(), bodies[j].state());
             let d = b.pos_m - a.pos_m;
             let (dist, h) = (d.norm(), d.horizontal_norm());
@@ -307,13 +347,21 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
     for b in bodies {
         let (origin, psi0) = (b.init.pos_m, b.init.heading_rad);
         let xt = |p: Vec3| (p - origin).dot(right_unit(psi0));
-        let max_bank = b.samples.iter().map(|x| x.bank_rad.abs()).fold(0.0, f64::max);
+        let max_bank = b
+            .samples
+            .iter()
+            .map(|x| x.bank_rad.abs())
+            .fold(0.0, f64::max);
         res.aircraft.push(AircraftResult {
             id: b.init.spec.id.clone(),
             equipped: b.init.spec.equipped,
             max_bank_rad: max_bank,
             max_load_factor: load_factor(max_bank),
-            max_cross_track_m: b.samples.iter().map(|x| xt(x.pos_m).abs()).fold(0.0, f64::max),
+            max_cross_track_m: b
+                .samples
+                .iter()
+                .map(|x| xt(x.pos_m).abs())
+                .fold(0.0, f64::max),
             final_cross_track_m: b.samples.last().map_or(0.0, |x| xt(x.pos_m)),
         });
         res.tracks.push((b.init.spec.id.clone(), b.samples));
@@ -350,23 +398,35 @@ fn fly(b: &mut Body, t: f64, dt: f64) {
     let slew = gap.clamp(-b.mission_rate * dt, b.mission_rate * dt);
     b.mission_ref += slew;
     let (psi_ref, rate_ff) = match b.cmd {
-        Some((c, t_cmd)) => (c.heading_rad + c.heading_rate_rad_s * (t - t_cmd), c.heading_rate_rad_s),
+        Some((c, t_cmd)) => (
+            c.heading_rad + c.heading_rate_rad_s * (t - t_cmd),
+            c.heading_rate_rad_s,
+        ),
         // an equipped aircraft's autopilot follows its mission line once the DMS hands back;
         // a scripted turn in progress is flown as a heading slew
         None if b.dms.is_some() && gap.abs() < 1e-9 => {
             let e = (b.pos - b.line_origin).dot(right_unit(b.mission_heading));
-            (b.mission_heading - (e / (b.v.max(1.0) * LINE_LOOKAHEAD_S)).atan(), 0.0)
+            (
+                b.mission_heading - (e / (b.v.max(1.0) * LINE_LOOKAHEAD_S)).atan(),
+                0.0,
+            )
         }
         None => (b.mission_ref, slew / dt),
     };
     let v = b.v.max(0.1);
     let usable = lim.usable_bank_rad(v);
     let max_rate = G_M_S2 * usable.tan() / v;
-    let rate_des = (rate_ff + HEADING_GAIN_1_S * wrap_pi(psi_ref - b.psi)).clamp(-max_rate, max_rate);
+    let rate_des =
+        (rate_ff + HEADING_GAIN_1_S * wrap_pi(psi_ref - b.psi)).clamp(-max_rate, max_rate);
     let phi_cmd = bank_for_heading_rate_rad(v, rate_des).clamp(-usable, usable);
-    let phi_dot = ((phi_cmd - b.phi) / lim.bank_time_constant_s).clamp(-lim.max_bank_rate_rad_s, lim.max_bank_rate_rad_s);
+    let phi_dot = ((phi_cmd - b.phi) / lim.bank_time_constant_s)
+        .clamp(-lim.max_bank_rate_rad_s, lim.max_bank_rate_rad_s);
     b.phi += phi_dot * dt;
-    let psi_dot = if b.v > 0.1 { G_M_S2 * b.phi.tan() / b.v } else { 0.0 };
+    let psi_dot = if b.v > 0.1 {
+        G_M_S2 * b.phi.tan() / b.v
+    } else {
+        0.0
+    };
     b.samples.push(Sample {
         t_s: t,
         pos_m: b.pos,

@@ -11,15 +11,42 @@ use vfrcas_core::traffic::Category;
 
 /// The scenarios shipped in `scenarios/`, built into the binary for `vfrcas demo`.
 pub const SHIPPED: [(&str, &str); 9] = [
-    ("paper-6-1-rsl.toml", include_str!("../../../scenarios/paper-6-1-rsl.toml")),
-    ("paper-6-2-circle.toml", include_str!("../../../scenarios/paper-6-2-circle.toml")),
-    ("head-on-both-equipped.toml", include_str!("../../../scenarios/head-on-both-equipped.toml")),
-    ("converging-left.toml", include_str!("../../../scenarios/converging-left.toml")),
-    ("converging-left-both-equipped.toml", include_str!("../../../scenarios/converging-left-both-equipped.toml")),
-    ("overtaking.toml", include_str!("../../../scenarios/overtaking.toml")),
-    ("overtaken.toml", include_str!("../../../scenarios/overtaken.toml")),
-    ("glider-right-of-way.toml", include_str!("../../../scenarios/glider-right-of-way.toml")),
-    ("three-intruders.toml", include_str!("../../../scenarios/three-intruders.toml")),
+    (
+        "paper-6-1-rsl.toml",
+        include_str!("../../../scenarios/paper-6-1-rsl.toml"),
+    ),
+    (
+        "paper-6-2-circle.toml",
+        include_str!("../../../scenarios/paper-6-2-circle.toml"),
+    ),
+    (
+        "head-on-both-equipped.toml",
+        include_str!("../../../scenarios/head-on-both-equipped.toml"),
+    ),
+    (
+        "converging-left.toml",
+        include_str!("../../../scenarios/converging-left.toml"),
+    ),
+    (
+        "converging-left-both-equipped.toml",
+        include_str!("../../../scenarios/converging-left-both-equipped.toml"),
+    ),
+    (
+        "overtaking.toml",
+        include_str!("../../../scenarios/overtaking.toml"),
+    ),
+    (
+        "overtaken.toml",
+        include_str!("../../../scenarios/overtaken.toml"),
+    ),
+    (
+        "glider-right-of-way.toml",
+        include_str!("../../../scenarios/glider-right-of-way.toml"),
+    ),
+    (
+        "three-intruders.toml",
+        include_str!("../../../scenarios/three-intruders.toml"),
+    ),
 ];
 
 /// A scenario that cannot be run: what and where.
@@ -273,25 +300,53 @@ pub struct Scenario {
 
 /// Reads a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.display().to_string(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        path: path.display().to_string(),
+        source,
+    })?;
     parse(&text, &path.display().to_string())
 }
 
 /// Parses scenario text; `origin` names it in errors.
 pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-    let f: File = toml::from_str(text).map_err(|e| ScenarioError::Parse { path: origin.into(), message: e.to_string().trim_end().into() })?;
-    let bad = |field: String, reason: String| ScenarioError::Invalid { path: origin.into(), field, reason };
-    let positive = |field: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(bad(field.into(), format!("must be a positive finite number, got {v}"))) };
+    let f: File = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+        path: origin.into(),
+        message: e.to_string().trim_end().into(),
+    })?;
+    let bad = |field: String, reason: String| ScenarioError::Invalid {
+        path: origin.into(),
+        field,
+        reason,
+    };
+    let positive = |field: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(bad(
+                field.into(),
+                format!("must be a positive finite number, got {v}"),
+            ))
+        }
+    };
     positive("duration_s", f.duration_s)?;
     positive("dt_s", f.dt_s)?;
     positive("dms_period_s", f.dms_period_s)?;
     if f.duration_s / f.dt_s > 5.0e6 {
-        return Err(bad("dt_s".into(), format!("{} steps are too many; use a larger dt_s", f.duration_s / f.dt_s)));
+        return Err(bad(
+            "dt_s".into(),
+            format!(
+                "{} steps are too many; use a larger dt_s",
+                f.duration_s / f.dt_s
+            ),
+        ));
     }
     if f.dms_period_s < f.dt_s {
         return Err(bad("dms_period_s".into(), "must be at least dt_s".into()));
     }
-    f.dms.validate().map_err(|source| ScenarioError::Dms { path: origin.into(), source })?;
+    f.dms.validate().map_err(|source| ScenarioError::Dms {
+        path: origin.into(),
+        source,
+    })?;
     if f.aircraft.is_empty() {
         return Err(bad("aircraft".into(), "no aircraft".into()));
     }
@@ -302,39 +357,84 @@ pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
             return Err(bad(format!("{p}.id"), "is empty".into()));
         }
         if let Some(j) = f.aircraft[..k].iter().position(|o| o.id == a.id) {
-            return Err(bad(format!("{p}.id"), format!("'{}' repeats aircraft[{j}]", a.id)));
+            return Err(bad(
+                format!("{p}.id"),
+                format!("'{}' repeats aircraft[{j}]", a.id),
+            ));
         }
-        if !(a.speed_m_s.is_finite() && a.speed_m_s >= 0.0 && a.speed_m_s <= f.dms.input.max_speed_m_s) {
-            return Err(bad(format!("{p}.speed_m_s"), format!("{} is not a speed between 0 and {} m/s", a.speed_m_s, f.dms.input.max_speed_m_s)));
+        if !(a.speed_m_s.is_finite()
+            && a.speed_m_s >= 0.0
+            && a.speed_m_s <= f.dms.input.max_speed_m_s)
+        {
+            return Err(bad(
+                format!("{p}.speed_m_s"),
+                format!(
+                    "{} is not a speed between 0 and {} m/s",
+                    a.speed_m_s, f.dms.input.max_speed_m_s
+                ),
+            ));
         }
         if a.equipped && a.speed_m_s < f.dms.input.min_ownship_speed_m_s {
-            return Err(bad(format!("{p}.speed_m_s"), "an equipped aircraft needs a ground speed to have a track".into()));
+            return Err(bad(
+                format!("{p}.speed_m_s"),
+                "an equipped aircraft needs a ground speed to have a track".into(),
+            ));
         }
-        if !a.vertical_speed_m_s.is_finite() || a.vertical_speed_m_s.abs() > f.dms.input.max_vertical_speed_m_s {
-            return Err(bad(format!("{p}.vertical_speed_m_s"), format!("{} is not a plausible vertical speed", a.vertical_speed_m_s)));
+        if !a.vertical_speed_m_s.is_finite()
+            || a.vertical_speed_m_s.abs() > f.dms.input.max_vertical_speed_m_s
+        {
+            return Err(bad(
+                format!("{p}.vertical_speed_m_s"),
+                format!("{} is not a plausible vertical speed", a.vertical_speed_m_s),
+            ));
         }
         let mut lim_cfg = f.dms.clone();
         lim_cfg.ownship.limits = a.limits.clone();
-        lim_cfg.validate().map_err(|e| bad(format!("{p}.limits"), e.to_string()))?;
+        lim_cfg
+            .validate()
+            .map_err(|e| bad(format!("{p}.limits"), e.to_string()))?;
         for (s, step) in a.script.iter().enumerate() {
             let sp = format!("{p}.script[{s}]");
             if !(step.t_s.is_finite() && step.t_s >= 0.0) {
-                return Err(bad(format!("{sp}.t_s"), format!("{} is not a time >= 0", step.t_s)));
+                return Err(bad(
+                    format!("{sp}.t_s"),
+                    format!("{} is not a time >= 0", step.t_s),
+                ));
             }
-            for (name, v) in [("turn_deg", step.turn_deg), ("vertical_speed_m_s", step.vertical_speed_m_s)] {
+            for (name, v) in [
+                ("turn_deg", step.turn_deg),
+                ("vertical_speed_m_s", step.vertical_speed_m_s),
+            ] {
                 if v.is_some_and(|v| !v.is_finite()) {
                     return Err(bad(format!("{sp}.{name}"), "is not finite".into()));
                 }
             }
-            if step.turn_rate_deg_s.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
-                return Err(bad(format!("{sp}.turn_rate_deg_s"), "must be positive".into()));
+            if step
+                .turn_rate_deg_s
+                .is_some_and(|r| !(r.is_finite() && r > 0.0))
+            {
+                return Err(bad(
+                    format!("{sp}.turn_rate_deg_s"),
+                    "must be positive".into(),
+                ));
             }
-            if step.speed_m_s.is_some_and(|v| !(v.is_finite() && v >= 0.0 && v <= f.dms.input.max_speed_m_s)) {
-                return Err(bad(format!("{sp}.speed_m_s"), "is not a plausible speed".into()));
+            if step
+                .speed_m_s
+                .is_some_and(|v| !(v.is_finite() && v >= 0.0 && v <= f.dms.input.max_speed_m_s))
+            {
+                return Err(bad(
+                    format!("{sp}.speed_m_s"),
+                    "is not a plausible speed".into(),
+                ));
             }
         }
         let heading = match (a.heading_deg, a.heading_rad) {
-            (Some(_), Some(_)) => return Err(bad(format!("{p}.heading_deg"), "give heading_deg or heading_rad, not both".into())),
+            (Some(_), Some(_)) => {
+                return Err(bad(
+                    format!("{p}.heading_deg"),
+                    "give heading_deg or heading_rad, not both".into(),
+                ))
+            }
             (Some(d), None) => d.to_radians(),
             (None, Some(r)) => r,
             (None, None) => 0.0,
@@ -344,34 +444,62 @@ pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
         }
         if let Some(pos) = a.pos_m {
             if a.meet.is_some() {
-                return Err(bad(format!("{p}.pos_m"), "give pos_m or meet, not both".into()));
+                return Err(bad(
+                    format!("{p}.pos_m"),
+                    "give pos_m or meet, not both".into(),
+                ));
             }
             if let Some(i) = pos.iter().position(|c| !c.is_finite()) {
                 return Err(bad(format!("{p}.pos_m[{i}]"), "is not finite".into()));
             }
-            inits[k] = Some(AircraftInit { spec: a.clone(), pos_m: Vec3::from_array(pos), heading_rad: heading });
+            inits[k] = Some(AircraftInit {
+                spec: a.clone(),
+                pos_m: Vec3::from_array(pos),
+                heading_rad: heading,
+            });
         } else if a.meet.is_none() {
-            return Err(bad(format!("{p}.pos_m"), "missing (give pos_m or meet)".into()));
+            return Err(bad(
+                format!("{p}.pos_m"),
+                "missing (give pos_m or meet)".into(),
+            ));
         } else {
-            inits[k] = Some(AircraftInit { spec: a.clone(), pos_m: Vec3::ZERO, heading_rad: heading });
+            inits[k] = Some(AircraftInit {
+                spec: a.clone(),
+                pos_m: Vec3::ZERO,
+                heading_rad: heading,
+            });
         }
     }
     // resolve `meet` against aircraft placed by `pos_m`
     for k in 0..f.aircraft.len() {
-        let Some(m) = f.aircraft[k].meet.clone() else { continue };
+        let Some(m) = f.aircraft[k].meet.clone() else {
+            continue;
+        };
         let p = format!("aircraft[{k}].meet");
-        let j = f.aircraft.iter().position(|o| o.id == m.with).ok_or_else(|| bad(format!("{p}.with"), format!("no aircraft '{}'", m.with)))?;
+        let j = f
+            .aircraft
+            .iter()
+            .position(|o| o.id == m.with)
+            .ok_or_else(|| bad(format!("{p}.with"), format!("no aircraft '{}'", m.with)))?;
         if f.aircraft[j].meet.is_some() || j == k {
-            return Err(bad(format!("{p}.with"), format!("'{}' must be placed by pos_m", m.with)));
+            return Err(bad(
+                format!("{p}.with"),
+                format!("'{}' must be placed by pos_m", m.with),
+            ));
         }
         if !(m.t_s.is_finite() && m.t_s >= 0.0) || m.offset_m.iter().any(|c| !c.is_finite()) {
-            return Err(bad(format!("{p}.t_s"), "t_s and offset_m must be finite, t_s >= 0".into()));
+            return Err(bad(
+                format!("{p}.t_s"),
+                "t_s and offset_m must be finite, t_s >= 0".into(),
+            ));
         }
         let other = inits[j].clone().expect("placed above");
-        let other_vel = heading_unit(other.heading_rad) * other.spec.speed_m_s + Vec3::new(0.0, 0.0, other.spec.vertical_speed_m_s);
+        let other_vel = heading_unit(other.heading_rad) * other.spec.speed_m_s
+            + Vec3::new(0.0, 0.0, other.spec.vertical_speed_m_s);
         let at = other.pos_m + other_vel * m.t_s + Vec3::from_array(m.offset_m);
         let me = inits[k].as_mut().expect("set above");
-        let my_vel = heading_unit(me.heading_rad) * me.spec.speed_m_s + Vec3::new(0.0, 0.0, me.spec.vertical_speed_m_s);
+        let my_vel = heading_unit(me.heading_rad) * me.spec.speed_m_s
+            + Vec3::new(0.0, 0.0, me.spec.vertical_speed_m_s);
         me.pos_m = at - my_vel * m.t_s;
     }
     Ok(Scenario {
@@ -382,7 +510,10 @@ pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
         dt_s: f.dt_s,
         dms_period_s: f.dms_period_s,
         dms: f.dms,
-        aircraft: inits.into_iter().map(|a| a.expect("every aircraft resolved")).collect(),
+        aircraft: inits
+            .into_iter()
+            .map(|a| a.expect("every aircraft resolved"))
+            .collect(),
         expect: f.expect,
     })
 }

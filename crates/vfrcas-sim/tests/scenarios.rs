@@ -17,22 +17,37 @@ fn every_shipped_scenario_meets_its_expectations() {
         // no NMAC anywhere, every equipped aircraft keeps its bank inside its limit
         assert!(r.pairs.iter().all(|p| !p.nmac), "{name}: NMAC");
         for (a, init) in r.aircraft.iter().zip(&s.aircraft) {
-            assert!(a.max_bank_rad <= init.spec.limits.max_bank_rad + 1e-9, "{name}: {} banked {}", a.id, a.max_bank_rad);
+            assert!(
+                a.max_bank_rad <= init.spec.limits.max_bank_rad + 1e-9,
+                "{name}: {} banked {}",
+                a.id,
+                a.max_bank_rad
+            );
         }
         let j = output::summary_json(&s, &r);
         assert_eq!(j["checks_passed"], true);
-        assert!(j["pairs"][0]["min_distance_m"].as_f64().unwrap().is_finite());
+        assert!(j["pairs"][0]["min_distance_m"]
+            .as_f64()
+            .unwrap()
+            .is_finite());
     }
 }
 
 #[test]
 fn the_files_on_disk_are_the_embedded_ones() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
-    let mut on_disk: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).filter(|n| n.ends_with(".toml")).collect();
+    let mut on_disk: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
     on_disk.sort();
     let mut shipped: Vec<String> = SHIPPED.iter().map(|(n, _)| n.to_string()).collect();
     shipped.sort();
-    assert_eq!(on_disk, shipped, "a scenario file is not in SHIPPED (or the reverse)");
+    assert_eq!(
+        on_disk, shipped,
+        "a scenario file is not in SHIPPED (or the reverse)"
+    );
 }
 
 /// The paper's 6.1 outcome through the whole loop: RSL with the eq. 8 periods, the UAV crosses
@@ -69,7 +84,13 @@ fn bad_scenarios_say_what_and_where() {
         ("this is not toml".to_string(), "t.toml"),
     ];
     for (text, want) in cases {
-        let e = parse(&text, "t.toml").err().unwrap_or_else(|| panic!("accepted: {want}")).to_string();
-        assert!(e.contains(want) && e.starts_with("t.toml"), "want '{want}' in: {e}");
+        let e = parse(&text, "t.toml")
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {want}"))
+            .to_string();
+        assert!(
+            e.contains(want) && e.starts_with("t.toml"),
+            "want '{want}' in: {e}"
+        );
     }
 }

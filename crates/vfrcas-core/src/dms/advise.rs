@@ -144,7 +144,11 @@ pub struct AdvisoryConfig {
 
 impl Default for AdvisoryConfig {
     fn default() -> Self {
-        Self { head_on_offset_m: 150.0, level_vertical_speed_m_s: 1.0, last_resort_time_s: 20.0 }
+        Self {
+            head_on_offset_m: 150.0,
+            level_vertical_speed_m_s: 1.0,
+            last_resort_time_s: 20.0,
+        }
     }
 }
 
@@ -158,12 +162,21 @@ impl Default for AdvisoryConfig {
 /// - stand-on (converging with the right of way, or overtaken): hold, until the last-resort
 ///   rule turns it;
 /// - overtaking: right.
-pub fn advise(det: &Detection, a: &Assessment, rel: &Relative, own: &AircraftState, cfg: &AdvisoryConfig) -> (Ra, Rule) {
+pub fn advise(
+    det: &Detection,
+    a: &Assessment,
+    rel: &Relative,
+    own: &AircraftState,
+    cfg: &AdvisoryConfig,
+) -> (Ra, Rule) {
     if !det.any() || a.encounter == Encounter::None {
         return (Ra::None, Rule::NoConflict);
     }
     let double = det.af2 || det.cf;
-    let last_resort = det.cf && rel.time_to_collision_s().is_some_and(|tc| tc <= cfg.last_resort_time_s);
+    let last_resort = det.cf
+        && rel
+            .time_to_collision_s()
+            .is_some_and(|tc| tc <= cfg.last_resort_time_s);
     match a.encounter {
         Encounter::None => (Ra::None, Rule::NoConflict),
         Encounter::HeadOn => {
@@ -217,34 +230,154 @@ mod tests {
         let int = AircraftState::new(int_pos, int_vel);
         let rel = Relative::new(&own, &int);
         let det = detect(&rel, &DetectionConfig::default());
-        let a = assess(&own, Category::Powered, &int, cat, &rel, &AssessmentConfig::default());
+        let a = assess(
+            &own,
+            Category::Powered,
+            &int,
+            cat,
+            &rel,
+            &AssessmentConfig::default(),
+        );
         advise(&det, &a, &rel, &own, &AdvisoryConfig::default())
     }
 
     #[test]
     fn head_on_rules() {
         // AF1 only, climbing: level off
-        assert_eq!(ra(5.0, [5000.0, -600.0, 1000.0], [-50.0, 0.0, 5.0], Category::Powered).0, Ra::LevelOff);
+        assert_eq!(
+            ra(
+                5.0,
+                [5000.0, -600.0, 1000.0],
+                [-50.0, 0.0, 5.0],
+                Category::Powered
+            )
+            .0,
+            Ra::LevelOff
+        );
         // the same with CF set (on a collision course): only horizontal advisories
-        assert_eq!(ra(5.0, [5000.0, 0.0, 1000.0], [-50.0, 0.0, 5.0], Category::Powered).0, Ra::RightRight);
+        assert_eq!(
+            ra(
+                5.0,
+                [5000.0, 0.0, 1000.0],
+                [-50.0, 0.0, 5.0],
+                Category::Powered
+            )
+            .0,
+            Ra::RightRight
+        );
         // AF1 only, level, passing 600 m left (no CF): right
-        assert_eq!(ra(0.0, [5000.0, -600.0, 1000.0], [-50.0, 0.0, 0.0], Category::Powered).0, Ra::Right);
+        assert_eq!(
+            ra(
+                0.0,
+                [5000.0, -600.0, 1000.0],
+                [-50.0, 0.0, 0.0],
+                Category::Powered
+            )
+            .0,
+            Ra::Right
+        );
         // inside AF2: right-right even when climbing
-        assert_eq!(ra(5.0, [2000.0, 0.0, 1010.0], [-50.0, 0.0, 5.0], Category::Powered).0, Ra::RightRight);
+        assert_eq!(
+            ra(
+                5.0,
+                [2000.0, 0.0, 1010.0],
+                [-50.0, 0.0, 5.0],
+                Category::Powered
+            )
+            .0,
+            Ra::RightRight
+        );
         // offset case: CPA 400 m to the right
-        assert_eq!(ra(0.0, [2000.0, 400.0, 1000.0], [-50.0, 0.0, 0.0], Category::Powered), (Ra::LeftLeft, Rule::HeadOnOffset));
+        assert_eq!(
+            ra(
+                0.0,
+                [2000.0, 400.0, 1000.0],
+                [-50.0, 0.0, 0.0],
+                Category::Powered
+            ),
+            (Ra::LeftLeft, Rule::HeadOnOffset)
+        );
     }
 
     #[test]
     fn converging_and_overtaking_rules() {
-        assert_eq!(ra(0.0, [2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0], Category::Powered).0, Ra::RightRight);
-        assert_eq!(ra(0.0, [2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0], Category::Powered).0, Ra::Hold);
-        assert_eq!(ra(0.0, [2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0], Category::Glider), (Ra::LeftLeft, Rule::GiveWayLeft));
+        assert_eq!(
+            ra(
+                0.0,
+                [2000.0, 2000.0, 1000.0],
+                [0.0, -50.0, 0.0],
+                Category::Powered
+            )
+            .0,
+            Ra::RightRight
+        );
+        assert_eq!(
+            ra(
+                0.0,
+                [2000.0, -2000.0, 1000.0],
+                [0.0, 50.0, 0.0],
+                Category::Powered
+            )
+            .0,
+            Ra::Hold
+        );
+        assert_eq!(
+            ra(
+                0.0,
+                [2000.0, -2000.0, 1000.0],
+                [0.0, 50.0, 0.0],
+                Category::Glider
+            ),
+            (Ra::LeftLeft, Rule::GiveWayLeft)
+        );
         // stand-on, 10 s from collision with CF: last resort, right
-        assert_eq!(ra(0.0, [500.0, -500.0, 1000.0], [0.0, 50.0, 0.0], Category::Powered), (Ra::RightRight, Rule::LastResort));
-        assert_eq!(ra(0.0, [1000.0, 0.0, 1000.0], [20.0, 0.0, 0.0], Category::Powered).0, Ra::RightRight);
-        assert_eq!(ra(0.0, [-2000.0, 0.0, 1000.0], [70.0, 0.0, 0.0], Category::Powered).0, Ra::Hold);
-        assert_eq!(ra(0.0, [-200.0, 0.0, 1000.0], [70.0, 0.0, 0.0], Category::Powered), (Ra::LeftLeft, Rule::LastResort));
-        assert_eq!(ra(0.0, [-30000.0, 0.0, 1000.0], [-70.0, 0.0, 0.0], Category::Powered).0, Ra::None);
+        assert_eq!(
+            ra(
+                0.0,
+                [500.0, -500.0, 1000.0],
+                [0.0, 50.0, 0.0],
+                Category::Powered
+            ),
+            (Ra::RightRight, Rule::LastResort)
+        );
+        assert_eq!(
+            ra(
+                0.0,
+                [1000.0, 0.0, 1000.0],
+                [20.0, 0.0, 0.0],
+                Category::Powered
+            )
+            .0,
+            Ra::RightRight
+        );
+        assert_eq!(
+            ra(
+                0.0,
+                [-2000.0, 0.0, 1000.0],
+                [70.0, 0.0, 0.0],
+                Category::Powered
+            )
+            .0,
+            Ra::Hold
+        );
+        assert_eq!(
+            ra(
+                0.0,
+                [-200.0, 0.0, 1000.0],
+                [70.0, 0.0, 0.0],
+                Category::Powered
+            ),
+            (Ra::LeftLeft, Rule::LastResort)
+        );
+        assert_eq!(
+            ra(
+                0.0,
+                [-30000.0, 0.0, 1000.0],
+                [-70.0, 0.0, 0.0],
+                Category::Powered
+            )
+            .0,
+            Ra::None
+        );
     }
 }

@@ -130,19 +130,34 @@ pub struct Assessment {
 /// Right of way: head-on, neither; overtaking, the intruder; overtaken, the ownship;
 /// converging, the higher category rank (`Category::right_of_way_rank`), and between equal
 /// ranks the aircraft that has the other on its right gives way.
-pub fn assess(own: &AircraftState, own_category: Category, intruder: &AircraftState, intruder_category: Category, rel: &Relative, cfg: &AssessmentConfig) -> Assessment {
+pub fn assess(
+    own: &AircraftState,
+    own_category: Category,
+    intruder: &AircraftState,
+    intruder_category: Category,
+    rel: &Relative,
+    cfg: &AssessmentConfig,
+) -> Assessment {
     let beta = rel.relative_bearing_rad;
     let nf = (wrap_pi(beta + FRAC_PI_2)).abs() <= cfg.nine_oclock_tolerance_rad;
     let three_oclock = (wrap_pi(beta - FRAC_PI_2)).abs() <= cfg.nine_oclock_tolerance_rad;
     let rf = rel.closure_rate_m_s < 0.0
-        && (rel.range_m > cfg.resolved_range_m || rel.relative_altitude_m.abs() > cfg.resolved_vertical_m);
-    let encounter = if rel.closure_rate_m_s <= 0.0 { Encounter::None } else { classify(own, intruder, rel, cfg) };
+        && (rel.range_m > cfg.resolved_range_m
+            || rel.relative_altitude_m.abs() > cfg.resolved_vertical_m);
+    let encounter = if rel.closure_rate_m_s <= 0.0 {
+        Encounter::None
+    } else {
+        classify(own, intruder, rel, cfg)
+    };
     let right_of_way = match encounter {
         Encounter::None | Encounter::HeadOn => RightOfWay::Neither,
         Encounter::Overtaking => RightOfWay::Intruder,
         Encounter::Overtaken => RightOfWay::Ownship,
         Encounter::ConvergingRight | Encounter::ConvergingLeft => {
-            let (o, i) = (own_category.right_of_way_rank(), intruder_category.right_of_way_rank());
+            let (o, i) = (
+                own_category.right_of_way_rank(),
+                intruder_category.right_of_way_rank(),
+            );
             if i > o || (i == o && encounter == Encounter::ConvergingRight) {
                 RightOfWay::Intruder
             } else {
@@ -150,10 +165,21 @@ pub fn assess(own: &AircraftState, own_category: Category, intruder: &AircraftSt
             }
         }
     };
-    Assessment { encounter, right_of_way, nf, three_oclock, rf }
+    Assessment {
+        encounter,
+        right_of_way,
+        nf,
+        three_oclock,
+        rf,
+    }
 }
 
-fn classify(own: &AircraftState, intruder: &AircraftState, rel: &Relative, cfg: &AssessmentConfig) -> Encounter {
+fn classify(
+    own: &AircraftState,
+    intruder: &AircraftState,
+    rel: &Relative,
+    cfg: &AssessmentConfig,
+) -> Encounter {
     let beta = rel.relative_bearing_rad;
     let intruder_moving = intruder.ground_speed_m_s() >= cfg.min_track_speed_m_s;
     if !intruder_moving {
@@ -181,10 +207,13 @@ fn classify(own: &AircraftState, intruder: &AircraftState, rel: &Relative, cfg: 
     }
     // the ownship's bearing from the intruder, relative to the intruder's track
     let back = wrap_pi(rel.bearing_rad + PI - intruder.heading_rad());
-    if back.abs() >= tail || (similar && (-dv).dot(heading_unit(intruder.heading_rad())) / speed >= limit) {
+    if back.abs() >= tail
+        || (similar && (-dv).dot(heading_unit(intruder.heading_rad())) / speed >= limit)
+    {
         return Encounter::Overtaking;
     }
-    if beta.abs() <= cfg.head_on_bearing_rad && dpsi.abs() >= PI - cfg.head_on_heading_tolerance_rad {
+    if beta.abs() <= cfg.head_on_bearing_rad && dpsi.abs() >= PI - cfg.head_on_heading_tolerance_rad
+    {
         return Encounter::HeadOn;
     }
     if beta > 0.0 {
@@ -209,35 +238,73 @@ mod tests {
         let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
         let int = AircraftState::new(int_pos, int_vel);
         let rel = Relative::new(&own, &int);
-        assess(&own, Category::Powered, &int, Category::Powered, &rel, &AssessmentConfig::default())
+        assess(
+            &own,
+            Category::Powered,
+            &int,
+            Category::Powered,
+            &rel,
+            &AssessmentConfig::default(),
+        )
     }
 
     #[test]
     fn the_five_types() {
-        assert_eq!(run([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter, Encounter::HeadOn);
-        assert_eq!(run([2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0]).encounter, Encounter::ConvergingRight);
-        assert_eq!(run([2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0]).encounter, Encounter::ConvergingLeft);
-        assert_eq!(run([1000.0, 0.0, 1000.0], [20.0, 0.0, 0.0]).encounter, Encounter::Overtaking);
-        assert_eq!(run([-1000.0, 50.0, 1000.0], [90.0, 0.0, 0.0]).encounter, Encounter::Overtaken);
-        assert_eq!(run([-1000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter, Encounter::None);
+        assert_eq!(
+            run([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter,
+            Encounter::HeadOn
+        );
+        assert_eq!(
+            run([2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0]).encounter,
+            Encounter::ConvergingRight
+        );
+        assert_eq!(
+            run([2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0]).encounter,
+            Encounter::ConvergingLeft
+        );
+        assert_eq!(
+            run([1000.0, 0.0, 1000.0], [20.0, 0.0, 0.0]).encounter,
+            Encounter::Overtaking
+        );
+        assert_eq!(
+            run([-1000.0, 50.0, 1000.0], [90.0, 0.0, 0.0]).encounter,
+            Encounter::Overtaken
+        );
+        assert_eq!(
+            run([-1000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter,
+            Encounter::None
+        );
     }
 
     #[test]
     fn right_of_way_and_flags() {
         let a = run([2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0]);
         assert_eq!(a.right_of_way, RightOfWay::Intruder);
-        assert_eq!(run([2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0]).right_of_way, RightOfWay::Ownship);
+        assert_eq!(
+            run([2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0]).right_of_way,
+            RightOfWay::Ownship
+        );
         // a glider converging from the left has the right of way over a powered ownship
         let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
         let int = AircraftState::new([2000.0, -2000.0, 1000.0], [0.0, 50.0, 0.0]);
         let rel = Relative::new(&own, &int);
-        let g = assess(&own, Category::Powered, &int, Category::Glider, &rel, &AssessmentConfig::default());
+        let g = assess(
+            &own,
+            Category::Powered,
+            &int,
+            Category::Glider,
+            &rel,
+            &AssessmentConfig::default(),
+        );
         assert_eq!(g.right_of_way, RightOfWay::Intruder);
         // NF: intruder abeam left; RF: 1200 m away (over the 1000 m default) and opening
         let nf = run([0.0, -900.0, 1000.0], [60.0, 10.0, 0.0]);
         assert!(nf.nf && !nf.three_oclock);
         assert!(run([-1200.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]).rf);
         assert!(!run([-900.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]).rf);
-        assert!(!run([1200.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]).rf, "closing is never resolved");
+        assert!(
+            !run([1200.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]).rf,
+            "closing is never resolved"
+        );
     }
 }

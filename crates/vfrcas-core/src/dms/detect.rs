@@ -43,7 +43,10 @@ pub enum PcasPreset {
 impl PcasPreset {
     /// The (AF1, AF2) alert volumes of the preset.
     pub fn volumes(self) -> (AlertVolume, AlertVolume) {
-        let v = |nm: f64, ft: f64| AlertVolume { range_m: nm * NM_M, relative_altitude_m: ft * FT_M };
+        let v = |nm: f64, ft: f64| AlertVolume {
+            range_m: nm * NM_M,
+            relative_altitude_m: ft * FT_M,
+        };
         match self {
             PcasPreset::Wide => (v(6.0, 2500.0), v(3.0, 1500.0)),
             PcasPreset::Standard => (v(3.0, 1500.0), v(1.5, 500.0)),
@@ -157,7 +160,10 @@ mod tests {
     use crate::traffic::AircraftState;
 
     fn rel(int_pos: [f64; 3], int_vel: [f64; 3]) -> Relative {
-        Relative::new(&AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]), &AircraftState::new(int_pos, int_vel))
+        Relative::new(
+            &AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]),
+            &AircraftState::new(int_pos, int_vel),
+        )
     }
 
     #[test]
@@ -172,10 +178,24 @@ mod tests {
         let cfg = DetectionConfig::default();
         // 4 km ahead, head-on: AF1 (3 NM = 5556 m) but not AF2 (2778 m), CF set.
         let d = detect(&rel([4000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]), &cfg);
-        assert_eq!(d, Detection { af1: true, af2: false, cf: true });
+        assert_eq!(
+            d,
+            Detection {
+                af1: true,
+                af2: false,
+                cf: true
+            }
+        );
         // Same place, 300 m above: AF1 (457 m) yes, CF no (vertical miss 300 > 152 m).
         let d = detect(&rel([4000.0, 0.0, 1300.0], [-50.0, 0.0, 0.0]), &cfg);
-        assert_eq!(d, Detection { af1: true, af2: false, cf: false });
+        assert_eq!(
+            d,
+            Detection {
+                af1: true,
+                af2: false,
+                cf: false
+            }
+        );
         // Closing but passing 1 km abeam: no CF.
         let d = detect(&rel([2000.0, 1000.0, 1000.0], [-50.0, 0.0, 0.0]), &cfg);
         assert!(d.af2 && !d.cf);

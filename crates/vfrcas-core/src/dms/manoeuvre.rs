@@ -172,7 +172,12 @@ pub struct Segment {
 
 impl Segment {
     fn timed(rate: f64, duration_s: f64) -> Self {
-        Self { heading_rate_rad_s: rate, duration_s, until: None, cap_s: duration_s }
+        Self {
+            heading_rate_rad_s: rate,
+            duration_s,
+            until: None,
+            cap_s: duration_s,
+        }
     }
 }
 
@@ -228,11 +233,13 @@ impl Plan {
     /// The discretised heading-rate signal `[psi_dot(0) .. psi_dot(n)]`, `n = T_m / T_s`
     /// (eq. 14), with each event segment at its planned duration.
     pub fn heading_rate_signal(&self, sample_time_s: f64) -> Vec<f64> {
-        if !(sample_time_s > 0.0) || !self.manoeuvre_time_s.is_finite() {
+        if sample_time_s.is_nan() || sample_time_s <= 0.0 || !self.manoeuvre_time_s.is_finite() {
             return Vec::new();
         }
         let n = (self.manoeuvre_time_s / sample_time_s).round() as usize;
-        (0..=n).map(|k| self.planned_rate_at((k as f64 + 0.5) * sample_time_s)).collect()
+        (0..=n)
+            .map(|k| self.planned_rate_at((k as f64 + 0.5) * sample_time_s))
+            .collect()
     }
 
     /// The planned heading rate at time `t_s` after the start (event segments at their planned
@@ -250,10 +257,21 @@ impl Plan {
 
     /// Planned positions every `dt_s` for `horizon_s`, flying the plan at constant speed from
     /// `start` (eq. 12 integrated exactly over each step's constant rate).
-    pub fn path(&self, start_pos_m: Vec3, heading_rad: f64, dt_s: f64, horizon_s: f64, out: &mut Vec<Vec3>) {
+    pub fn path(
+        &self,
+        start_pos_m: Vec3,
+        heading_rad: f64,
+        dt_s: f64,
+        horizon_s: f64,
+        out: &mut Vec<Vec3>,
+    ) {
         out.clear();
         let (mut p, mut psi) = (start_pos_m, heading_rad);
-        let steps = if dt_s > 0.0 { (horizon_s / dt_s).ceil().min(10_000.0) as usize } else { 0 };
+        let steps = if dt_s > 0.0 {
+            (horizon_s / dt_s).ceil().min(10_000.0) as usize
+        } else {
+            0
+        };
         out.push(p);
         for k in 0..steps {
             let rate = self.planned_rate_at((k as f64 + 0.5) * dt_s);
@@ -302,10 +320,20 @@ pub struct TurnChoice {
 
 /// Chooses style and rate (Section 5.2.1): the maximum heading rate of eq. 4 at the usable
 /// bank, times the style's fraction for a single or double advisory (or the override).
-pub fn choose_turn(speed_m_s: f64, time_to_collision_s: Option<f64>, double: bool, limits: &AircraftLimits, cfg: &ManoeuvreConfig) -> Result<TurnChoice, PlanError> {
+pub fn choose_turn(
+    speed_m_s: f64,
+    time_to_collision_s: Option<f64>,
+    double: bool,
+    limits: &AircraftLimits,
+    cfg: &ManoeuvreConfig,
+) -> Result<TurnChoice, PlanError> {
     let bank = limits.usable_bank_rad(speed_m_s);
-    if !(speed_m_s > 0.0) || !(bank > 1e-6) {
-        return Err(PlanError::CannotTurn { speed_m_s, bank_rad: bank });
+    // written so that a NaN speed or bank also refuses
+    if speed_m_s.is_nan() || speed_m_s <= 0.0 || bank.is_nan() || bank <= 1e-6 {
+        return Err(PlanError::CannotTurn {
+            speed_m_s,
+            bank_rad: bank,
+        });
     }
     let style = match cfg.style {
         StyleChoice::Average => Style::Average,
@@ -317,20 +345,41 @@ pub fn choose_turn(speed_m_s: f64, time_to_collision_s: Option<f64>, double: boo
     };
     let (fractions, dpsi) = match style {
         Style::Average => (cfg.average_rate_fraction, cfg.average_heading_change_rad),
-        Style::Exaggerated => (cfg.exaggerated_rate_fraction, cfg.exaggerated_heading_change_rad),
+        Style::Exaggerated => (
+            cfg.exaggerated_rate_fraction,
+            cfg.exaggerated_heading_change_rad,
+        ),
     };
-    let fraction = cfg.heading_rate_fraction.unwrap_or(fractions[usize::from(double)]);
-    Ok(TurnChoice { style, heading_rate_rad_s: fraction * max_heading_rate_rad_s(speed_m_s, bank), heading_change_rad: dpsi })
+    let fraction = cfg
+        .heading_rate_fraction
+        .unwrap_or(fractions[usize::from(double)]);
+    Ok(TurnChoice {
+        style,
+        heading_rate_rad_s: fraction * max_heading_rate_rad_s(speed_m_s, bank),
+        heading_change_rad: dpsi,
+    })
 }
 
 /// The head-on / overtaking manoeuvre (Figure 9, eq. 7):
 /// `T_1 = T_3 = dpsi / psi_dot_1`, `R = V / psi_dot_1`,
 /// `T_2 = (d_c - 2 R (1 - cos dpsi)) / (V sin dpsi)` (0 when the turns alone give `d_c`),
 /// `T_4 = T_m - (T_1 + T_2 + T_3)`, ended by RF.
-pub fn head_on_plan(kind: ManoeuvreKind, direction: i8, speed_m_s: f64, turn: TurnChoice, clearance_m: f64, manoeuvre_time_s: f64, max_wait_s: f64) -> Result<Plan, PlanError> {
+pub fn head_on_plan(
+    kind: ManoeuvreKind,
+    direction: i8,
+    speed_m_s: f64,
+    turn: TurnChoice,
+    clearance_m: f64,
+    manoeuvre_time_s: f64,
+    max_wait_s: f64,
+) -> Result<Plan, PlanError> {
     let dpsi = turn.heading_change_rad;
     if !(dpsi > 0.0 && dpsi < FRAC_PI_2) {
-        return Err(PlanError::Parameter { field: "heading_change_rad", value: dpsi, reason: "must be in (0, pi/2) so the aircraft never heads backwards" });
+        return Err(PlanError::Parameter {
+            field: "heading_change_rad",
+            value: dpsi,
+            reason: "must be in (0, pi/2) so the aircraft never heads backwards",
+        });
     }
     let rate = turn.heading_rate_rad_s;
     let r = speed_m_s / rate;
@@ -352,7 +401,12 @@ pub fn head_on_plan(kind: ManoeuvreKind, direction: i8, speed_m_s: f64, turn: Tu
             Segment::timed(s * rate, t1),
             Segment::timed(0.0, t2),
             Segment::timed(-s * rate, t1),
-            Segment { heading_rate_rad_s: 0.0, duration_s: t4, until: Some(Event::Resolved), cap_s: t4 + max_wait_s },
+            Segment {
+                heading_rate_rad_s: 0.0,
+                duration_s: t4,
+                until: Some(Event::Resolved),
+                cap_s: t4 + max_wait_s,
+            },
         ],
         approach: None,
     })
@@ -361,7 +415,14 @@ pub fn head_on_plan(kind: ManoeuvreKind, direction: i8, speed_m_s: f64, turn: Tu
 /// The intruder in the ownship's track frame for a turn to `direction`: the inputs of eq. 8-10.
 /// `R_x0` along the track, `R_y0` towards the turn side; `V_b cos(theta_b)` is the intruder's
 /// speed towards the track, `V_c sin(theta_c)` its speed along the track.
-pub fn approach_geometry(own: &AircraftState, intruder: &AircraftState, direction: i8, turn_radius_m: f64, t1_s: f64, circle_min_clearance_m: f64) -> ApproachGeometry {
+pub fn approach_geometry(
+    own: &AircraftState,
+    intruder: &AircraftState,
+    direction: i8,
+    turn_radius_m: f64,
+    t1_s: f64,
+    circle_min_clearance_m: f64,
+) -> ApproachGeometry {
     let psi0 = own.heading_rad();
     let fwd = heading_unit(psi0);
     let side = right_unit(psi0) * f64::from(direction.signum());
@@ -398,14 +459,25 @@ pub fn circle_required(g: &ApproachGeometry) -> bool {
 /// `d_b1 = V_b cos(theta_b) T_1`, `T_4 = T_m - (T_1 + T_2 + T_3)`, ended by RF.
 /// RS-LS has the same turns, but its straight parts end on NF (within `T_m1 - T_1`) and RF
 /// (within `T_m2 - T_3`), so the intruder's latest state decides them (Section 5.2.3).
-pub fn approach_plan(kind: ManoeuvreKind, direction: i8, own: &AircraftState, intruder: &AircraftState, turn: TurnChoice, cfg: &ManoeuvreConfig) -> Plan {
+pub fn approach_plan(
+    kind: ManoeuvreKind,
+    direction: i8,
+    own: &AircraftState,
+    intruder: &AircraftState,
+    turn: TurnChoice,
+    cfg: &ManoeuvreConfig,
+) -> Plan {
     let v = own.ground_speed_m_s();
     let rate = turn.heading_rate_rad_s;
     let r = v / rate;
     let t1 = FRAC_PI_2 / rate;
     let g = approach_geometry(own, intruder, direction, r, t1, cfg.circle_min_clearance_m);
     let denom = v + g.closing_speed_m_s;
-    let t2 = if denom > 1e-9 { (g.d_ub2_m / denom).max(0.0) } else { 0.0 };
+    let t2 = if denom > 1e-9 {
+        (g.d_ub2_m / denom).max(0.0)
+    } else {
+        0.0
+    };
     let s = f64::from(direction.signum());
     let beam = Event::Beam(-direction.signum());
     let (segments, t4, total) = if kind == ManoeuvreKind::RsLs {
@@ -415,9 +487,19 @@ pub fn approach_plan(kind: ManoeuvreKind, direction: i8, own: &AircraftState, in
         (
             vec![
                 Segment::timed(s * rate, t1),
-                Segment { heading_rate_rad_s: 0.0, duration_s: t2, until: Some(beam), cap_s: part - t1 },
+                Segment {
+                    heading_rate_rad_s: 0.0,
+                    duration_s: t2,
+                    until: Some(beam),
+                    cap_s: part - t1,
+                },
                 Segment::timed(-s * rate, t1),
-                Segment { heading_rate_rad_s: 0.0, duration_s: t4, until: Some(Event::Resolved), cap_s: t4 + cfg.max_resolve_wait_s },
+                Segment {
+                    heading_rate_rad_s: 0.0,
+                    duration_s: t4,
+                    until: Some(Event::Resolved),
+                    cap_s: t4 + cfg.max_resolve_wait_s,
+                },
             ],
             t4,
             t1 + t2 + part,
@@ -429,7 +511,12 @@ pub fn approach_plan(kind: ManoeuvreKind, direction: i8, own: &AircraftState, in
                 Segment::timed(s * rate, t1),
                 Segment::timed(0.0, t2),
                 Segment::timed(-s * rate, t1),
-                Segment { heading_rate_rad_s: 0.0, duration_s: t4, until: Some(Event::Resolved), cap_s: t4 + cfg.max_resolve_wait_s },
+                Segment {
+                    heading_rate_rad_s: 0.0,
+                    duration_s: t4,
+                    until: Some(Event::Resolved),
+                    cap_s: t4 + cfg.max_resolve_wait_s,
+                },
             ],
             t4,
             2.0 * t1 + t2 + t4,
@@ -452,13 +539,26 @@ pub fn approach_plan(kind: ManoeuvreKind, direction: i8, own: &AircraftState, in
 }
 
 /// The circle (Figure 15, eq. 11): `T_t = 2 pi / psi_dot_1`, `T_4 = T_m - T_t`, ended by RF.
-pub fn circle_plan(direction: i8, own: &AircraftState, intruder: &AircraftState, turn: TurnChoice, cfg: &ManoeuvreConfig) -> Plan {
+pub fn circle_plan(
+    direction: i8,
+    own: &AircraftState,
+    intruder: &AircraftState,
+    turn: TurnChoice,
+    cfg: &ManoeuvreConfig,
+) -> Plan {
     let v = own.ground_speed_m_s();
     let rate = turn.heading_rate_rad_s;
     let tt = TAU / rate;
     let t4 = (cfg.manoeuvre_time_s - tt).max(0.0);
     let r = v / rate;
-    let g = approach_geometry(own, intruder, direction, r, FRAC_PI_2 / rate, cfg.circle_min_clearance_m);
+    let g = approach_geometry(
+        own,
+        intruder,
+        direction,
+        r,
+        FRAC_PI_2 / rate,
+        cfg.circle_min_clearance_m,
+    );
     Plan {
         kind: ManoeuvreKind::Circle,
         direction: direction.signum(),
@@ -471,7 +571,12 @@ pub fn circle_plan(direction: i8, own: &AircraftState, intruder: &AircraftState,
         manoeuvre_time_s: tt + t4,
         segments: vec![
             Segment::timed(f64::from(direction.signum()) * rate, tt),
-            Segment { heading_rate_rad_s: 0.0, duration_s: t4, until: Some(Event::Resolved), cap_s: t4 + cfg.max_resolve_wait_s },
+            Segment {
+                heading_rate_rad_s: 0.0,
+                duration_s: t4,
+                until: Some(Event::Resolved),
+                cap_s: t4 + cfg.max_resolve_wait_s,
+            },
         ],
         approach: Some(g),
     }
@@ -482,18 +587,36 @@ pub fn circle_plan(direction: i8, own: &AircraftState, intruder: &AircraftState,
 /// offset (eq. 7 solved for the offset). When even the turns alone overshoot, the heading change
 /// shrinks to `acos(1 - |e| / (2R))` so the two turns meet the track exactly. `None` within the
 /// tolerance.
-pub fn return_plan(cross_track_m: f64, speed_m_s: f64, heading_rate_rad_s: f64, cfg: &ManoeuvreConfig) -> Option<Plan> {
+pub fn return_plan(
+    cross_track_m: f64,
+    speed_m_s: f64,
+    heading_rate_rad_s: f64,
+    cfg: &ManoeuvreConfig,
+) -> Option<Plan> {
     let e = cross_track_m.abs();
-    if !(e > cfg.return_tolerance_m) || !(heading_rate_rad_s > 0.0) || !(speed_m_s > 0.0) {
+    let usable = |x: f64| x.is_finite() && x > 0.0;
+    if e.is_nan()
+        || e <= cfg.return_tolerance_m
+        || !usable(heading_rate_rad_s)
+        || !usable(speed_m_s)
+    {
         return None;
     }
     let r = speed_m_s / heading_rate_rad_s;
     let max_dpsi = cfg.return_heading_change_rad.clamp(1e-3, FRAC_PI_2 - 1e-3);
-    let dpsi = if 2.0 * r * (1.0 - max_dpsi.cos()) > e { (1.0 - e / (2.0 * r)).clamp(-1.0, 1.0).acos() } else { max_dpsi };
-    if !(dpsi > 1e-6) {
+    let dpsi = if 2.0 * r * (1.0 - max_dpsi.cos()) > e {
+        (1.0 - e / (2.0 * r)).clamp(-1.0, 1.0).acos()
+    } else {
+        max_dpsi
+    };
+    if dpsi.is_nan() || dpsi <= 1e-6 {
         return None;
     }
-    let turn = TurnChoice { style: Style::Average, heading_rate_rad_s, heading_change_rad: dpsi };
+    let turn = TurnChoice {
+        style: Style::Average,
+        heading_rate_rad_s,
+        heading_change_rad: dpsi,
+    };
     let dir = if cross_track_m > 0.0 { -1 } else { 1 };
     let mut plan = head_on_plan(ManoeuvreKind::Return, dir, speed_m_s, turn, e, 0.0, 0.0).ok()?;
     plan.segments.pop();
@@ -508,7 +631,11 @@ mod tests {
 
     #[test]
     fn eq7_head_on_periods() {
-        let turn = TurnChoice { style: Style::Exaggerated, heading_rate_rad_s: 0.2, heading_change_rad: PI / 3.0 };
+        let turn = TurnChoice {
+            style: Style::Exaggerated,
+            heading_rate_rad_s: 0.2,
+            heading_change_rad: PI / 3.0,
+        };
         let p = head_on_plan(ManoeuvreKind::HeadOn, 1, 60.0, turn, 600.0, 60.0, 0.0).unwrap();
         let r = 300.0;
         let t2 = (600.0 - 2.0 * r * 0.5) / (60.0 * (PI / 3.0).sin());
@@ -527,7 +654,13 @@ mod tests {
         for e in [30.0, 200.0, 900.0, -450.0] {
             let p = return_plan(e, 50.0, 0.15, &cfg).unwrap();
             let mut path = Vec::new();
-            p.path(Vec3::new(0.0, e, 0.0), 0.0, 0.01, p.manoeuvre_time_s, &mut path);
+            p.path(
+                Vec3::new(0.0, e, 0.0),
+                0.0,
+                0.01,
+                p.manoeuvre_time_s,
+                &mut path,
+            );
             let end = path.last().unwrap();
             assert!(end.y.abs() < 1.0, "offset {e}: ended {} m off", end.y);
         }

@@ -15,7 +15,10 @@ use crate::traffic::{AircraftState, Category, Intruder, Relative};
 use advise::{advise, AdvisoryConfig, Ra, Rule};
 use assess::{assess, Assessment, AssessmentConfig, Encounter};
 use detect::{detect, Detection, DetectionConfig};
-use manoeuvre::{approach_plan, choose_turn, circle_plan, circle_required, head_on_plan, return_plan, ConvergingManoeuvre, Event, ManoeuvreConfig, ManoeuvreKind, Plan, PlanError};
+use manoeuvre::{
+    approach_plan, choose_turn, circle_plan, circle_required, head_on_plan, return_plan,
+    ConvergingManoeuvre, Event, ManoeuvreConfig, ManoeuvreKind, Plan, PlanError,
+};
 use prioritise::{prioritise, PriorityConfig};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
@@ -37,7 +40,12 @@ pub struct InputLimits {
 
 impl Default for InputLimits {
     fn default() -> Self {
-        Self { max_speed_m_s: 400.0, max_vertical_speed_m_s: 150.0, min_ownship_speed_m_s: 1.0, max_coordinate_m: 1.0e7 }
+        Self {
+            max_speed_m_s: 400.0,
+            max_vertical_speed_m_s: 150.0,
+            min_ownship_speed_m_s: 1.0,
+            max_coordinate_m: 1.0e7,
+        }
     }
 }
 
@@ -84,7 +92,9 @@ pub enum DmsError {
         reason: String,
     },
     /// Time went backwards.
-    #[error("t_s: {t_s} is before the previous cycle's {previous_t_s}; cycles must not go back in time")]
+    #[error(
+        "t_s: {t_s} is before the previous cycle's {previous_t_s}; cycles must not go back in time"
+    )]
     TimeWentBack {
         /// This cycle's time.
         t_s: f64,
@@ -105,30 +115,72 @@ pub enum DmsError {
 }
 
 fn input_err(field: impl Into<String>, reason: impl Into<String>) -> DmsError {
-    DmsError::Input { field: field.into(), reason: reason.into() }
+    DmsError::Input {
+        field: field.into(),
+        reason: reason.into(),
+    }
 }
 
 impl DmsConfig {
     /// Checks every value that must be positive, finite or ordered; the error names the setting.
     pub fn validate(&self) -> Result<(), DmsError> {
-        let bad = |field: &str, reason: &str| Err(DmsError::Config { field: field.into(), reason: reason.into() });
-        let pos = |field: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { bad(field, &format!("must be a positive finite number, got {v}")) };
+        let bad = |field: &str, reason: &str| {
+            Err(DmsError::Config {
+                field: field.into(),
+                reason: reason.into(),
+            })
+        };
+        let pos = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                bad(field, &format!("must be a positive finite number, got {v}"))
+            }
+        };
         let d = &self.detection;
-        for (name, vol) in [("detection.af1", d.af1_volume()), ("detection.af2", d.af2_volume())] {
+        for (name, vol) in [
+            ("detection.af1", d.af1_volume()),
+            ("detection.af2", d.af2_volume()),
+        ] {
             pos(&format!("{name}.range_m"), vol.range_m)?;
-            pos(&format!("{name}.relative_altitude_m"), vol.relative_altitude_m)?;
+            pos(
+                &format!("{name}.relative_altitude_m"),
+                vol.relative_altitude_m,
+            )?;
         }
-        pos("detection.bearing_rate_tolerance_rad_s", d.bearing_rate_tolerance_rad_s)?;
+        pos(
+            "detection.bearing_rate_tolerance_rad_s",
+            d.bearing_rate_tolerance_rad_s,
+        )?;
         pos("detection.cf_miss_distance_m", d.cf_miss_distance_m)?;
         pos("detection.cf_vertical_miss_m", d.cf_vertical_miss_m)?;
         pos("detection.cf_horizon_s", d.cf_horizon_s)?;
-        pos("priority.level_vertical_speed_m_s", self.priority.level_vertical_speed_m_s)?;
+        pos(
+            "priority.level_vertical_speed_m_s",
+            self.priority.level_vertical_speed_m_s,
+        )?;
         let a = &self.assessment;
         for (f, v, max) in [
-            ("assessment.head_on_bearing_rad", a.head_on_bearing_rad, FRAC_PI_2),
-            ("assessment.head_on_heading_tolerance_rad", a.head_on_heading_tolerance_rad, FRAC_PI_2),
-            ("assessment.overtaking_sector_rad", a.overtaking_sector_rad, FRAC_PI_2),
-            ("assessment.nine_oclock_tolerance_rad", a.nine_oclock_tolerance_rad, FRAC_PI_2),
+            (
+                "assessment.head_on_bearing_rad",
+                a.head_on_bearing_rad,
+                FRAC_PI_2,
+            ),
+            (
+                "assessment.head_on_heading_tolerance_rad",
+                a.head_on_heading_tolerance_rad,
+                FRAC_PI_2,
+            ),
+            (
+                "assessment.overtaking_sector_rad",
+                a.overtaking_sector_rad,
+                FRAC_PI_2,
+            ),
+            (
+                "assessment.nine_oclock_tolerance_rad",
+                a.nine_oclock_tolerance_rad,
+                FRAC_PI_2,
+            ),
         ] {
             if !(v > 0.0 && v < max) {
                 return bad(f, &format!("must be in (0, pi/2), got {v}"));
@@ -138,19 +190,59 @@ impl DmsConfig {
         pos("assessment.resolved_range_m", a.resolved_range_m)?;
         pos("assessment.resolved_vertical_m", a.resolved_vertical_m)?;
         pos("advisory.head_on_offset_m", self.advisory.head_on_offset_m)?;
-        pos("advisory.level_vertical_speed_m_s", self.advisory.level_vertical_speed_m_s)?;
-        if !(self.advisory.last_resort_time_s >= 0.0 && self.advisory.last_resort_time_s.is_finite()) {
-            return bad("advisory.last_resort_time_s", "must be a finite number >= 0");
+        pos(
+            "advisory.level_vertical_speed_m_s",
+            self.advisory.level_vertical_speed_m_s,
+        )?;
+        if !(self.advisory.last_resort_time_s >= 0.0
+            && self.advisory.last_resort_time_s.is_finite())
+        {
+            return bad(
+                "advisory.last_resort_time_s",
+                "must be a finite number >= 0",
+            );
         }
         let m = &self.manoeuvre;
-        for (f, v) in [("manoeuvre.average_heading_change_rad", m.average_heading_change_rad), ("manoeuvre.exaggerated_heading_change_rad", m.exaggerated_heading_change_rad), ("manoeuvre.return_heading_change_rad", m.return_heading_change_rad)] {
+        for (f, v) in [
+            (
+                "manoeuvre.average_heading_change_rad",
+                m.average_heading_change_rad,
+            ),
+            (
+                "manoeuvre.exaggerated_heading_change_rad",
+                m.exaggerated_heading_change_rad,
+            ),
+            (
+                "manoeuvre.return_heading_change_rad",
+                m.return_heading_change_rad,
+            ),
+        ] {
             if !(v > 0.0 && v < FRAC_PI_2) {
-                return bad(f, &format!("must be in (0, pi/2) so the aircraft never heads backwards, got {v}"));
+                return bad(
+                    f,
+                    &format!("must be in (0, pi/2) so the aircraft never heads backwards, got {v}"),
+                );
             }
         }
-        for (f, fr) in [("manoeuvre.average_rate_fraction", m.average_rate_fraction.as_slice()), ("manoeuvre.exaggerated_rate_fraction", m.exaggerated_rate_fraction.as_slice()), ("manoeuvre.heading_rate_fraction", m.heading_rate_fraction.as_slice())] {
+        for (f, fr) in [
+            (
+                "manoeuvre.average_rate_fraction",
+                m.average_rate_fraction.as_slice(),
+            ),
+            (
+                "manoeuvre.exaggerated_rate_fraction",
+                m.exaggerated_rate_fraction.as_slice(),
+            ),
+            (
+                "manoeuvre.heading_rate_fraction",
+                m.heading_rate_fraction.as_slice(),
+            ),
+        ] {
             if let Some(v) = fr.iter().find(|v| !(**v > 0.0 && **v <= 1.0)) {
-                return bad(f, &format!("fractions of the maximum heading rate must be in (0, 1], got {v}"));
+                return bad(
+                    f,
+                    &format!("fractions of the maximum heading rate must be in (0, 1], got {v}"),
+                );
             }
         }
         pos("manoeuvre.clearance_m", m.clearance_m)?;
@@ -161,23 +253,44 @@ impl DmsConfig {
         pos("manoeuvre.sample_time_s", m.sample_time_s)?;
         pos("manoeuvre.return_tolerance_m", m.return_tolerance_m)?;
         if !(m.max_resolve_wait_s >= 0.0 && m.max_resolve_wait_s.is_finite()) {
-            return bad("manoeuvre.max_resolve_wait_s", "must be a finite number >= 0");
+            return bad(
+                "manoeuvre.max_resolve_wait_s",
+                "must be a finite number >= 0",
+            );
         }
         if m.sample_time_s > m.manoeuvre_time_s {
-            return bad("manoeuvre.sample_time_s", "must not exceed manoeuvre.manoeuvre_time_s");
+            return bad(
+                "manoeuvre.sample_time_s",
+                "must not exceed manoeuvre.manoeuvre_time_s",
+            );
         }
         let l = &self.ownship.limits;
         if !(l.max_bank_rad > 0.0 && l.max_bank_rad < FRAC_PI_2) {
-            return bad("ownship.limits.max_bank_rad", &format!("must be in (0, pi/2), got {}", l.max_bank_rad));
+            return bad(
+                "ownship.limits.max_bank_rad",
+                &format!("must be in (0, pi/2), got {}", l.max_bank_rad),
+            );
         }
         pos("ownship.limits.max_bank_rate_rad_s", l.max_bank_rate_rad_s)?;
-        pos("ownship.limits.bank_time_constant_s", l.bank_time_constant_s)?;
+        pos(
+            "ownship.limits.bank_time_constant_s",
+            l.bank_time_constant_s,
+        )?;
         if !(l.stall_speed_m_s >= 0.0 && l.stall_speed_m_s.is_finite()) {
-            return bad("ownship.limits.stall_speed_m_s", "must be a finite number >= 0");
+            return bad(
+                "ownship.limits.stall_speed_m_s",
+                "must be a finite number >= 0",
+            );
         }
         pos("input.max_speed_m_s", self.input.max_speed_m_s)?;
-        pos("input.max_vertical_speed_m_s", self.input.max_vertical_speed_m_s)?;
-        pos("input.min_ownship_speed_m_s", self.input.min_ownship_speed_m_s)?;
+        pos(
+            "input.max_vertical_speed_m_s",
+            self.input.max_vertical_speed_m_s,
+        )?;
+        pos(
+            "input.min_ownship_speed_m_s",
+            self.input.min_ownship_speed_m_s,
+        )?;
         pos("input.max_coordinate_m", self.input.max_coordinate_m)?;
         Ok(())
     }
@@ -188,19 +301,46 @@ pub fn validate_state(name: &str, s: &AircraftState, lim: &InputLimits) -> Resul
     for (field, v) in [("pos_m", s.pos_m), ("vel_m_s", s.vel_m_s)] {
         for (i, c) in v.to_array().into_iter().enumerate() {
             if !c.is_finite() {
-                return Err(input_err(format!("{name}.{field}[{i}]"), format!("{c} is not a finite number")));
+                return Err(input_err(
+                    format!("{name}.{field}[{i}]"),
+                    format!("{c} is not a finite number"),
+                ));
             }
         }
     }
-    if let Some(i) = s.pos_m.to_array().iter().position(|c| c.abs() > lim.max_coordinate_m) {
-        return Err(input_err(format!("{name}.pos_m[{i}]"), format!("{} m is beyond the plausible {} m of a local frame", s.pos_m.to_array()[i], lim.max_coordinate_m)));
+    if let Some(i) = s
+        .pos_m
+        .to_array()
+        .iter()
+        .position(|c| c.abs() > lim.max_coordinate_m)
+    {
+        return Err(input_err(
+            format!("{name}.pos_m[{i}]"),
+            format!(
+                "{} m is beyond the plausible {} m of a local frame",
+                s.pos_m.to_array()[i],
+                lim.max_coordinate_m
+            ),
+        ));
     }
     let gs = s.ground_speed_m_s();
     if gs > lim.max_speed_m_s {
-        return Err(input_err(format!("{name}.vel_m_s"), format!("ground speed {gs:.1} m/s is above the plausible maximum {} m/s", lim.max_speed_m_s)));
+        return Err(input_err(
+            format!("{name}.vel_m_s"),
+            format!(
+                "ground speed {gs:.1} m/s is above the plausible maximum {} m/s",
+                lim.max_speed_m_s
+            ),
+        ));
     }
     if s.vel_m_s.z.abs() > lim.max_vertical_speed_m_s {
-        return Err(input_err(format!("{name}.vel_m_s[2]"), format!("vertical speed {} m/s is beyond the plausible {} m/s", s.vel_m_s.z, lim.max_vertical_speed_m_s)));
+        return Err(input_err(
+            format!("{name}.vel_m_s[2]"),
+            format!(
+                "vertical speed {} m/s is beyond the plausible {} m/s",
+                s.vel_m_s.z, lim.max_vertical_speed_m_s
+            ),
+        ));
     }
     Ok(())
 }
@@ -310,7 +450,19 @@ impl Dms {
     /// A new system; the configuration is validated.
     pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
         cfg.validate()?;
-        Ok(Self { cfg, last_t_s: None, active: None, track: None, pending_return: false, det: Vec::new(), rel: Vec::new(), order: Vec::new(), path_a: Vec::new(), path_b: Vec::new(), near: Vec::new() })
+        Ok(Self {
+            cfg,
+            last_t_s: None,
+            active: None,
+            track: None,
+            pending_return: false,
+            det: Vec::new(),
+            rel: Vec::new(),
+            order: Vec::new(),
+            path_a: Vec::new(),
+            path_b: Vec::new(),
+            near: Vec::new(),
+        })
     }
 
     /// The configuration.
@@ -329,7 +481,12 @@ impl Dms {
     }
 
     /// Runs one cycle and returns a fresh output.
-    pub fn step(&mut self, t_s: f64, own: &AircraftState, intruders: &[Intruder]) -> Result<CycleOutput, DmsError> {
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        own: &AircraftState,
+        intruders: &[Intruder],
+    ) -> Result<CycleOutput, DmsError> {
         let mut out = CycleOutput::default();
         self.step_into(t_s, own, intruders, &mut out)?;
         Ok(out)
@@ -337,7 +494,13 @@ impl Dms {
 
     /// Runs one cycle into `out`, reusing its storage. On an error nothing changes, neither the
     /// state nor `out`.
-    pub fn step_into(&mut self, t_s: f64, own: &AircraftState, intruders: &[Intruder], out: &mut CycleOutput) -> Result<(), DmsError> {
+    pub fn step_into(
+        &mut self,
+        t_s: f64,
+        own: &AircraftState,
+        intruders: &[Intruder],
+        out: &mut CycleOutput,
+    ) -> Result<(), DmsError> {
         self.validate(t_s, own, intruders)?;
         let cfg = &self.cfg;
         self.det.clear();
@@ -347,27 +510,56 @@ impl Dms {
             self.det.push(detect(&rel, &cfg.detection));
             self.rel.push(rel);
         }
-        prioritise(&self.det, &self.rel, own.vel_m_s.z, &cfg.priority, &mut self.order);
+        prioritise(
+            &self.det,
+            &self.rel,
+            own.vel_m_s.z,
+            &cfg.priority,
+            &mut self.order,
+        );
         out.t_s = t_s;
         out.intruders.clear();
         out.finished = None;
         for (rank, &i) in self.order.iter().enumerate() {
             let intr = &intruders[i];
-            let a = assess(own, cfg.ownship.category, &intr.state, intr.category, &self.rel[i], &cfg.assessment);
+            let a = assess(
+                own,
+                cfg.ownship.category,
+                &intr.state,
+                intr.category,
+                &self.rel[i],
+                &cfg.assessment,
+            );
             let (ra, rule) = advise(&self.det[i], &a, &self.rel[i], own, &cfg.advisory);
-            out.intruders.push(IntruderReport { index: i, priority: rank + 1, relative: self.rel[i], detection: self.det[i], assessment: a, ra, rule });
+            out.intruders.push(IntruderReport {
+                index: i,
+                priority: rank + 1,
+                relative: self.rel[i],
+                detection: self.det[i],
+                assessment: a,
+                ra,
+                rule,
+            });
         }
         self.last_t_s = Some(t_s);
         self.run_manoeuvre(t_s, own, intruders, out)
     }
 
-    fn validate(&self, t_s: f64, own: &AircraftState, intruders: &[Intruder]) -> Result<(), DmsError> {
+    fn validate(
+        &self,
+        t_s: f64,
+        own: &AircraftState,
+        intruders: &[Intruder],
+    ) -> Result<(), DmsError> {
         if !t_s.is_finite() {
             return Err(input_err("t_s", format!("{t_s} is not a finite number")));
         }
         if let Some(prev) = self.last_t_s {
             if t_s < prev {
-                return Err(DmsError::TimeWentBack { t_s, previous_t_s: prev });
+                return Err(DmsError::TimeWentBack {
+                    t_s,
+                    previous_t_s: prev,
+                });
             }
         }
         let lim = &self.cfg.input;
@@ -381,7 +573,10 @@ impl Dms {
                 return Err(input_err(format!("intruders[{k}].id"), "is empty"));
             }
             if let Some(j) = intruders[..k].iter().position(|o| o.id == intr.id) {
-                return Err(input_err(format!("intruders[{k}].id"), format!("'{}' repeats intruders[{j}].id", intr.id)));
+                return Err(input_err(
+                    format!("intruders[{k}].id"),
+                    format!("'{}' repeats intruders[{j}].id", intr.id),
+                ));
             }
             validate_state(&format!("intruders[{k}]"), &intr.state, lim)?;
         }
@@ -389,11 +584,20 @@ impl Dms {
     }
 
     /// Chooses the cycle's advisory and flies the manoeuvre state machine.
-    fn run_manoeuvre(&mut self, t_s: f64, own: &AircraftState, intruders: &[Intruder], out: &mut CycleOutput) -> Result<(), DmsError> {
+    fn run_manoeuvre(
+        &mut self,
+        t_s: f64,
+        own: &AircraftState,
+        intruders: &[Intruder],
+        out: &mut CycleOutput,
+    ) -> Result<(), DmsError> {
         // Advance the manoeuvre in progress.
         if let Some(active) = &mut self.active {
-            let target = out.intruders.iter().find(|r| intruders[r.index].id == active.target_id);
-            if advance(active, t_s, target) {
+            let target = out
+                .intruders
+                .iter()
+                .find(|r| intruders[r.index].id == active.target_id);
+            if advance(active, t_s, target, self.cfg.assessment.nine_oclock_tolerance_rad) {
                 let kind = active.plan.kind;
                 out.finished = Some(kind);
                 self.active = None;
@@ -406,7 +610,10 @@ impl Dms {
             }
         }
         let mut started = false;
-        let returning = self.active.as_ref().is_none_or(|a| a.plan.kind == ManoeuvreKind::Return);
+        let returning = self
+            .active
+            .as_ref()
+            .is_none_or(|a| a.plan.kind == ManoeuvreKind::Return);
         if returning {
             let (adv, plan) = self.choose(own, intruders, out)?;
             out.advisory = adv;
@@ -432,7 +639,12 @@ impl Dms {
         if let Some(a) = &self.active {
             if a.plan.kind != ManoeuvreKind::Return {
                 let idx = intruders.iter().position(|x| x.id == a.target_id);
-                out.advisory = Advisory { intruder: idx, ra: a.ra, rule: a.rule, encounter: a.encounter };
+                out.advisory = Advisory {
+                    intruder: idx,
+                    ra: a.ra,
+                    rule: a.rule,
+                    encounter: a.encounter,
+                };
             }
             let seg = a.plan.segments[a.segment];
             let dt = t_s - a.segment_start_t_s;
@@ -440,7 +652,9 @@ impl Dms {
             out.command = Some(Command {
                 segment: a.segment,
                 heading_rate_rad_s: seg.heading_rate_rad_s,
-                heading_rad: crate::geometry::wrap_two_pi(a.segment_start_heading_rad + seg.heading_rate_rad_s * dt),
+                heading_rad: crate::geometry::wrap_two_pi(
+                    a.segment_start_heading_rad + seg.heading_rate_rad_s * dt,
+                ),
                 elapsed_s: t_s - a.start_t_s,
                 started,
                 track_heading_rad: track_heading,
@@ -468,7 +682,13 @@ impl Dms {
     /// flying parallel to the track, while its path would come within the clearance `d_c` of any
     /// aircraft inside the AF1 volume and closer than flying on parallel would: the aircraft that
     /// gave way does not cut back in front of the one it avoided.
-    fn start_return(&mut self, t_s: f64, own: &AircraftState, intruders: &[Intruder], out: &CycleOutput) -> bool {
+    fn start_return(
+        &mut self,
+        t_s: f64,
+        own: &AircraftState,
+        intruders: &[Intruder],
+        out: &CycleOutput,
+    ) -> bool {
         let Some((origin, psi0)) = self.track else {
             self.pending_return = false;
             return false;
@@ -480,14 +700,19 @@ impl Dms {
         if wrap_pi(own.heading_rad() - psi0).abs() > RETURN_HEADING_TOLERANCE_RAD {
             return false;
         }
-        let rate = choose_turn(v, None, false, &self.cfg.ownship.limits, m).map(|t| t.heading_rate_rad_s).unwrap_or(0.0);
+        let rate = choose_turn(v, None, false, &self.cfg.ownship.limits, m)
+            .map(|t| t.heading_rate_rad_s)
+            .unwrap_or(0.0);
         let Some(plan) = return_plan(e, v, rate, m) else {
             self.track = None;
             self.pending_return = false;
             return false;
         };
         let horizon = plan.manoeuvre_time_s + 10.0;
-        let (mut path, mut straight) = (std::mem::take(&mut self.path_a), std::mem::take(&mut self.path_b));
+        let (mut path, mut straight) = (
+            std::mem::take(&mut self.path_a),
+            std::mem::take(&mut self.path_b),
+        );
         own_path(Some(&plan), own.pos_m, psi0, v, horizon, &mut path);
         own_path(None, own.pos_m, psi0, v, horizon, &mut straight);
         let unsafe_return = out.intruders.iter().filter(|r| r.detection.af1).any(|r| {
@@ -524,23 +749,44 @@ impl Dms {
     /// than holding straight would. Then the mirrored turn is tried, and if it too fails, the
     /// candidate (rule's turn, mirrored turn, hold) with the largest worst-case predicted
     /// separation wins; either change is reported as [`Rule::AvoidOther`].
-    fn choose(&mut self, own: &AircraftState, intruders: &[Intruder], out: &CycleOutput) -> Result<(Advisory, Option<Plan>), DmsError> {
+    fn choose(
+        &mut self,
+        own: &AircraftState,
+        intruders: &[Intruder],
+        out: &CycleOutput,
+    ) -> Result<(Advisory, Option<Plan>), DmsError> {
         let Some(top) = out.intruders.iter().find(|r| r.ra != Ra::None) else {
             return Ok((Advisory::default(), None));
         };
-        let mut adv = Advisory { intruder: Some(top.index), ra: top.ra, rule: top.rule, encounter: top.assessment.encounter };
+        let mut adv = Advisory {
+            intruder: Some(top.index),
+            ra: top.ra,
+            rule: top.rule,
+            encounter: top.assessment.encounter,
+        };
         let m = &self.cfg.manoeuvre;
         let wants_plan = m.enabled
             && top.ra.turn_sign() != 0
             && top.detection.cf
-            && top.relative.time_to_collision_s().is_some_and(|tc| tc <= m.trigger_time_s);
-        let others: usize = out.intruders.iter().filter(|r| r.index != top.index && alerted(r)).count();
+            && top
+                .relative
+                .time_to_collision_s()
+                .is_some_and(|tc| tc <= m.trigger_time_s);
+        let others: usize = out
+            .intruders
+            .iter()
+            .filter(|r| r.index != top.index && alerted(r))
+            .count();
         if !wants_plan && others == 0 {
             return Ok((adv, None));
         }
         let target = &intruders[top.index];
         let plan_for = |ra: Ra, rule: Rule| plan(ra, rule, top, own, &target.state, &self.cfg);
-        let mut plan_now = if top.ra.turn_sign() != 0 { Some(plan_for(top.ra, top.rule)?) } else { None };
+        let mut plan_now = if top.ra.turn_sign() != 0 {
+            Some(plan_for(top.ra, top.rule)?)
+        } else {
+            None
+        };
         if others > 0 && top.ra.turn_sign() != 0 {
             let horizon = m.manoeuvre_time_s.min(90.0);
             let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
@@ -548,7 +794,11 @@ impl Dms {
             let mut straight = std::mem::take(&mut self.path_b);
             own_path(None, pos, psi, v, horizon, &mut straight);
             self.near.clear();
-            for r in out.intruders.iter().filter(|r| alerted(r) || r.index == top.index) {
+            for r in out
+                .intruders
+                .iter()
+                .filter(|r| alerted(r) || r.index == top.index)
+            {
                 let st = &intruders[r.index].state;
                 // an intruder that cannot come within the clearance in the horizon is left out
                 let reach = (v + st.ground_speed_m_s()) * horizon + m.clearance_m;
@@ -607,7 +857,14 @@ const PREDICTION_STEP_S: f64 = 1.0;
 
 /// The ownship's predicted positions every [`PREDICTION_STEP_S`] over `horizon_s`, flying `plan`
 /// or, without one, straight ahead.
-fn own_path(plan: Option<&Plan>, pos: Vec3, heading: f64, speed: f64, horizon_s: f64, out: &mut Vec<Vec3>) {
+fn own_path(
+    plan: Option<&Plan>,
+    pos: Vec3,
+    heading: f64,
+    speed: f64,
+    horizon_s: f64,
+    out: &mut Vec<Vec3>,
+) {
     match plan {
         Some(p) => p.path(pos, heading, PREDICTION_STEP_S, horizon_s, out),
         None => {
@@ -639,18 +896,38 @@ fn min_sep_along(path: &[Vec3], intr: &AircraftState) -> f64 {
 /// The plan for an advisory (Section 4.4): the head-on shape for head-on, overtaking and the
 /// last resort; for a give-way turn on a converging intruder, the circle when eq. 10 holds and
 /// otherwise RSL or RS-LS.
-fn plan(ra: Ra, rule: Rule, top: &IntruderReport, own: &AircraftState, target: &AircraftState, cfg: &DmsConfig) -> Result<Plan, DmsError> {
+fn plan(
+    ra: Ra,
+    rule: Rule,
+    top: &IntruderReport,
+    own: &AircraftState,
+    target: &AircraftState,
+    cfg: &DmsConfig,
+) -> Result<Plan, DmsError> {
     let m = &cfg.manoeuvre;
     let dir = ra.turn_sign();
     let tc = top.relative.time_to_collision_s();
-    let turn = choose_turn(own.ground_speed_m_s(), tc, ra.is_double(), &cfg.ownship.limits, m)?;
-    let converging = matches!(top.assessment.encounter, Encounter::ConvergingRight | Encounter::ConvergingLeft);
+    let turn = choose_turn(
+        own.ground_speed_m_s(),
+        tc,
+        ra.is_double(),
+        &cfg.ownship.limits,
+        m,
+    )?;
+    let converging = matches!(
+        top.assessment.encounter,
+        Encounter::ConvergingRight | Encounter::ConvergingLeft
+    );
     let kind = match rule {
         // Stand-on, give-way traffic from the left has not acted: a right orbit lets it pass
         // ahead (a turn right that stays clear of its track, unlike the head-on shape).
-        Rule::LastResort if top.assessment.encounter == Encounter::ConvergingLeft => return Ok(circle_plan(dir, own, target, turn, m)),
+        Rule::LastResort if top.assessment.encounter == Encounter::ConvergingLeft => {
+            return Ok(circle_plan(dir, own, target, turn, m))
+        }
         // Stand-on by category against traffic from the right: pass behind it, as a give-way aircraft would.
-        Rule::LastResort if top.assessment.encounter == Encounter::ConvergingRight => ManoeuvreKind::Rsl,
+        Rule::LastResort if top.assessment.encounter == Encounter::ConvergingRight => {
+            ManoeuvreKind::Rsl
+        }
         Rule::LastResort => ManoeuvreKind::LastResort,
         Rule::OvertakeRight => ManoeuvreKind::Overtaking,
         Rule::GiveWayRight | Rule::GiveWayLeft => ManoeuvreKind::Rsl,
@@ -662,10 +939,26 @@ fn plan(ra: Ra, rule: Rule, top: &IntruderReport, own: &AircraftState, target: &
         if probe.approach.as_ref().is_some_and(circle_required) {
             return Ok(circle_plan(dir, own, target, turn, m));
         }
-        let kind = if m.converging == ConvergingManoeuvre::RsLs { ManoeuvreKind::RsLs } else { ManoeuvreKind::Rsl };
-        return Ok(if kind == ManoeuvreKind::Rsl { probe } else { approach_plan(kind, dir, own, target, turn, m) });
+        let kind = if m.converging == ConvergingManoeuvre::RsLs {
+            ManoeuvreKind::RsLs
+        } else {
+            ManoeuvreKind::Rsl
+        };
+        return Ok(if kind == ManoeuvreKind::Rsl {
+            probe
+        } else {
+            approach_plan(kind, dir, own, target, turn, m)
+        });
     }
-    Ok(head_on_plan(kind, dir, own.ground_speed_m_s(), turn, m.clearance_m, m.manoeuvre_time_s, m.max_resolve_wait_s)?)
+    Ok(head_on_plan(
+        kind,
+        dir,
+        own.ground_speed_m_s(),
+        turn,
+        m.clearance_m,
+        m.manoeuvre_time_s,
+        m.max_resolve_wait_s,
+    )?)
 }
 
 /// True when the beam event on `side` (-1 left / 9 o'clock, +1 right / 3 o'clock) has been
@@ -675,15 +968,20 @@ fn beam_reached(r: &IntruderReport, side: i8, tol: f64) -> bool {
     beta >= FRAC_PI_2 - tol
 }
 
-/// Moves the plan on to time `t_s`; true when it has ended.
-fn advance(a: &mut Active, t_s: f64, target: Option<&IntruderReport>) -> bool {
-    // NF tolerance is read from the target's assessment through the flags; 10 deg by default.
-    let tol = 10f64.to_radians();
+/// Moves the plan on to time `t_s`; true when it has ended. `tol` is the NF tolerance: a beam
+/// event fires once the target is within it of the beam or behind it.
+fn advance(a: &mut Active, t_s: f64, target: Option<&IntruderReport>, tol: f64) -> bool {
     loop {
-        let Some(seg) = a.plan.segments.get(a.segment).copied() else { return true };
+        let Some(seg) = a.plan.segments.get(a.segment).copied() else {
+            return true;
+        };
         let dt = t_s - a.segment_start_t_s;
         let event = match (seg.until, target) {
-            (Some(Event::Beam(side)), Some(r)) => beam_reached(r, side, tol) || (side < 0 && r.assessment.nf) || (side > 0 && r.assessment.three_oclock),
+            (Some(Event::Beam(side)), Some(r)) => {
+                beam_reached(r, side, tol)
+                    || (side < 0 && r.assessment.nf)
+                    || (side > 0 && r.assessment.three_oclock)
+            }
             (Some(Event::Resolved), Some(r)) => r.assessment.rf,
             (Some(Event::Resolved), None) => true,
             _ => false,
@@ -695,7 +993,9 @@ fn advance(a: &mut Active, t_s: f64, target: Option<&IntruderReport>) -> bool {
         } else {
             return false;
         };
-        a.segment_start_heading_rad = wrap_pi(a.segment_start_heading_rad + seg.heading_rate_rad_s * (end_t - a.segment_start_t_s));
+        a.segment_start_heading_rad = wrap_pi(
+            a.segment_start_heading_rad + seg.heading_rate_rad_s * (end_t - a.segment_start_t_s),
+        );
         a.segment_start_t_s = end_t;
         a.segment += 1;
     }

@@ -29,7 +29,10 @@ pub struct PriorityConfig {
 
 impl Default for PriorityConfig {
     fn default() -> Self {
-        Self { method: PriorityMethod::TimeToCollision, level_vertical_speed_m_s: 1.0 }
+        Self {
+            method: PriorityMethod::TimeToCollision,
+            level_vertical_speed_m_s: 1.0,
+        }
     }
 }
 
@@ -49,7 +52,13 @@ fn vertical_key(rel: &Relative, own_vz_m_s: f64, cfg: &PriorityConfig) -> f64 {
 
 /// Orders `order` (indices into `det` and `rel`) from the greatest threat to the least.
 /// Ties fall back to the smaller range and then the input index, so the order is deterministic.
-pub fn prioritise(det: &[Detection], rel: &[Relative], own_vz_m_s: f64, cfg: &PriorityConfig, order: &mut Vec<usize>) {
+pub fn prioritise(
+    det: &[Detection],
+    rel: &[Relative],
+    own_vz_m_s: f64,
+    cfg: &PriorityConfig,
+    order: &mut Vec<usize>,
+) {
     order.clear();
     order.extend(0..det.len().min(rel.len()));
     let tc = |i: usize| rel[i].time_to_collision_s().unwrap_or(f64::INFINITY);
@@ -57,13 +66,17 @@ pub fn prioritise(det: &[Detection], rel: &[Relative], own_vz_m_s: f64, cfg: &Pr
         let (a, b) = (*a, *b);
         let first = match cfg.method {
             PriorityMethod::Flags => det[b].level().cmp(&det[a].level()).then_with(|| {
-                vertical_key(&rel[a], own_vz_m_s, cfg).total_cmp(&vertical_key(&rel[b], own_vz_m_s, cfg))
+                vertical_key(&rel[a], own_vz_m_s, cfg)
+                    .total_cmp(&vertical_key(&rel[b], own_vz_m_s, cfg))
             }),
-            PriorityMethod::TimeToCollision => {
-                det[b].any().cmp(&det[a].any()).then_with(|| tc(a).total_cmp(&tc(b)))
-            }
+            PriorityMethod::TimeToCollision => det[b]
+                .any()
+                .cmp(&det[a].any())
+                .then_with(|| tc(a).total_cmp(&tc(b))),
         };
-        first.then_with(|| rel[a].range_m.total_cmp(&rel[b].range_m)).then_with(|| a.cmp(&b))
+        first
+            .then_with(|| rel[a].range_m.total_cmp(&rel[b].range_m))
+            .then_with(|| a.cmp(&b))
     };
     order.sort_unstable_by(cmp);
 }
@@ -74,29 +87,71 @@ mod tests {
     use crate::traffic::AircraftState;
 
     fn rel(own_vz: f64, int: AircraftState) -> Relative {
-        Relative::new(&AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, own_vz]), &int)
+        Relative::new(
+            &AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, own_vz]),
+            &int,
+        )
     }
 
     #[test]
     fn flag_method_orders_by_flag_then_altitude_sign() {
         let above = AircraftState::new([2000.0, 500.0, 1100.0], [0.0, 0.0, 0.0]);
         let below = AircraftState::new([2000.0, -500.0, 920.0], [0.0, 0.0, 0.0]);
-        let det = [Detection { af1: true, af2: true, cf: false }; 2];
-        let cfg = PriorityConfig { method: PriorityMethod::Flags, ..Default::default() };
+        let det = [Detection {
+            af1: true,
+            af2: true,
+            cf: false,
+        }; 2];
+        let cfg = PriorityConfig {
+            method: PriorityMethod::Flags,
+            ..Default::default()
+        };
         let mut order = Vec::new();
         // climbing: the higher intruder first
-        prioritise(&det, &[rel(5.0, above), rel(5.0, below)], 5.0, &cfg, &mut order);
+        prioritise(
+            &det,
+            &[rel(5.0, above), rel(5.0, below)],
+            5.0,
+            &cfg,
+            &mut order,
+        );
         assert_eq!(order, [0, 1]);
         // descending: the lower intruder first
-        prioritise(&det, &[rel(-5.0, above), rel(-5.0, below)], -5.0, &cfg, &mut order);
+        prioritise(
+            &det,
+            &[rel(-5.0, above), rel(-5.0, below)],
+            -5.0,
+            &cfg,
+            &mut order,
+        );
         assert_eq!(order, [1, 0]);
         // level: the smaller vertical separation (80 m below) first
-        prioritise(&det, &[rel(0.0, above), rel(0.0, below)], 0.0, &cfg, &mut order);
+        prioritise(
+            &det,
+            &[rel(0.0, above), rel(0.0, below)],
+            0.0,
+            &cfg,
+            &mut order,
+        );
         assert_eq!(order, [1, 0]);
         // a CF intruder beats both
-        let det3 = [det[0], det[1], Detection { af1: true, af2: false, cf: true }];
+        let det3 = [
+            det[0],
+            det[1],
+            Detection {
+                af1: true,
+                af2: false,
+                cf: true,
+            },
+        ];
         let far = AircraftState::new([5000.0, 0.0, 1400.0], [-50.0, 0.0, 0.0]);
-        prioritise(&det3, &[rel(0.0, above), rel(0.0, below), rel(0.0, far)], 0.0, &cfg, &mut order);
+        prioritise(
+            &det3,
+            &[rel(0.0, above), rel(0.0, below), rel(0.0, far)],
+            0.0,
+            &cfg,
+            &mut order,
+        );
         assert_eq!(order[0], 2);
     }
 
@@ -105,9 +160,18 @@ mod tests {
         let slow = AircraftState::new([1000.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]); // Tc 1000/60
         let fast = AircraftState::new([3000.0, 0.0, 1000.0], [-250.0, 0.0, 0.0]); // Tc 3000/300
         let away = AircraftState::new([500.0, 0.0, 1000.0], [90.0, 0.0, 0.0]);
-        let det = [Detection { af1: true, ..Default::default() }; 3];
+        let det = [Detection {
+            af1: true,
+            ..Default::default()
+        }; 3];
         let mut order = Vec::new();
-        prioritise(&det, &[rel(0.0, slow), rel(0.0, fast), rel(0.0, away)], 0.0, &PriorityConfig::default(), &mut order);
+        prioritise(
+            &det,
+            &[rel(0.0, slow), rel(0.0, fast), rel(0.0, away)],
+            0.0,
+            &PriorityConfig::default(),
+            &mut order,
+        );
         assert_eq!(order, [1, 0, 2]);
     }
 }

@@ -58,13 +58,22 @@ impl ProfileGenerator {
 
     /// The profiles of `plan` flown from `start_pos_m` at heading `heading_rad`, sampled every
     /// `sample_time_s` over the plan's `T_m` (event segments at their planned durations).
-    pub fn generate(&mut self, plan: &Plan, start_pos_m: Vec3, heading_rad: f64, sample_time_s: f64) -> Result<TrajectoryProfile, BezierError> {
+    pub fn generate(
+        &mut self,
+        plan: &Plan,
+        start_pos_m: Vec3,
+        heading_rad: f64,
+        sample_time_s: f64,
+    ) -> Result<TrajectoryProfile, BezierError> {
         let signal = plan.heading_rate_signal(sample_time_s);
         let n = signal.len();
         let fit = self.fit_for(n)?;
         let ts = sample_time_s;
         let v = plan.speed_m_s;
-        let mut p = TrajectoryProfile { coeffs: [[0.0; N_COEFFS]; 3], ..Default::default() };
+        let mut p = TrajectoryProfile {
+            coeffs: [[0.0; N_COEFFS]; 3],
+            ..Default::default()
+        };
         // eq. 13: x(k+1) = x(k) + T_s V cos psi(k), y likewise, psi(k+1) = psi(k) + T_s U(k)
         let (mut pos, mut psi) = (start_pos_m, heading_rad);
         for (k, &u) in signal.iter().enumerate() {
@@ -78,7 +87,11 @@ impl ProfileGenerator {
             psi += ts * u;
         }
         let duration = (n - 1) as f64 * ts;
-        let mut axes = [Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n)];
+        let mut axes = [
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        ];
         for (axis, samples) in axes.iter_mut().enumerate() {
             samples.extend(p.euler_vel_m_s.iter().map(|s| s[axis]));
         }
@@ -86,7 +99,11 @@ impl ProfileGenerator {
         let mut prof = Vec::with_capacity(3);
         for axis in 0..3 {
             // eq. 16 / 18: the vertical speed of a level manoeuvre is zero, so are its coefficients
-            let c = if axis == 2 { [0.0; N_COEFFS] } else { fit.fit(&axes[axis])? };
+            let c = if axis == 2 {
+                [0.0; N_COEFFS]
+            } else {
+                fit.fit(&axes[axis])?
+            };
             p.coeffs[axis] = c;
             prof.push(fit.profiles(&c, duration, start[axis]));
         }
@@ -98,7 +115,12 @@ impl ProfileGenerator {
         p.acc_m_s2 = row(&|i| prof[i].rate.clone());
         p.jerk_m_s3 = row(&|i| prof[i].rate2.clone());
         p.pos_m = row(&|i| prof[i].integral.clone());
-        let sq: f64 = p.vel_m_s.iter().zip(&p.euler_vel_m_s).map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sum();
+        let sq: f64 = p
+            .vel_m_s
+            .iter()
+            .zip(&p.euler_vel_m_s)
+            .map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2))
+            .sum();
         p.speed_fit_rms_m_s = (sq / n as f64).sqrt();
         Ok(p)
     }
