@@ -196,20 +196,26 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
             "segment": c.segment + 1,
             "elapsed_s": c.elapsed_s,
             "started": c.started,
-            "commanded_heading_rate_rad_s": c.heading_rate_rad_s,
+            "plan_heading_rate_rad_s": c.heading_rate_rad_s,
+            "commanded_heading_rate_rad_s": c.guidance_rate_rad_s,
             "commanded_heading_rad": c.heading_rad,
             "cross_track_m": c.cross_track_m,
         }),
         (Some(c), None) if c.awaiting_return => json!({
             "kind": "parallel",
             "awaiting_return": true,
-            "commanded_heading_rate_rad_s": 0.0,
+            "plan_heading_rate_rad_s": 0.0,
+            "commanded_heading_rate_rad_s": c.guidance_rate_rad_s,
             "commanded_heading_rad": c.heading_rad,
             "cross_track_m": c.cross_track_m,
         }),
         _ => Value::Null,
     };
-    json!({"t_s": out.t_s, "intruders": intruders, "advisory": advisory, "manoeuvre": manoeuvre})
+    let mut answer = json!({"t_s": out.t_s, "intruders": intruders, "advisory": advisory, "manoeuvre": manoeuvre});
+    if let Some(e) = &out.plan_error {
+        answer["manoeuvre_error"] = Value::from(e.to_string());
+    }
+    answer
 }
 
 /// An `advise` session: the state of one ownship's DMS across lines.

@@ -120,6 +120,9 @@ pub struct ManoeuvreConfig {
     pub return_tolerance_m: f64,
     /// Sample time `T_s` of the trajectory profiles (eq. 13), s.
     pub sample_time_s: f64,
+    /// Gain of the guidance rate: `commanded rate = plan rate + K (planned heading - heading)`,
+    /// so an autopilot that follows a heading rate stays on the plan, 1/s.
+    pub heading_gain_1_s: f64,
 }
 
 impl Default for ManoeuvreConfig {
@@ -143,6 +146,7 @@ impl Default for ManoeuvreConfig {
             return_heading_change_rad: PI / 4.0,
             return_tolerance_m: 5.0,
             sample_time_s: 0.2,
+            heading_gain_1_s: 0.5,
         }
     }
 }
@@ -231,15 +235,34 @@ pub struct Plan {
 
 impl Plan {
     /// The discretised heading-rate signal `[psi_dot(0) .. psi_dot(n)]`, `n = T_m / T_s`
-    /// (eq. 14), with each event segment at its planned duration.
+    /// (eq. 14), with each event segment at its planned duration. Each sample is the mean rate
+    /// over its step, `(psi((k+1) T_s) - psi(k T_s)) / T_s`, so Euler's method (eq. 13) on it
+    /// meets the planned heading exactly at every sample time, even where a turn ends between
+    /// two samples.
     pub fn heading_rate_signal(&self, sample_time_s: f64) -> Vec<f64> {
         if sample_time_s.is_nan() || sample_time_s <= 0.0 || !self.manoeuvre_time_s.is_finite() {
             return Vec::new();
         }
         let n = (self.manoeuvre_time_s / sample_time_s).round() as usize;
         (0..=n)
-            .map(|k| self.planned_rate_at((k as f64 + 0.5) * sample_time_s))
+            .map(|k| {
+                let t = k as f64 * sample_time_s;
+                (self.heading_change_at(t + sample_time_s) - self.heading_change_at(t))
+                    / sample_time_s
+            })
             .collect()
+    }
+
+    /// The planned heading change from the start to time `t_s` (the integral of the signal,
+    /// event segments at their planned durations), rad.
+    pub fn heading_change_at(&self, t_s: f64) -> f64 {
+        let (mut start, mut change) = (0.0, 0.0);
+        for s in &self.segments {
+            let dt = (t_s - start).clamp(0.0, s.duration_s);
+            change += s.heading_rate_rad_s * dt;
+            start += s.duration_s;
+        }
+        change
     }
 
     /// The planned heading rate at time `t_s` after the start (event segments at their planned

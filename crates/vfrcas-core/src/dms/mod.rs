@@ -382,8 +382,11 @@ pub struct Advisory {
 pub struct Command {
     /// Which segment of the plan is flown (0-based).
     pub segment: usize,
-    /// Commanded heading rate, rad/s, positive right.
+    /// The plan's heading rate now (its feed-forward), rad/s, positive right.
     pub heading_rate_rad_s: f64,
+    /// The guidance rate for an autopilot that follows a heading rate: the plan's rate plus
+    /// `heading_gain_1_s` times the heading error, within the maximum rate (eq. 4), rad/s.
+    pub guidance_rate_rad_s: f64,
     /// The heading the plan says the aircraft should have now, rad in `[0, 2 pi)`.
     pub heading_rad: f64,
     /// Time since the plan started, s.
@@ -412,6 +415,8 @@ pub struct CycleOutput {
     pub command: Option<Command>,
     /// A manoeuvre ended this cycle (its kind).
     pub finished: Option<ManoeuvreKind>,
+    /// The served intruder needed a manoeuvre that could not be planned (the advisory stands).
+    pub plan_error: Option<PlanError>,
 }
 
 #[derive(Clone, Debug)]
@@ -520,6 +525,7 @@ impl Dms {
         out.t_s = t_s;
         out.intruders.clear();
         out.finished = None;
+        out.plan_error = None;
         for (rank, &i) in self.order.iter().enumerate() {
             let intr = &intruders[i];
             let a = assess(
@@ -542,7 +548,8 @@ impl Dms {
             });
         }
         self.last_t_s = Some(t_s);
-        self.run_manoeuvre(t_s, own, intruders, out)
+        self.run_manoeuvre(t_s, own, intruders, out);
+        Ok(())
     }
 
     fn validate(
@@ -590,14 +597,19 @@ impl Dms {
         own: &AircraftState,
         intruders: &[Intruder],
         out: &mut CycleOutput,
-    ) -> Result<(), DmsError> {
+    ) {
         // Advance the manoeuvre in progress.
         if let Some(active) = &mut self.active {
             let target = out
                 .intruders
                 .iter()
                 .find(|r| intruders[r.index].id == active.target_id);
-            if advance(active, t_s, target, self.cfg.assessment.nine_oclock_tolerance_rad) {
+            if advance(
+                active,
+                t_s,
+                target,
+                self.cfg.assessment.nine_oclock_tolerance_rad,
+            ) {
                 let kind = active.plan.kind;
                 out.finished = Some(kind);
                 self.active = None;
@@ -614,8 +626,37 @@ impl Dms {
             .active
             .as_ref()
             .is_none_or(|a| a.plan.kind == ManoeuvreKind::Return);
-        if returning {
-            let (adv, plan) = self.choose(own, intruders, out)?;
+        // On the final parallel leg a renewed conflict (CF with a miss under d_c / 2 inside the
+        // trigger time) is planned for afresh, like a new one.
+        let m = &self.cfg.manoeuvre;
+        let renewed = self.active.as_ref().is_some_and(|a| {
+            a.segment + 1 == a.plan.segments.len()
+                && a.plan.segments[a.segment].until == Some(Event::Resolved)
+        }) && out.intruders.iter().any(|r| {
+            r.detection.cf
+                && r.relative.hmd_m < 0.5 * m.clearance_m
+                && r.relative
+                    .time_to_collision_s()
+                    .is_some_and(|tc| tc <= m.trigger_time_s)
+        });
+        if returning || renewed {
+            let (adv, plan) = match self.choose(own, intruders, out) {
+                Ok(x) => x,
+                // the advisory stands even when its manoeuvre cannot be flown (too slow to turn)
+                Err(e) => {
+                    let adv = out.intruders.iter().find(|r| r.ra != Ra::None).map_or(
+                        Advisory::default(),
+                        |r| Advisory {
+                            intruder: Some(r.index),
+                            ra: r.ra,
+                            rule: r.rule,
+                            encounter: r.assessment.encounter,
+                        },
+                    );
+                    out.plan_error = Some(e);
+                    (adv, None)
+                }
+            };
             out.advisory = adv;
             if let (Some(plan), Some(i)) = (plan, adv.intruder) {
                 let psi = own.heading_rad();
@@ -636,6 +677,14 @@ impl Dms {
                 started = self.start_return(t_s, own, intruders, out);
             }
         }
+        let max_rate = {
+            let v = own.ground_speed_m_s();
+            crate::aircraft::max_heading_rate_rad_s(v, self.cfg.ownship.limits.usable_bank_rad(v))
+        };
+        let gain = self.cfg.manoeuvre.heading_gain_1_s;
+        let guidance = |rate: f64, heading: f64| {
+            (rate + gain * wrap_pi(heading - own.heading_rad())).clamp(-max_rate, max_rate)
+        };
         if let Some(a) = &self.active {
             if a.plan.kind != ManoeuvreKind::Return {
                 let idx = intruders.iter().position(|x| x.id == a.target_id);
@@ -649,12 +698,12 @@ impl Dms {
             let seg = a.plan.segments[a.segment];
             let dt = t_s - a.segment_start_t_s;
             let (origin, track_heading) = self.track.unwrap_or((own.pos_m, own.heading_rad()));
+            let heading = a.segment_start_heading_rad + seg.heading_rate_rad_s * dt;
             out.command = Some(Command {
                 segment: a.segment,
                 heading_rate_rad_s: seg.heading_rate_rad_s,
-                heading_rad: crate::geometry::wrap_two_pi(
-                    a.segment_start_heading_rad + seg.heading_rate_rad_s * dt,
-                ),
+                guidance_rate_rad_s: guidance(seg.heading_rate_rad_s, heading),
+                heading_rad: crate::geometry::wrap_two_pi(heading),
                 elapsed_s: t_s - a.start_t_s,
                 started,
                 track_heading_rad: track_heading,
@@ -665,6 +714,7 @@ impl Dms {
             out.command = Some(Command {
                 segment: 0,
                 heading_rate_rad_s: 0.0,
+                guidance_rate_rad_s: guidance(0.0, track_heading),
                 heading_rad: crate::geometry::wrap_two_pi(track_heading),
                 elapsed_s: 0.0,
                 started: false,
@@ -675,7 +725,6 @@ impl Dms {
         } else {
             out.command = None;
         }
-        Ok(())
     }
 
     /// Starts the return onto the original track (true when it starts). The return waits,
@@ -754,7 +803,7 @@ impl Dms {
         own: &AircraftState,
         intruders: &[Intruder],
         out: &CycleOutput,
-    ) -> Result<(Advisory, Option<Plan>), DmsError> {
+    ) -> Result<(Advisory, Option<Plan>), PlanError> {
         let Some(top) = out.intruders.iter().find(|r| r.ra != Ra::None) else {
             return Ok((Advisory::default(), None));
         };
@@ -772,12 +821,7 @@ impl Dms {
                 .relative
                 .time_to_collision_s()
                 .is_some_and(|tc| tc <= m.trigger_time_s);
-        let others: usize = out
-            .intruders
-            .iter()
-            .filter(|r| r.index != top.index && alerted(r))
-            .count();
-        if !wants_plan && others == 0 {
+        if top.ra.turn_sign() == 0 {
             return Ok((adv, None));
         }
         let target = &intruders[top.index];
@@ -787,7 +831,7 @@ impl Dms {
         } else {
             None
         };
-        if others > 0 && top.ra.turn_sign() != 0 {
+        {
             let horizon = m.manoeuvre_time_s.min(90.0);
             let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
             // the intruders that count, and their separation if the ownship holds straight
@@ -809,23 +853,38 @@ impl Dms {
             self.path_b = straight;
             let mut path = std::mem::take(&mut self.path_a);
             let near = &self.near;
-            let mut worst = |p: &Plan| -> (f64, bool) {
+            let mut worst = |p: &Plan| -> (f64, bool, bool) {
                 own_path(Some(p), pos, psi, v, horizon, &mut path);
                 let mut worst = f64::INFINITY;
-                let mut into = false;
+                let (mut into, mut fails) = (false, false);
                 for &(i, d_straight) in near {
                     let d = min_sep_along(&path, &intruders[i].state);
-                    into |= i != top.index && d < m.clearance_m && d < d_straight - 1.0;
+                    if i == top.index {
+                        // the manoeuvre fails its own target (a knife-edge geometry): within d_c / 2
+                        fails |= d < 0.5 * m.clearance_m && d < d_straight - 1.0;
+                    } else {
+                        // it turns into another alerted intruder: within d_c
+                        into |= d < m.clearance_m && d < d_straight - 1.0;
+                    }
                     worst = worst.min(d);
                 }
-                (worst, into)
+                (worst, into, fails)
             };
             let preferred = plan_now.clone().expect("turning advisory has a plan");
-            let (w_pref, into_pref) = worst(&preferred);
-            if into_pref {
+            let (w_pref, into_pref, fails_pref) = worst(&preferred);
+            if fails_pref && !into_pref {
+                // For the target alone the rules' side is kept; only the other manoeuvre on
+                // that side may replace it (circle <-> RSL / RS-LS) when it does better.
+                if let Some(alt) = same_side_alternative(&preferred, own, &target.state, m) {
+                    let (w_alt, into_alt, _) = worst(&alt);
+                    if !into_alt && w_alt > w_pref {
+                        plan_now = Some(alt);
+                    }
+                }
+            } else if into_pref {
                 let mirrored_ra = top.ra.mirrored();
                 let mirrored = plan_for(mirrored_ra, Rule::AvoidOther)?;
-                let (w_mir, into_mir) = worst(&mirrored);
+                let (w_mir, into_mir, _) = worst(&mirrored);
                 let w_hold = near.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
                 if !into_mir && w_mir >= m.clearance_m.min(w_pref) {
                     adv.ra = mirrored_ra;
@@ -837,11 +896,43 @@ impl Dms {
                     adv.ra = mirrored_ra;
                     plan_now = Some(mirrored);
                 }
-                adv.rule = Rule::AvoidOther;
+                // the rule's own turn kept (nothing better) keeps the rule's name
+                if adv.ra != top.ra {
+                    adv.rule = Rule::AvoidOther;
+                }
             }
             self.path_a = path;
         }
         Ok((adv, if wants_plan { plan_now } else { None }))
+    }
+}
+
+/// The other give-way manoeuvre on the same side, at the same turn rate: the circle for an
+/// RSL / RS-LS and the reverse; `None` for the other kinds.
+fn same_side_alternative(
+    p: &Plan,
+    own: &AircraftState,
+    target: &AircraftState,
+    m: &ManoeuvreConfig,
+) -> Option<Plan> {
+    let turn = manoeuvre::TurnChoice {
+        style: p.style,
+        heading_rate_rad_s: p.heading_rate_rad_s,
+        heading_change_rad: FRAC_PI_2,
+    };
+    match p.kind {
+        ManoeuvreKind::Circle => {
+            let kind = if m.converging == ConvergingManoeuvre::RsLs {
+                ManoeuvreKind::RsLs
+            } else {
+                ManoeuvreKind::Rsl
+            };
+            Some(approach_plan(kind, p.direction, own, target, turn, m))
+        }
+        ManoeuvreKind::Rsl | ManoeuvreKind::RsLs => {
+            Some(circle_plan(p.direction, own, target, turn, m))
+        }
+        _ => None,
     }
 }
 
@@ -903,7 +994,7 @@ fn plan(
     own: &AircraftState,
     target: &AircraftState,
     cfg: &DmsConfig,
-) -> Result<Plan, DmsError> {
+) -> Result<Plan, PlanError> {
     let m = &cfg.manoeuvre;
     let dir = ra.turn_sign();
     let tc = top.relative.time_to_collision_s();
@@ -950,7 +1041,7 @@ fn plan(
             approach_plan(kind, dir, own, target, turn, m)
         });
     }
-    Ok(head_on_plan(
+    head_on_plan(
         kind,
         dir,
         own.ground_speed_m_s(),
@@ -958,7 +1049,7 @@ fn plan(
         m.clearance_m,
         m.manoeuvre_time_s,
         m.max_resolve_wait_s,
-    )?)
+    )
 }
 
 /// True when the beam event on `side` (-1 left / 9 o'clock, +1 right / 3 o'clock) has been
