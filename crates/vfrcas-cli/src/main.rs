@@ -81,7 +81,19 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Advise { config } => advise(config.as_ref()),
         Command::Simulate { scenario, out } => {
-            let s = vfrcas_sim::scenario::load(&scenario)?;
+            let text = std::fs::read_to_string(&scenario)
+                .with_context(|| format!("{}", scenario.display()))?;
+            let origin = scenario.display().to_string();
+            if vfrcas_sim::scenario::is_planner(&text) {
+                let s = vfrcas_sim::planner_run::parse(&text, &origin)?;
+                let r = vfrcas_sim::planner_run::run(&s)?;
+                vfrcas_sim::output::write_planner(&s, &r, &out)
+                    .with_context(|| format!("writing {}", out.display()))?;
+                println!("{}", vfrcas_sim::output::planner_table(&[(&s, &r)]));
+                println!("wrote {}", out.display());
+                return Ok(());
+            }
+            let s = vfrcas_sim::scenario::parse(&text, &origin)?;
             let result = vfrcas_sim::run::run(&s)?;
             vfrcas_sim::output::write_all(&s, &result, &out)
                 .with_context(|| format!("writing {}", out.display()))?;
@@ -101,6 +113,17 @@ fn run(cli: Cli) -> Result<()> {
             }
             let refs: Vec<_> = rows.iter().map(|(s, r)| (s, r)).collect();
             println!("{}", vfrcas_sim::output::table(&refs));
+            let mut prow = Vec::new();
+            for (name, text) in vfrcas_sim::scenario::SHIPPED_PLANNER {
+                let s = vfrcas_sim::planner_run::parse(text, name)?;
+                let r = vfrcas_sim::planner_run::run(&s)?;
+                let dir = out.join(&s.name);
+                vfrcas_sim::output::write_planner(&s, &r, &dir)
+                    .with_context(|| format!("writing {}", dir.display()))?;
+                prow.push((s, r));
+            }
+            let prefs: Vec<_> = prow.iter().map(|(s, r)| (s, r)).collect();
+            println!("{}", vfrcas_sim::output::planner_table(&prefs));
             println!("plots, histories and summaries in {}", out.display());
             Ok(())
         }

@@ -14,5 +14,6 @@ pub mod aircraft;
 pub mod bezier;
 pub mod dms;
 pub mod geometry;
+pub mod pointmass;
 pub mod separation;
 pub mod traffic;

@@ -931,19 +931,26 @@ fn input_valid(t: f64, last_ok_t: Option<f64>, own: &AircraftState, intr: &[Intr
         && intr.iter().all(|i| state_ok(&i.state))
 }
 
+/// `stall`: the ownship has a 30 m/s stall speed, so slow cycles cannot plan their turns.
 fn robustness_property(
     own: Own,
     params: Vec<IntruderParams>,
     specs: Vec<CycleSpec>,
+    stall: bool,
 ) -> Result<(), TestCaseError> {
+    let cfg = if stall {
+        stall_config()
+    } else {
+        DmsConfig::default()
+    };
     let o0 = own.state();
     let i0: Vec<Intruder> = params
         .iter()
         .enumerate()
         .map(|(k, p)| make_intruder(&format!("I{k}"), &own, p))
         .collect();
-    let mut dms = Dms::new(DmsConfig::default()).unwrap();
-    let mut clean = Dms::new(DmsConfig::default()).unwrap();
+    let mut dms = Dms::new(cfg.clone()).unwrap();
+    let mut clean = Dms::new(cfg).unwrap();
     let mut buf = CycleOutput::default();
     let mut t_good = 0.0;
     let mut last_ok_t = None;
@@ -1027,6 +1034,12 @@ fn robustness_property(
         match result {
             Ok(()) => {
                 output_finite(&buf)?;
+                if buf.plan_error.is_some() {
+                    // the advisory stands: the highest-priority intruder that has one
+                    let top = buf.intruders.iter().find(|r| r.ra != Ra::None);
+                    prop_assert_eq!(buf.advisory.intruder, top.map(|r| r.index));
+                    prop_assert_eq!(Some(buf.advisory.ra), top.map(|r| r.ra));
+                }
                 if let Some(p) = dms.plan() {
                     prop_assert!(plan_finite(p), "non-finite plan {:?}", p);
                 }
@@ -1140,9 +1153,9 @@ fn multi_property(own: Own, params: Vec<IntruderParams>) -> Result<(), TestCaseE
                     prop_assert_eq!(adv.encounter, top.assessment.encounter);
                     if adv.rule == Rule::AvoidOther {
                         prop_assert!(top.ra.turn_sign() != 0, "the override only changes a turn");
-                        // the mirrored turn, holding, or (nothing better found) the rule's own turn
+                        // the mirrored turn or holding (a kept turn keeps the rule's name)
                         prop_assert!(
-                            [top.ra.mirrored(), Ra::Hold, top.ra].contains(&adv.ra),
+                            [top.ra.mirrored(), Ra::Hold].contains(&adv.ra),
                             "override {:?} of {:?}",
                             adv.ra,
                             top.ra
@@ -1182,8 +1195,8 @@ struct LoopCase {
 ///
 /// The converging track difference is limited to `[-2.4, -0.7]` rad: between -0.7 and -0.3 rad
 /// (near-parallel traffic converging from the right rear) the default configuration does not
-/// keep 150 m, see `bug_circle_passes_close_to_near_parallel_traffic` and
-/// `bug_overtaking_leg_flies_into_the_target_it_avoids`.
+/// keep 150 m (about 1 case in 20), see `bug_circle_passes_close_to_near_parallel_traffic` and
+/// `closed_loop_separates_near_parallel_traffic`.
 fn loop_strategy() -> impl Strategy<Value = LoopCase> {
     (
         -PI..PI,
@@ -1282,10 +1295,19 @@ struct Flight {
 
 const DT_S: f64 = 0.2;
 
-/// Flies the encounter for `t_end_s`: the ownship follows the commanded heading rate exactly
-/// (or flies straight when `follow` is false), explicit Euler at 0.2 s; the intruder flies
-/// straight.
-fn fly(case: &LoopCase, follow: bool, t_end_s: f64) -> Flight {
+/// What the ownship's autopilot follows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Follow {
+    /// Nothing: it flies straight.
+    Straight,
+    /// The command's guidance rate (`guidance_rate_rad_s`: plan rate plus heading feedback),
+    /// the rate meant for an autopilot that follows a heading rate.
+    Guidance,
+}
+
+/// Flies the encounter for `t_end_s`: the ownship follows the command's rate exactly (`follow`;
+/// zero without a command), explicit Euler at 0.2 s; the intruder flies straight.
+fn fly(case: &LoopCase, follow: Follow, t_end_s: f64) -> Flight {
     let mut dms = Dms::new(DmsConfig::default()).unwrap();
     let int0 = case.intruder();
     let (mut pos, mut psi) = (Vec3::ZERO, case.psi0);
@@ -1314,11 +1336,10 @@ fn fly(case: &LoopCase, follow: bool, t_end_s: f64) -> Flight {
         };
         let out = dms.step(t, &own, &[intr]).expect("a valid cycle");
         f.last_command = out.command;
-        let rate = if follow {
-            out.command.map_or(0.0, |c| c.heading_rate_rad_s)
-        } else {
-            0.0
-        };
+        let rate = out.command.map_or(0.0, |c| match follow {
+            Follow::Straight => 0.0,
+            Follow::Guidance => c.guidance_rate_rad_s,
+        });
         if let Some(p) = dms.plan() {
             if f.kinds.last() != Some(&p.kind) {
                 f.kinds.push(p.kind);
@@ -1336,15 +1357,15 @@ fn fly(case: &LoopCase, follow: bool, t_end_s: f64) -> Flight {
     f
 }
 
-/// The separation the commanded manoeuvre keeps over the generator's range, m. Over 20 000
-/// generated cases the smallest seen was 196 m (converging, both at about 30 m/s) and 358 m
-/// head-on.
+/// The separation the commanded manoeuvre keeps over the generator's range, m. Over 19 693
+/// generated cases (3336c5a, guidance rate followed) the smallest seen was 230 m converging and
+/// 348 m head-on.
 const CLOSED_LOOP_MIN_SEPARATION_M: f64 = 150.0;
 
 fn closed_loop_property(case: LoopCase) -> Result<(), TestCaseError> {
     prop_assume!(case.valid());
-    let flown = fly(&case, true, 150.0);
-    let straight = fly(&case, false, 150.0);
+    let flown = fly(&case, Follow::Guidance, 150.0);
+    let straight = fly(&case, Follow::Straight, 150.0);
     prop_assert!(
         flown.min_separation_m > straight.min_separation_m,
         "manoeuvre {} m vs straight {} m",
@@ -1409,6 +1430,18 @@ fn check_profile(
     prop_assert!(
         prof.jerk_m_s3.iter().all(|j| j[2] == 0.0) && prof.pos_m.iter().all(|p| p[2] == start.z)
     );
+    // the signal is the mean planned rate over each step, so eq. 13 meets the planned heading
+    // at every sample
+    for (k, (&t, &psi)) in prof.t_s.iter().zip(&prof.heading_rad).enumerate() {
+        let planned = heading + plan.heading_change_at(t);
+        prop_assert!(
+            (psi - planned).abs() <= 1e-9 * planned.abs().max(1.0),
+            "sample {}: Euler heading {} vs planned {}",
+            k,
+            psi,
+            planned
+        );
+    }
     let err = profile_heading_error(plan, heading);
     prop_assert!(
         err.abs() <= heading_tolerance,
@@ -1429,13 +1462,8 @@ fn profile_heading_error(plan: &Plan, heading: f64) -> f64 {
     wrap_pi(last - heading)
 }
 
-/// What the discretised signal (eq. 14, sampled at the middle of each step) guarantees: each
-/// turn's sample count is off by at most half a sample, so two opposite turns leave at most one
-/// sample, `psi_dot_1 T_s`. The paper's 0.02 rad is not met in general, see
-/// `bug_profile_heading_is_not_restored`.
-fn sampled_heading_tolerance(plan: &Plan) -> f64 {
-    plan.heading_rate_rad_s * TS_S * (1.0 + 1e-9) + 1e-9
-}
+/// Section 5.3: the Euler heading is back to the start heading within 0.02 rad.
+const PROFILE_HEADING_TOLERANCE_RAD: f64 = 0.02;
 
 /// A plan is the shape its kind says (Section 5): the first turn's heading change (`dpsi` for
 /// the head-on shapes, `pi/2` for RSL and RS-LS, `2 pi` for the circle) at the plan's rate to
@@ -1541,14 +1569,16 @@ proptest! {
         sides_property(own, p, own_category)?;
     }
 
-    /// 3. Arbitrary inputs: no panic, finite outputs, an error changes nothing.
+    /// 3. Arbitrary inputs: no panic, finite outputs, an error changes nothing (with the default
+    /// configuration, and with a stall speed that makes slow cycles fail to plan).
     #[test]
     fn arbitrary_inputs_never_panic_or_leak_state(
         own in own_strategy(),
         params in prop::collection::vec(intruder_strategy(60.0), 1..4),
         specs in prop::collection::vec(cycle_spec(), 1..12),
+        stall in any::<bool>(),
     ) {
-        robustness_property(own, params, specs)?;
+        robustness_property(own, params, specs, stall)?;
     }
 
     /// 4. Several intruders: the advisory serves the highest-priority intruder that has one.
@@ -1563,13 +1593,32 @@ proptest! {
         closed_loop_property(case)?;
     }
 
+    /// 5b. Closed loop: after 150 s the ownship is back within 50 m of its original track.
+    #[test]
+    #[ignore = "bug: see bug_ownship_does_not_stay_on_its_track (58 % of the cases end more than 50 m off)"]
+    fn closed_loop_returns_to_the_track(case in loop_strategy()) {
+        prop_assume!(case.valid());
+        let f = fly(&case, Follow::Guidance, 150.0);
+        prop_assert!(f.final_cross_track_m.abs() <= 50.0, "ends {} m off the track: {:?}", f.final_cross_track_m, f);
+    }
+
+    /// 5c. Closed loop, near-parallel traffic converging from the right (excluded from 5).
+    #[test]
+    #[ignore = "bug: see bug_circle_passes_close_to_near_parallel_traffic (about 1 case in 20 passes within 150 m)"]
+    fn closed_loop_separates_near_parallel_traffic(case in loop_strategy(), dpsi in -0.7..-0.3f64) {
+        let case = LoopCase { head_on: false, dpsi, ..case };
+        prop_assume!(case.valid());
+        let f = fly(&case, Follow::Guidance, 150.0);
+        prop_assert!(f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M, "separation {} m: {:?}", f.min_separation_m, f);
+    }
+
     /// 6a. Profiles of the DMS's plans: positions integrate speeds, the heading comes back.
     #[test]
     fn profiles_of_dms_plans(own in own_strategy(), p in conflict_strategy(), own_category in category()) {
         let Some((o, plan)) = dms_plan(&own, &p, own_category) else { return Err(TestCaseError::reject("no plan")) };
         prop_assert!(plan_finite(&plan));
         check_plan_shape(&plan, o.ground_speed_m_s())?;
-        check_profile(&plan, o.pos_m, o.heading_rad(), sampled_heading_tolerance(&plan))?;
+        check_profile(&plan, o.pos_m, o.heading_rad(), PROFILE_HEADING_TOLERANCE_RAD)?;
     }
 
     /// 6b. Profiles of return plans (the head-on shape towards the track).
@@ -1579,13 +1628,11 @@ proptest! {
         let rate = choose_turn(v, None, false, &cfg.ownship.limits, &cfg.manoeuvre).unwrap().heading_rate_rad_s;
         let plan = return_plan(e, v, rate, &cfg.manoeuvre).expect("beyond the return tolerance");
         prop_assert_eq!(plan.direction, if e > 0.0 { -1 } else { 1 });
-        check_profile(&plan, Vec3::new(10.0, -20.0, 500.0), heading, sampled_heading_tolerance(&plan))?;
-        // and the Euler path ends on the track, within what a heading off by half a sample
-        // (`psi_dot_1 T_s / 2`, see `sampled_heading_tolerance`) over `T_m` and the first-order
-        // steps of eq. 13 allow
+        check_profile(&plan, Vec3::new(10.0, -20.0, 500.0), heading, PROFILE_HEADING_TOLERANCE_RAD)?;
+        // and the Euler path ends on the track, within the first-order error of eq. 13's steps
         let prof = ProfileGenerator::new().generate(&plan, Vec3::new(0.0, e, 0.0), 0.0, TS_S).unwrap();
         let end = prof.euler_pos_m.last().unwrap()[1];
-        let bound = v * plan.manoeuvre_time_s * (rate * TS_S / 2.0) + 2.0 * v * TS_S + 1.0;
+        let bound = 2.0 * v * TS_S + 1.0;
         prop_assert!(end.abs() <= bound && end.abs() < e.abs(), "return from {} m ends {} m off the track (bound {})", e, end, bound);
     }
 }
@@ -1676,17 +1723,12 @@ fn generators_cover_every_branch() {
 }
 
 // ------------------------------------------------------------------------------------------
-// Bugs found by the properties (ignored until fixed)
+// Regressions of bugs the properties found (fixed in 3336c5a)
 // ------------------------------------------------------------------------------------------
 
-/// `Dms::step_into` promises that an error changes neither the state nor `out`. An error from
-/// planning (here `PlanError::CannotTurn`, the ownship below its turn stall speed) comes after
-/// the cycle time, the manoeuvre state and `out` were updated.
-#[test]
-#[ignore = "bug: an error from planning in Dms::step_into leaves the cycle time and `out` changed (dms/mod.rs step_into / run_manoeuvre)"]
-fn bug_plan_error_leaves_state_changed() {
+fn stall_config() -> DmsConfig {
     use vfrcas_core::aircraft::AircraftLimits;
-    let cfg = DmsConfig {
+    DmsConfig {
         ownship: OwnshipConfig {
             limits: AircraftLimits {
                 stall_speed_m_s: 30.0,
@@ -1695,35 +1737,34 @@ fn bug_plan_error_leaves_state_changed() {
             ..Default::default()
         },
         ..Default::default()
-    };
-    let head_on = |t: f64| Intruder {
+    }
+}
+
+/// A manoeuvre that cannot be planned (the ownship below its turn stall speed) used to fail the
+/// cycle after the cycle time and `out` were updated. Now the cycle succeeds, the advisory
+/// stands and the plan error is reported.
+#[test]
+fn plan_error_keeps_the_advisory() {
+    let head_on = Intruder {
         id: "B".into(),
-        state: AircraftState::new([2000.0 - 40.0 * t, 0.0, 1000.0], [-40.0, 0.0, 0.0]),
+        state: AircraftState::new([1600.0, 0.0, 1000.0], [-40.0, 0.0, 0.0]),
         category: Category::Powered,
     };
     let slow = AircraftState::new([0.0, 0.0, 1000.0], [20.0, 0.0, 0.0]);
-    let fast = AircraftState::new([0.0, 0.0, 1000.0], [60.0, 0.0, 0.0]);
-    let mut dms = Dms::new(cfg.clone()).unwrap();
-    let mut out = CycleOutput::default();
-    let err = dms.step_into(10.0, &slow, &[head_on(10.0)], &mut out);
-    assert!(
-        err.is_err(),
-        "a turn below the turn stall speed cannot be planned: {err:?}"
+    let mut dms = Dms::new(stall_config()).unwrap();
+    let out = dms.step(10.0, &slow, &[head_on]).expect("a valid cycle");
+    assert!(out.plan_error.is_some(), "{:?}", out.plan_error);
+    assert_eq!(
+        (out.advisory.ra, out.advisory.rule, out.advisory.intruder),
+        (Ra::RightRight, Rule::HeadOnRight, Some(0))
     );
-    assert_eq!(out, CycleOutput::default(), "the error changed `out`");
-    // the next good cycle must see the state of a system that never saw the bad one
-    let after = dms.step(5.0, &fast, &[head_on(5.0)]);
-    let fresh = Dms::new(cfg).unwrap().step(5.0, &fast, &[head_on(5.0)]);
-    assert_eq!(after, fresh);
+    assert!(dms.plan().is_none() && out.command.is_none());
 }
 
-/// Eq. 13 on the signal of eq. 14 should bring the heading back after the two opposite turns of
-/// the head-on shape. The signal samples the planned rate at the middle of each step
-/// (`Plan::heading_rate_signal`), so each turn gets a whole number of samples, and the two turns
-/// can get different numbers: one sample, `psi_dot_1 T_s`, is left over.
+/// The Euler heading (eq. 13) of a head-on plan at 30 m/s used to end 0.113 rad off (the signal
+/// sampled the rate at mid-step); the signal is now the mean rate over each step.
 #[test]
-#[ignore = "bug: Plan::heading_rate_signal (dms/manoeuvre.rs) quantises each turn to whole samples; the Euler heading of a head-on plan ends up to psi_dot_1 * T_s off"]
-fn bug_profile_heading_is_not_restored() {
+fn profile_heading_is_restored() {
     let own = AircraftState::new([0.0, 0.0, 1000.0], [30.0, 0.0, 0.0]);
     let int = Intruder {
         id: "B".into(),
@@ -1734,46 +1775,14 @@ fn bug_profile_heading_is_not_restored() {
     let plan = plan.expect("a head-on manoeuvre");
     assert_eq!(plan.kind, ManoeuvreKind::HeadOn);
     let err = profile_heading_error(&plan, 0.0);
-    assert!(
-        err.abs() < 0.02,
-        "final Euler heading {err} rad (rate {} rad/s, T1 {} s, T2 {} s)",
-        plan.heading_rate_rad_s,
-        plan.periods_s[0],
-        plan.periods_s[1]
-    );
+    assert!(err.abs() < 1e-9, "final Euler heading {err} rad");
 }
 
-/// Traffic converging from the right rear on a near-parallel track: eq. 10 picks the circle,
-/// and the circle stays in the intruder's way.
+/// After the give-way manoeuvre and the return, the faster ownship closes on the same intruder
+/// from behind; the overtaking manoeuvre's last leg (straight "until resolved") used to fly into
+/// it (19 m) with CF set, because nothing re-planned during that leg.
 #[test]
-#[ignore = "bug: the circle chosen for near-parallel traffic converging from the right passes within 150 m (dms/mod.rs plan, dms/manoeuvre.rs circle_required)"]
-fn bug_circle_passes_close_to_near_parallel_traffic() {
-    let case = LoopCase {
-        psi0: 0.0,
-        v: 59.0,
-        vi: 72.0,
-        head_on: false,
-        dpsi: -0.35,
-        tc: 15.5,
-        miss: 0.0,
-        category: Category::Powered,
-    };
-    assert!(case.valid());
-    let f = fly(&case, true, 150.0);
-    assert!(
-        f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M,
-        "min separation {} m: {:?}",
-        f.min_separation_m,
-        f
-    );
-}
-
-/// After the give-way manoeuvre and the return, a faster ownship closes on the same intruder from
-/// behind; the overtaking manoeuvre's last leg (straight "until resolved") then flies into it,
-/// CF set and the time to collision running down, because nothing re-plans during that leg.
-#[test]
-#[ignore = "bug: the last leg of a manoeuvre ignores a renewed collision flag on its own target (dms/mod.rs advance / run_manoeuvre)"]
-fn bug_overtaking_leg_flies_into_the_target_it_avoids() {
+fn renewed_conflict_on_the_final_leg_is_avoided() {
     let case = LoopCase {
         psi0: 0.0,
         v: 77.3,
@@ -1785,7 +1794,7 @@ fn bug_overtaking_leg_flies_into_the_target_it_avoids() {
         category: Category::Powered,
     };
     assert!(case.valid());
-    let f = fly(&case, true, 150.0);
+    let f = fly(&case, Follow::Guidance, 150.0);
     assert!(
         f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M,
         "min separation {} m: {:?}",
@@ -1794,41 +1803,10 @@ fn bug_overtaking_leg_flies_into_the_target_it_avoids() {
     );
 }
 
-/// The ownship follows the commanded heading rate exactly at 5 Hz. Every segment boundary falls
-/// between cycles, so the heading after a manoeuvre is off by up to `psi_dot_1 * 0.2 s`, and the
-/// DMS never corrects it: after 150 s the ownship is far off its original track.
+/// The override used to report `Rule::AvoidOther` when it kept the rule's own turn, and
+/// `side_allowed` then rejected the advisory (overtaken, left-left).
 #[test]
-#[ignore = "bug: heading errors of the sampled manoeuvre are never corrected; the ownship does not end on its original track (dms/mod.rs start_return / Command)"]
-fn bug_ownship_does_not_return_to_its_track() {
-    let case = LoopCase {
-        psi0: 0.3,
-        v: 50.0,
-        vi: 60.0,
-        head_on: true,
-        dpsi: PI - 0.2,
-        tc: 25.0,
-        miss: 0.0,
-        category: Category::Powered,
-    };
-    assert!(case.valid());
-    let f = fly(&case, true, 150.0);
-    assert!(
-        f.final_cross_track_m.abs() <= 50.0,
-        "ends {} m off the track, heading {} rad off: {:?}",
-        f.final_cross_track_m,
-        f.final_heading_error_rad,
-        f
-    );
-}
-
-/// The multi-intruder override reports `Rule::AvoidOther` whenever the rule's turn would turn
-/// into another alerted intruder, even when it then keeps that turn (neither the mirrored turn
-/// nor holding is better). The advisory then follows the rule but claims the override, and
-/// `side_allowed`, which only accepts a left turn when overtaken under `Rule::LastResort`,
-/// rejects it.
-#[test]
-#[ignore = "bug: Dms::choose (dms/mod.rs) labels a kept rule turn as Rule::AvoidOther; side_allowed then rejects the advisory"]
-fn bug_kept_turn_is_reported_as_avoid_other() {
+fn kept_turn_keeps_its_rule() {
     let own = AircraftState::new(
         [0.0, 0.0, 0.0],
         [7.221822389653791, 27.389395253254886, 0.0],
@@ -1869,20 +1847,41 @@ fn bug_kept_turn_is_reported_as_avoid_other() {
     );
     assert_eq!((top.ra, top.rule), (Ra::LeftLeft, Rule::LastResort));
     let a = out.advisory;
+    assert!(side_allowed(a.encounter, a.rule, a.ra), "advisory {a:?}");
+}
+
+/// After a manoeuvre the DMS waits for the heading to be within 0.035 rad of the track's before
+/// it starts the return. The plan rate alone (`heading_rate_rad_s`, 0 while waiting) never
+/// brings a rate-following aircraft there; the guidance rate does.
+#[test]
+fn awaiting_return_rolls_out_on_the_guidance_rate() {
+    let case = LoopCase {
+        psi0: 0.0,
+        v: 59.0,
+        vi: 72.0,
+        head_on: false,
+        dpsi: -0.35,
+        tc: 15.5,
+        miss: 0.0,
+        category: Category::Powered,
+    };
+    let f = fly(&case, Follow::Guidance, 150.0);
     assert!(
-        side_allowed(a.encounter, a.rule, a.ra),
-        "advisory {a:?}: the rule's own turn, reported as the override"
+        !f.last_command.is_some_and(|c| c.awaiting_return),
+        "still awaiting the return at 150 s: {f:?}"
     );
 }
 
-/// After a manoeuvre the DMS waits, commanding `awaiting_return` with a zero heading rate, until
-/// the heading is within 0.035 rad of the track's before it starts the return. An aircraft that
-/// follows the commanded heading rate ends the manoeuvre a little off that heading (the segment
-/// boundaries fall between cycles) and is never told to turn back, so it waits for ever, flying
-/// away from its track.
+// ------------------------------------------------------------------------------------------
+// Bugs found by the properties (ignored until fixed)
+// ------------------------------------------------------------------------------------------
+
+/// Traffic converging from the right rear on a near-parallel track (track difference -0.3 to
+/// -0.5 rad): eq. 10 picks the circle, and the circle turns into the intruder's way. The
+/// same-side check of 3336c5a does not catch it.
 #[test]
-#[ignore = "bug: the awaiting-return command has a zero heading rate while the heading is off the track's; a rate-following aircraft never gets its return (dms/mod.rs run_manoeuvre / start_return)"]
-fn bug_awaiting_return_never_rolls_out() {
+#[ignore = "bug: the circle chosen for near-parallel traffic converging from the right passes within 150 m (50 m here) (dms/mod.rs plan / choose, dms/manoeuvre.rs circle_required)"]
+fn bug_circle_passes_close_to_near_parallel_traffic() {
     let case = LoopCase {
         psi0: 0.0,
         v: 59.0,
@@ -1894,13 +1893,39 @@ fn bug_awaiting_return_never_rolls_out() {
         category: Category::Powered,
     };
     assert!(case.valid());
-    let f = fly(&case, true, 150.0);
-    let c = f.last_command;
+    let f = fly(&case, Follow::Guidance, 150.0);
     assert!(
-        !c.is_some_and(|c| c.awaiting_return),
-        "still awaiting the return at 150 s, {} m off the track, heading {} rad off, commanded rate {:?}",
+        f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M,
+        "min separation {} m: {:?}",
+        f.min_separation_m,
+        f
+    );
+}
+
+/// The ownship follows the guidance rate exactly at 5 Hz. The return's last turn ends between
+/// two cycles, so the aircraft overshoots it by up to `psi_dot_1 * 0.2 s`; the cycle that finds
+/// the return finished gives no command any more, so nothing takes the residual heading error
+/// out and the aircraft drifts off the track it has just regained.
+#[test]
+#[ignore = "bug: no command after the return ends, so its last-step heading overshoot is never corrected; the ownship drifts off its original track (dms/mod.rs run_manoeuvre)"]
+fn bug_ownship_does_not_stay_on_its_track() {
+    let case = LoopCase {
+        psi0: 0.3,
+        v: 50.0,
+        vi: 60.0,
+        head_on: true,
+        dpsi: PI - 0.2,
+        tc: 25.0,
+        miss: 0.0,
+        category: Category::Powered,
+    };
+    assert!(case.valid());
+    let f = fly(&case, Follow::Guidance, 150.0);
+    assert!(
+        f.final_cross_track_m.abs() <= 50.0,
+        "ends {} m off the track, heading {} rad off: {:?}",
         f.final_cross_track_m,
         f.final_heading_error_rad,
-        c.map(|c| c.heading_rate_rad_s)
+        f
     );
 }

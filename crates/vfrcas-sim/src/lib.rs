@@ -4,6 +4,7 @@
 
 pub mod checks;
 pub mod output;
+pub mod planner_run;
 pub mod run;
 pub mod scenario;
 pub mod svg;

@@ -1,6 +1,7 @@
 //! What a run writes: `history.csv`, `summary.json` (interface.md), the manoeuvres' trajectory
 //! profiles, and SVG plots like the paper's Figures 20-24.
 
+use crate::planner_run::{PlannerRun, PlannerScenario};
 use crate::run::{RunResult, Sample};
 use crate::scenario::Scenario;
 use crate::svg::{grid, Chart, LineStyle, Marker, MarkerShape, Segment, Series};
@@ -8,6 +9,8 @@ use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::path::Path;
 use vfrcas_core::dms::profile::ProfileGenerator;
+use vfrcas_core::geometry::Vec3;
+use vfrcas_core::pointmass::PmState;
 
 /// `summary.json` of a run (interface.md), with the checks of the scenario's expectations.
 pub fn summary_json(s: &Scenario, r: &RunResult) -> Value {
@@ -410,4 +413,297 @@ fn yes(b: bool) -> &'static str {
     } else {
         "no"
     }
+}
+
+/// Percentile `q` (0-1) of a sorted slice (nearest rank).
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[k - 1]
+}
+
+/// `summary.json` of a planner run (interface.md, with the solve times and outcomes).
+pub fn planner_summary_json(s: &PlannerScenario, r: &PlannerRun) -> Value {
+    let mut times: Vec<f64> = r.replans.iter().map(|x| x.solve_time_s * 1000.0).collect();
+    times.sort_by(f64::total_cmp);
+    let mut outcomes = serde_json::Map::new();
+    let mut kept = serde_json::Map::new();
+    for x in &r.replans {
+        let o = serde_json::to_value(x.solver.outcome).unwrap_or(Value::Null);
+        let name = o.as_str().unwrap_or("?").to_string();
+        *outcomes.entry(name).or_insert(Value::from(0)) = Value::from(
+            outcomes
+                .get(o.as_str().unwrap_or("?"))
+                .and_then(Value::as_u64)
+                .unwrap_or(0)
+                + 1,
+        );
+        *kept.entry(x.kept.to_string()).or_insert(Value::from(0)) =
+            Value::from(kept.get(x.kept).and_then(Value::as_u64).unwrap_or(0) + 1);
+    }
+    json!({
+        "scenario": s.name, "description": s.description, "paper": s.paper, "duration_s": s.duration_s, "dt_s": s.dt_s,
+        "aircraft": [{"id": "uav", "model": s.params.name, "max_bank_rad": r.max_bank_rad, "max_load_factor": r.max_load_factor,
+                      "bank_limit_rad": s.params.bank_max_rad, "load_factor_limit": s.params.load_factor_max}],
+        "pairs": r.clearances.iter().map(|(name, d, t)| json!({"a": "uav", "b": name, "min_surface_distance_m": d, "t_min_s": t})).collect::<Vec<_>>(),
+        "final_cross_track_m": r.final_cross_track_m,
+        "final_vertical_offset_m": r.final_vertical_offset_m,
+        "planner": {
+            "replans": r.replans.len(),
+            "solve_time_ms": {"median": percentile(&times, 0.5), "p99": percentile(&times, 0.99), "max": times.last().copied().unwrap_or(0.0)},
+            "outcomes": outcomes, "kept": kept,
+            "cycles": r.replans.iter().map(|x| json!({"t_s": x.t_s, "outcome": x.solver.outcome, "iterations": x.solver.iterations,
+                "evaluations": x.solver.evaluations, "start": x.start, "kept": x.kept, "feasible": x.feasible,
+                "solve_time_ms": x.solve_time_s * 1000.0, "cost": x.solver.cost, "min_obstacle_distance_m": x.min_obstacle_distance_m})).collect::<Vec<_>>(),
+        },
+        "checks": r.checks.iter().map(|c| json!({"what": c.what, "ok": c.ok, "detail": c.detail})).collect::<Vec<_>>(),
+        "checks_passed": r.checks.iter().all(|c| c.ok),
+    })
+}
+
+/// Writes a planner run: `history.csv`, `summary.json`, `paths.svg` (top and side views, like
+/// the paper's Figures 27 and 29) and `states.svg` (position, speed, heading and flight-path
+/// angle against time, Figures 28 and 30).
+pub fn write_planner(s: &PlannerScenario, r: &PlannerRun, dir: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut csv = String::from("t_s,x_m,y_m,z_m,speed_m_s,heading_rad,flight_path_rad,bank_rad,thrust_n,load_factor,cross_track_m\n");
+    let stride = ((0.1 / s.dt_s).round() as usize).max(1);
+    for x in r.samples.iter().step_by(stride) {
+        let st = &x.state;
+        let _ = writeln!(
+            csv,
+            "{:.3},{:.3},{:.3},{:.3},{:.4},{:.5},{:.5},{:.5},{:.3},{:.4},{:.3}",
+            x.t_s,
+            st.pos_m.x,
+            st.pos_m.y,
+            st.pos_m.z,
+            st.speed_m_s,
+            st.heading_rad,
+            st.flight_path_rad,
+            x.input.bank_rad,
+            x.input.thrust_n,
+            x.input.load_factor,
+            s.global.cross_track_m(st.pos_m)
+        );
+    }
+    std::fs::write(dir.join("history.csv"), csv)?;
+    let summary =
+        serde_json::to_string_pretty(&planner_summary_json(s, r)).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("summary.json"), summary + "\n")?;
+    let every = r.samples.iter().step_by(10);
+    let uav_top: Vec<(f64, f64)> = every
+        .clone()
+        .map(|x| (x.state.pos_m.x, x.state.pos_m.y))
+        .collect();
+    let uav_side: Vec<(f64, f64)> = every
+        .clone()
+        .map(|x| (x.state.pos_m.x, x.state.pos_m.z))
+        .collect();
+    let (t_end, g_end) = (
+        s.duration_s,
+        s.global.start_m + s.global.vel_m_s * s.duration_s,
+    );
+    let mut top = Chart::new("top view", "north x [m]", "east y [m]");
+    let mut side = Chart::new("side view", "north x [m]", "altitude z [m]");
+    for c in [&mut top, &mut side] {
+        c.equal_aspect = true;
+        c.width_px = 1100.0;
+        c.height_px = 420.0;
+    }
+    top.series.push(Series::new("uav", uav_top));
+    side.series.push(Series::new("uav", uav_side));
+    top.series.push(
+        Series::new(
+            "global",
+            vec![(s.global.start_m.x, s.global.start_m.y), (g_end.x, g_end.y)],
+        )
+        .style(LineStyle::Dotted),
+    );
+    side.series.push(
+        Series::new(
+            "global",
+            vec![(s.global.start_m.x, s.global.start_m.z), (g_end.x, g_end.z)],
+        )
+        .style(LineStyle::Dotted),
+    );
+    for (j, i) in s.intruders.iter().enumerate().take(4) {
+        let pts = |f: &dyn Fn(Vec3) -> (f64, f64)| -> Vec<(f64, f64)> {
+            r.samples
+                .iter()
+                .step_by(10)
+                .map(|x| f(x.intruders_m[j]))
+                .collect()
+        };
+        top.series
+            .push(Series::new(i.id.clone(), pts(&|p| (p.x, p.y))).style(LineStyle::Dashed));
+        side.series
+            .push(Series::new(i.id.clone(), pts(&|p| (p.x, p.z))).style(LineStyle::Dashed));
+        // the protection zone where the UAV passes the intruder closest
+        let k = r.clearances.get(s.obstacles.len() + j).map_or(0.0, |c| c.2);
+        let at = r
+            .samples
+            .iter()
+            .find(|x| x.t_s >= k)
+            .map_or(Vec3::ZERO, |x| x.intruders_m[j]);
+        top.circles.push(crate::svg::Circle::new(
+            at.x,
+            at.y,
+            i.protection_radius_m,
+            format!("{} zone at {k:.0} s", i.id),
+        ));
+        side.circles.push(crate::svg::Circle::new(
+            at.x,
+            at.z,
+            i.protection_radius_m,
+            format!("{} zone", i.id),
+        ));
+    }
+    for (j, o) in s.obstacles.iter().enumerate() {
+        top.circles.push(crate::svg::Circle::new(
+            o.center_m[0],
+            o.center_m[1],
+            o.radius_m,
+            format!("obstacle {j}"),
+        ));
+        side.circles.push(crate::svg::Circle::new(
+            o.center_m[0],
+            o.center_m[2],
+            o.radius_m,
+            format!("obstacle {j}"),
+        ));
+    }
+    let _ = t_end;
+    std::fs::write(
+        dir.join("paths.svg"),
+        crate::svg::stacked(
+            &format!("{}: paths (top and side views)", s.name),
+            &[top, side],
+            1100.0,
+            420.0,
+        ),
+    )?;
+    let t = |f: &dyn Fn(&PmState) -> f64| -> Vec<(f64, f64)> {
+        r.samples
+            .iter()
+            .step_by(5)
+            .map(|x| (x.t_s, f(&x.state)))
+            .collect()
+    };
+    let deg = 180.0 / std::f64::consts::PI;
+    let chart = |title: &str, y: &str, series: Vec<Series>| {
+        let mut c = Chart::new(title, "t [s]", y);
+        c.series = series;
+        c
+    };
+    let panels = vec![
+        chart(
+            "north position",
+            "x [m]",
+            vec![Series::new("uav", t(&|p| p.pos_m.x))],
+        ),
+        chart(
+            "speed",
+            "V [m/s]",
+            vec![Series::new("V", t(&|p| p.speed_m_s))],
+        ),
+        chart(
+            "east position",
+            "y [m]",
+            vec![
+                Series::new("uav", t(&|p| p.pos_m.y)),
+                Series::new(
+                    "global",
+                    vec![
+                        (0.0, s.global.start_m.y),
+                        (s.duration_s, s.global.start_m.y),
+                    ],
+                )
+                .style(LineStyle::Dotted),
+            ],
+        ),
+        chart(
+            "heading",
+            "psi [deg]",
+            vec![Series::new(
+                "psi",
+                t(&|p| vfrcas_core::geometry::wrap_pi(p.heading_rad) * deg),
+            )],
+        ),
+        chart(
+            "altitude",
+            "z [m]",
+            vec![
+                Series::new("uav", t(&|p| p.pos_m.z)),
+                Series::new(
+                    "global",
+                    vec![
+                        (0.0, s.global.start_m.z),
+                        (s.duration_s, s.global.start_m.z),
+                    ],
+                )
+                .style(LineStyle::Dotted),
+            ],
+        ),
+        chart(
+            "flight-path angle",
+            "gamma [deg]",
+            vec![Series::new("gamma", t(&|p| p.flight_path_rad * deg))],
+        ),
+    ];
+    std::fs::write(
+        dir.join("states.svg"),
+        grid(&format!("{}: states", s.name), &panels, 2, 560.0, 230.0),
+    )?;
+    Ok(())
+}
+
+/// A terminal table of planner runs.
+pub fn planner_table(rows: &[(&PlannerScenario, &PlannerRun)]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<24} {:>8} {:>22} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8} {:>7}",
+        "planner scenario",
+        "replans",
+        "closest zone [m]",
+        "xtrk [m]",
+        "dz [m]",
+        "bank max",
+        "n max",
+        "median ms",
+        "p99 ms",
+        "checks"
+    );
+    for (s, r) in rows {
+        let mut times: Vec<f64> = r.replans.iter().map(|x| x.solve_time_s * 1000.0).collect();
+        times.sort_by(f64::total_cmp);
+        let closest = r
+            .clearances
+            .iter()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or("-".to_string(), |c| format!("{} {:.0}", c.0, c.1));
+        let passed = r.checks.iter().filter(|c| c.ok).count();
+        let _ = writeln!(
+            out,
+            "{:<24} {:>8} {:>22} {:>9.2} {:>9.2} {:>9.3} {:>9.2} {:>9.3} {:>8.3} {:>7}",
+            s.name,
+            r.replans.len(),
+            closest,
+            r.final_cross_track_m,
+            r.final_vertical_offset_m,
+            r.max_bank_rad,
+            r.max_load_factor,
+            percentile(&times, 0.5),
+            percentile(&times, 0.99),
+            format!("{passed}/{}", r.checks.len())
+        );
+    }
+    for (s, r) in rows {
+        for c in r.checks.iter().filter(|c| !c.ok) {
+            let _ = writeln!(out, "FAILED {}: {} — {}", s.name, c.what, c.detail);
+        }
+    }
+    out
 }

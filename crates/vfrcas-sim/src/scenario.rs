@@ -49,6 +49,24 @@ pub const SHIPPED: [(&str, &str); 9] = [
     ),
 ];
 
+/// The planner scenarios shipped in `scenarios/` (`kind = "planner"`), built into the binary.
+pub const SHIPPED_PLANNER: [(&str, &str); 2] = [
+    (
+        "paper-8-1-popup.toml",
+        include_str!("../../../scenarios/paper-8-1-popup.toml"),
+    ),
+    (
+        "paper-8-2-intruders.toml",
+        include_str!("../../../scenarios/paper-8-2-intruders.toml"),
+    ),
+];
+
+/// True when the text is a planner scenario (`kind = "planner"` at the top level).
+pub fn is_planner(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text)
+        .is_ok_and(|t| t.get("kind").and_then(|k| k.as_str()) == Some("planner"))
+}
+
 /// A scenario that cannot be run: what and where.
 #[derive(Debug, Error)]
 #[non_exhaustive]

@@ -1,7 +1,7 @@
 //! Every shipped scenario runs closed loop and meets every expectation it carries (the paper's
 //! numbers for Sections 6.1 and 6.2, the rules of the air and the separations for the others).
 
-use vfrcas_sim::scenario::{parse, SHIPPED};
+use vfrcas_sim::scenario::{parse, SHIPPED, SHIPPED_PLANNER};
 use vfrcas_sim::{output, run};
 
 #[test]
@@ -42,7 +42,11 @@ fn the_files_on_disk_are_the_embedded_ones() {
         .filter(|n| n.ends_with(".toml"))
         .collect();
     on_disk.sort();
-    let mut shipped: Vec<String> = SHIPPED.iter().map(|(n, _)| n.to_string()).collect();
+    let mut shipped: Vec<String> = SHIPPED
+        .iter()
+        .chain(SHIPPED_PLANNER.iter())
+        .map(|(n, _)| n.to_string())
+        .collect();
     shipped.sort();
     assert_eq!(
         on_disk, shipped,
