@@ -98,3 +98,76 @@ fn bad_scenarios_say_what_and_where() {
         );
     }
 }
+
+/// The paper's Section 8 scenarios through the planner's closed loop: no zone entered, limits
+/// kept, back on the global track.
+#[test]
+fn planner_scenarios_meet_their_expectations() {
+    for (name, text) in SHIPPED_PLANNER {
+        let s = vfrcas_sim::planner_run::parse(text, name).unwrap_or_else(|e| panic!("{e}"));
+        let r = vfrcas_sim::planner_run::run(&s).unwrap_or_else(|e| panic!("{e}"));
+        assert!(r.checks.len() >= 5, "{name} checks too little");
+        for c in &r.checks {
+            assert!(c.ok, "{name}: {} — {}", c.what, c.detail);
+        }
+        assert!(r
+            .samples
+            .iter()
+            .all(|x| x.input.bank_rad.is_finite() && x.state.pos_m.is_finite()));
+    }
+}
+
+#[test]
+fn bad_planner_scenarios_say_what_and_where() {
+    let base = SHIPPED_PLANNER[1].1;
+    let cases = [
+        (
+            base.replace("duration_s = 260", "duration_s = 0"),
+            "duration_s",
+        ),
+        (
+            base.replace("[uav]", "[planner]\nhorizon_s = -5\n\n[uav]"),
+            "horizon_s",
+        ),
+        (
+            base.replace("[uav]", "[planner]\nsample_time_s = 0\n\n[uav]"),
+            "sample_time_s",
+        ),
+        (
+            base.replace(
+                "pos_m = [0, 10, 1000]\nspeed_m_s = 30",
+                "pos_m = [0, 10, 1000]\nspeed_m_s = 80",
+            ),
+            "uav.speed_m_s",
+        ),
+        (
+            base.replace("aircraft = \"aerosonde\"", "aircraft = \"cessna\""),
+            "unknown aircraft 'cessna'",
+        ),
+        (
+            base.replace(
+                "protection_radius_m = 200\n\n[[intruder]]",
+                "protection_radius_m = -1\n\n[[intruder]]",
+            ),
+            "intruder[0]",
+        ),
+        (
+            format!("{base}\n[[obstacle]]\ncenter_m = [0, 10, 1000]\nradius_m = 50\n"),
+            "starts inside",
+        ),
+        (
+            base.replace("[global]", "[global]\nfoo = 1"),
+            "unknown field `foo`",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = vfrcas_sim::planner_run::parse(&text, "p.toml")
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {want}"))
+            .to_string();
+        assert!(
+            e.contains(want) && e.starts_with("p.toml"),
+            "want '{want}' in: {e}"
+        );
+    }
+}
