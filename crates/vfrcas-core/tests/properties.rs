@@ -1595,7 +1595,6 @@ proptest! {
 
     /// 5b. Closed loop: after 150 s the ownship is back within 50 m of its original track.
     #[test]
-    #[ignore = "bug: see bug_ownship_does_not_stay_on_its_track (58 % of the cases end more than 50 m off)"]
     fn closed_loop_returns_to_the_track(case in loop_strategy()) {
         prop_assume!(case.valid());
         let f = fly(&case, Follow::Guidance, 150.0);
@@ -1867,7 +1866,8 @@ fn awaiting_return_rolls_out_on_the_guidance_rate() {
     };
     let f = fly(&case, Follow::Guidance, 150.0);
     assert!(
-        !f.last_command.is_some_and(|c| c.awaiting_return),
+        !f.last_command
+            .is_some_and(|c| c.guidance == vfrcas_core::dms::Guidance::Parallel),
         "still awaiting the return at 150 s: {f:?}"
     );
 }
@@ -1903,12 +1903,11 @@ fn bug_circle_passes_close_to_near_parallel_traffic() {
 }
 
 /// The ownship follows the guidance rate exactly at 5 Hz. The return's last turn ends between
-/// two cycles, so the aircraft overshoots it by up to `psi_dot_1 * 0.2 s`; the cycle that finds
-/// the return finished gives no command any more, so nothing takes the residual heading error
-/// out and the aircraft drifts off the track it has just regained.
+/// two cycles, so the aircraft overshoots it by up to `psi_dot_1 * 0.2 s`. Regression: the DMS
+/// used to stop commanding there, and the residual heading error drifted the aircraft off the
+/// track; now it captures the track (`Guidance::Capture`) before it hands back.
 #[test]
-#[ignore = "bug: no command after the return ends, so its last-step heading overshoot is never corrected; the ownship drifts off its original track (dms/mod.rs run_manoeuvre)"]
-fn bug_ownship_does_not_stay_on_its_track() {
+fn ownship_stays_on_its_track() {
     let case = LoopCase {
         psi0: 0.3,
         v: 50.0,

@@ -2,7 +2,7 @@
 //! lines; a bad line is answered with an `error` object and changes no state.
 
 use serde_json::{json, Map, Value};
-use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig, DmsError};
+use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig, DmsError, Guidance};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 
 /// Version of the contract this program speaks, reported by `vfrcas --version` and in `hello`.
@@ -201,9 +201,9 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
             "commanded_heading_rad": c.heading_rad,
             "cross_track_m": c.cross_track_m,
         }),
-        (Some(c), None) if c.awaiting_return => json!({
-            "kind": "parallel",
-            "awaiting_return": true,
+        (Some(c), None) => json!({
+            "kind": match c.guidance { Guidance::Capture => "capture", _ => "parallel" },
+            "awaiting_return": c.guidance == Guidance::Parallel,
             "plan_heading_rate_rad_s": 0.0,
             "commanded_heading_rate_rad_s": c.guidance_rate_rad_s,
             "commanded_heading_rad": c.heading_rad,

@@ -9,12 +9,12 @@ use vfrcas_core::dms::{DmsConfig, DmsError};
 #[non_exhaustive]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Read {
         /// The file.
         path: String,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Not TOML, or a key that does not exist, or a value of the wrong type.
     #[error("{path}: {message}")]
@@ -25,12 +25,12 @@ pub enum ConfigError {
         message: String,
     },
     /// A value out of range.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Invalid {
         /// The file.
         path: String,
         /// Which value and why.
-        source: DmsError,
+        error: DmsError,
     },
 }
 
@@ -40,18 +40,18 @@ pub fn parse_dms_config(text: &str, origin: &str) -> Result<DmsConfig, ConfigErr
         path: origin.into(),
         message: e.to_string().trim_end().to_string(),
     })?;
-    cfg.validate().map_err(|source| ConfigError::Invalid {
+    cfg.validate().map_err(|error| ConfigError::Invalid {
         path: origin.into(),
-        source,
+        error,
     })?;
     Ok(cfg)
 }
 
 /// Reads and parses a DMS configuration file.
 pub fn load_dms_config(path: &Path) -> Result<DmsConfig, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+    let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Read {
         path: path.display().to_string(),
-        source,
+        error,
     })?;
     parse_dms_config(&text, &path.display().to_string())
 }

@@ -569,3 +569,41 @@ pub fn acceleration(s: &PmState, d: &[f64; 6]) -> Vec3 {
         vd * g.sin() + v * g.cos() * gd,
     )
 }
+
+/// A sampled global trajectory (a DMS manoeuvre's profile, Section 5.3) that starts at `t0_s`;
+/// before it, its first sample holds; after its last, it goes on straight at its last velocity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sampled {
+    /// Time of the first sample, s.
+    pub t0_s: f64,
+    /// Sample spacing, s.
+    pub dt_s: f64,
+    /// Positions, m.
+    pub pos_m: Vec<Vec3>,
+    /// Velocities, m/s.
+    pub vel_m_s: Vec<Vec3>,
+}
+
+impl Reference for Sampled {
+    fn at(&self, t_s: f64) -> (Vec3, Vec3) {
+        let n = self.pos_m.len().min(self.vel_m_s.len());
+        if n == 0 || self.dt_s.is_nan() || self.dt_s <= 0.0 {
+            return (Vec3::ZERO, Vec3::ZERO);
+        }
+        let u = ((t_s - self.t0_s) / self.dt_s).max(0.0);
+        let k = u.floor() as usize;
+        if k + 1 >= n {
+            let extra = (t_s - self.t0_s - (n - 1) as f64 * self.dt_s).max(0.0);
+            return (
+                self.pos_m[n - 1] + self.vel_m_s[n - 1] * extra,
+                self.vel_m_s[n - 1],
+            );
+        }
+        let f = u - k as f64;
+        let lerp = |a: Vec3, b: Vec3| a + (b - a) * f;
+        (
+            lerp(self.pos_m[k], self.pos_m[k + 1]),
+            lerp(self.vel_m_s[k], self.vel_m_s[k + 1]),
+        )
+    }
+}

@@ -133,10 +133,10 @@ impl Horizon {
         for axis in 0..3 {
             let c = Self::coeffs(start, x, axis);
             let (mut pv, mut vv, mut av) = (0.0, 0.0, 0.0);
-            for j in 0..N_COEFFS {
-                pv += c[j] * self.int[i][j];
-                vv += c[j] * self.b[i][j];
-                av += c[j] * self.d1[i][j];
+            for (j, cj) in c.iter().enumerate() {
+                pv += cj * self.int[i][j];
+                vv += cj * self.b[i][j];
+                av += cj * self.d1[i][j];
             }
             p[axis] = p0[axis] + th * pv;
             v[axis] = vv;

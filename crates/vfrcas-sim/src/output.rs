@@ -458,6 +458,8 @@ pub fn planner_summary_json(s: &PlannerScenario, r: &PlannerRun) -> Value {
                 "evaluations": x.solver.evaluations, "start": x.start, "kept": x.kept, "feasible": x.feasible,
                 "solve_time_ms": x.solve_time_s * 1000.0, "cost": x.solver.cost, "min_obstacle_distance_m": x.min_obstacle_distance_m})).collect::<Vec<_>>(),
         },
+        "advisories": r.dms_advisories.iter().map(|(t, i, e, ra)| json!({"t_s": t, "aircraft": "uav", "intruder": i, "encounter": e, "ra": ra})).collect::<Vec<_>>(),
+        "manoeuvres": r.dms_manoeuvres.iter().map(|(t, k, i)| json!({"t_s": t, "aircraft": "uav", "kind": k, "intruder": i, "tracked_by": "planner"})).collect::<Vec<_>>(),
         "checks": r.checks.iter().map(|c| json!({"what": c.what, "ok": c.ok, "detail": c.detail})).collect::<Vec<_>>(),
         "checks_passed": r.checks.iter().all(|c| c.ok),
     })
@@ -508,10 +510,11 @@ pub fn write_planner(s: &PlannerScenario, r: &PlannerRun, dir: &Path) -> std::io
     let mut top = Chart::new("top view", "north x [m]", "east y [m]");
     let mut side = Chart::new("side view", "north x [m]", "altitude z [m]");
     for c in [&mut top, &mut side] {
-        c.equal_aspect = true;
         c.width_px = 1100.0;
         c.height_px = 420.0;
     }
+    // the top view to scale; the side view stretched, so that altitude changes show
+    top.equal_aspect = true;
     top.series.push(Series::new("uav", uav_top));
     side.series.push(Series::new("uav", uav_side));
     top.series.push(

@@ -5,10 +5,17 @@
 
 use serde::Deserialize;
 use thiserror::Error;
+use vfrcas_core::dms::advise::Ra;
+use vfrcas_core::dms::manoeuvre::ManoeuvreKind;
+use vfrcas_core::dms::profile::ProfileGenerator;
+use vfrcas_core::dms::{Dms, DmsConfig};
 use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::pointmass::{step_rk4, trim_input, PmInput, PmState, PointMassParams};
+use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 use vfrcas_planner::cost::Obstacle;
-use vfrcas_planner::planner::{Line, PlanReport, PlanStart, Planner, PlannerConfig, PlannerError};
+use vfrcas_planner::planner::{
+    velocity, Line, PlanReport, PlanStart, Planner, PlannerConfig, PlannerError, Reference, Sampled,
+};
 
 /// The UAV flown by the planner.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -91,6 +98,8 @@ pub struct PlannerExpect {
     /// Bank and load factor stay inside the aircraft's limits.
     #[serde(default)]
     pub within_limits: bool,
+    /// The DMS starts a manoeuvre of this kind, whose profile the planner tracks.
+    pub dms_manoeuvre: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -116,6 +125,7 @@ struct File {
     intruder: Vec<IntruderSpec>,
     #[serde(default)]
     expect: PlannerExpect,
+    dms: Option<DmsConfig>,
 }
 
 fn dt() -> f64 {
@@ -149,6 +159,9 @@ pub struct PlannerScenario {
     pub intruders: Vec<IntruderSpec>,
     /// Expectations.
     pub expect: PlannerExpect,
+    /// With a `[dms]` table the UAV also runs the decision-making system on the intruders, and
+    /// a manoeuvre it starts becomes the planner's global trajectory (the paper's conclusion).
+    pub dms: Option<DmsConfig>,
 }
 
 /// A planner scenario that cannot be run, or a run that failed.
@@ -174,14 +187,14 @@ pub enum PlannerScenarioError {
         reason: String,
     },
     /// The planner refused.
-    #[error("{path}: at t = {t_s:.1} s: {source}")]
+    #[error("{path}: at t = {t_s:.1} s: {error}")]
     Planner {
         /// The file.
         path: String,
         /// When.
         t_s: f64,
         /// What it said.
-        source: PlannerError,
+        error: PlannerError,
     },
 }
 
@@ -299,6 +312,7 @@ pub fn parse(text: &str, origin: &str) -> Result<PlannerScenario, PlannerScenari
         obstacles: f.obstacle,
         intruders: f.intruder,
         expect: f.expect,
+        dms: f.dms,
     })
 }
 
@@ -334,14 +348,18 @@ pub struct PlannerRun {
     pub final_vertical_offset_m: f64,
     /// The expectations, checked.
     pub checks: Vec<crate::run::Check>,
+    /// DMS manoeuvres started: (time, kind, intruder).
+    pub dms_manoeuvres: Vec<(f64, String, String)>,
+    /// DMS advisory changes: (time, intruder, encounter, advisory).
+    pub dms_advisories: Vec<(f64, String, String, String)>,
 }
 
 /// Runs a planner scenario.
 pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
-    let err = |t_s: f64, source: PlannerError| PlannerScenarioError::Planner {
+    let err = |t_s: f64, error: PlannerError| PlannerScenarioError::Planner {
         path: s.name.clone(),
         t_s,
-        source,
+        error,
     };
     let mut planner = Planner::new(s.planner.clone(), s.params.clone()).map_err(|e| err(0.0, e))?;
     let p = &s.params;
@@ -360,7 +378,28 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
         final_cross_track_m: 0.0,
         final_vertical_offset_m: 0.0,
         checks: Vec::new(),
+        dms_manoeuvres: Vec::new(),
+        dms_advisories: Vec::new(),
     };
+    let mut dms = match &s.dms {
+        Some(cfg) => {
+            let mut cfg = cfg.clone();
+            cfg.ownship.limits.max_bank_rad = p.bank_max_rad;
+            cfg.ownship.limits.max_bank_rate_rad_s = p.bank_rate_max_rad_s;
+            cfg.ownship.limits.stall_speed_m_s = p.stall_speed_m_s();
+            Some(Dms::new(cfg).map_err(|e| PlannerScenarioError::Invalid {
+                path: s.name.clone(),
+                field: "dms".into(),
+                reason: e.to_string(),
+            })?)
+        }
+        None => None,
+    };
+    let dms_every = ((0.2 / s.dt_s).round() as usize).max(1);
+    let mut profiles = ProfileGenerator::new();
+    // the planner's global trajectory: the mission line, or a DMS manoeuvre's profile
+    let mut manoeuvre_ref: Option<Sampled> = None;
+    let mut last_ra = Ra::None;
     let mut clear: Vec<(String, f64, f64)> = s
         .obstacles
         .iter()
@@ -381,6 +420,83 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
             let d = (state.pos_m - Vec3::from_array(o.center_m)).norm();
             known[j] |= o.popup_range_m.is_none_or(|r| d <= r + o.radius_m);
         }
+        if let (Some(d), true) = (dms.as_mut(), k % dms_every == 0) {
+            let own = AircraftState {
+                pos_m: state.pos_m,
+                vel_m_s: velocity(&state),
+            };
+            let traffic: Vec<Intruder> = s
+                .intruders
+                .iter()
+                .map(|i| Intruder {
+                    id: i.id.clone(),
+                    state: AircraftState {
+                        pos_m: intruder_at(i, t),
+                        vel_m_s: heading_unit(i.heading_rad) * i.speed_m_s,
+                    },
+                    category: Category::Powered,
+                })
+                .collect();
+            let out = d
+                .step(t, &own, &traffic)
+                .map_err(|e| PlannerScenarioError::Invalid {
+                    path: s.name.clone(),
+                    field: format!("dms at t = {t:.1} s"),
+                    reason: e.to_string(),
+                })?;
+            if out.advisory.ra != last_ra {
+                last_ra = out.advisory.ra;
+                let who = out
+                    .advisory
+                    .intruder
+                    .map_or(String::new(), |i| traffic[i].id.clone());
+                run.dms_advisories.push((
+                    t,
+                    who,
+                    out.advisory.encounter.name().into(),
+                    out.advisory.ra.name().into(),
+                ));
+            }
+            let avoiding = d.plan().filter(|p| p.kind != ManoeuvreKind::Return);
+            match (out.command, avoiding) {
+                (Some(c), Some(plan)) if c.started => {
+                    let prof = profiles
+                        .generate(
+                            plan,
+                            own.pos_m,
+                            own.heading_rad(),
+                            s.dms.as_ref().map_or(0.2, |c| c.manoeuvre.sample_time_s),
+                        )
+                        .map_err(|e| PlannerScenarioError::Invalid {
+                            path: s.name.clone(),
+                            field: "dms profile".into(),
+                            reason: e.to_string(),
+                        })?;
+                    let z = state.pos_m.z;
+                    manoeuvre_ref = Some(Sampled {
+                        t0_s: t,
+                        dt_s: prof.t_s.get(1).copied().unwrap_or(0.2),
+                        pos_m: prof
+                            .euler_pos_m
+                            .iter()
+                            .map(|q| Vec3::new(q[0], q[1], z))
+                            .collect(),
+                        vel_m_s: prof
+                            .euler_vel_m_s
+                            .iter()
+                            .map(|v| Vec3::from_array(*v))
+                            .collect(),
+                    });
+                    run.dms_manoeuvres.push((
+                        t,
+                        plan.kind.name().into(),
+                        d.plan_target().unwrap_or("").into(),
+                    ));
+                }
+                (_, None) => manoeuvre_ref = None,
+                _ => {}
+            }
+        }
         if k % every == 0 {
             let mut obstacles: Vec<Obstacle> = s
                 .obstacles
@@ -398,6 +514,10 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
                 vel_m_s: heading_unit(i.heading_rad) * i.speed_m_s,
                 radius_m: i.protection_radius_m,
             }));
+            let reference: &dyn Reference = match &manoeuvre_ref {
+                Some(r) => r,
+                None => &s.global,
+            };
             let report = planner
                 .replan(
                     &PlanStart {
@@ -406,7 +526,7 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
                         input,
                         jerk_m_s3: jerk,
                     },
-                    &s.global,
+                    reference,
                     &obstacles,
                 )
                 .map_err(|e| err(t, e))?;
@@ -484,6 +604,16 @@ fn checks(s: &PlannerScenario, r: &PlannerRun) -> Vec<crate::run::Check> {
             what: format!("back within {lim} m of the global altitude"),
             ok: r.final_vertical_offset_m.abs() < lim,
             detail: format!("{:.2} m", r.final_vertical_offset_m),
+        });
+    }
+    if let Some(kind) = &e.dms_manoeuvre {
+        let got = r.dms_manoeuvres.first();
+        c.push(Check {
+            what: format!("the DMS starts a {kind} manoeuvre that the planner tracks"),
+            ok: got.is_some_and(|m| &m.1 == kind),
+            detail: got.map_or("none".into(), |m| {
+                format!("{} at t = {:.1} s for {}", m.1, m.0, m.2)
+            }),
         });
     }
     if e.within_limits {

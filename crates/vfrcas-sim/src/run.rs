@@ -27,14 +27,14 @@ pub const VERTICAL_ACCEL_M_S2: f64 = 2.0;
 #[non_exhaustive]
 pub enum SimError {
     /// An aircraft's DMS refused its input or configuration.
-    #[error("aircraft '{aircraft}' at t = {t_s:.2} s: {source}")]
+    #[error("aircraft '{aircraft}' at t = {t_s:.2} s: {error}")]
     Dms {
         /// Which aircraft.
         aircraft: String,
         /// When.
         t_s: f64,
         /// What the DMS said.
-        source: DmsError,
+        error: DmsError,
     },
 }
 
@@ -227,10 +227,10 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
                 mission_ref: a.heading_rad,
                 mission_rate: 0.0,
                 line_origin: a.pos_m,
-                dms: dms.transpose().map_err(|source| SimError::Dms {
+                dms: dms.transpose().map_err(|error| SimError::Dms {
                     aircraft: a.spec.id.clone(),
                     t_s: 0.0,
-                    source,
+                    error,
                 })?,
                 cmd: None,
                 ra: Ra::None,
@@ -278,10 +278,10 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
                 let b = &mut bodies[i];
                 let dms = b.dms.as_mut().expect("checked");
                 dms.step_into(t, &states[i], &intruders, &mut out)
-                    .map_err(|source| SimError::Dms {
+                    .map_err(|error| SimError::Dms {
                         aircraft: b.init.spec.id.clone(),
                         t_s: t,
-                        source,
+                        error,
                     })?;
                 res.dms_cycles += 1;
                 let adv = out.advisory;

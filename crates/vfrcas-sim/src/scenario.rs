@@ -50,7 +50,7 @@ pub const SHIPPED: [(&str, &str); 9] = [
 ];
 
 /// The planner scenarios shipped in `scenarios/` (`kind = "planner"`), built into the binary.
-pub const SHIPPED_PLANNER: [(&str, &str); 2] = [
+pub const SHIPPED_PLANNER: [(&str, &str); 3] = [
     (
         "paper-8-1-popup.toml",
         include_str!("../../../scenarios/paper-8-1-popup.toml"),
@@ -58,6 +58,10 @@ pub const SHIPPED_PLANNER: [(&str, &str); 2] = [
     (
         "paper-8-2-intruders.toml",
         include_str!("../../../scenarios/paper-8-2-intruders.toml"),
+    ),
+    (
+        "planner-dms-head-on.toml",
+        include_str!("../../../scenarios/planner-dms-head-on.toml"),
     ),
 ];
 
@@ -72,12 +76,12 @@ pub fn is_planner(text: &str) -> bool {
 #[non_exhaustive]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Read {
         /// The file.
         path: String,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Not TOML or not a scenario (the message has the line and column).
     #[error("{path}: {message}")]
@@ -98,12 +102,12 @@ pub enum ScenarioError {
         reason: String,
     },
     /// The DMS configuration is out of range.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Dms {
         /// The file.
         path: String,
         /// Which value.
-        source: DmsError,
+        error: DmsError,
     },
 }
 
@@ -318,9 +322,9 @@ pub struct Scenario {
 
 /// Reads a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+    let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Read {
         path: path.display().to_string(),
-        source,
+        error,
     })?;
     parse(&text, &path.display().to_string())
 }
@@ -361,9 +365,9 @@ pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
     if f.dms_period_s < f.dt_s {
         return Err(bad("dms_period_s".into(), "must be at least dt_s".into()));
     }
-    f.dms.validate().map_err(|source| ScenarioError::Dms {
+    f.dms.validate().map_err(|error| ScenarioError::Dms {
         path: origin.into(),
-        source,
+        error,
     })?;
     if f.aircraft.is_empty() {
         return Err(bad("aircraft".into(), "no aircraft".into()));

@@ -397,10 +397,30 @@ pub struct Command {
     pub track_heading_rad: f64,
     /// Cross-track distance from the original track, m, positive to the right.
     pub cross_track_m: f64,
-    /// No plan is flown: the avoidance manoeuvre has ended and the aircraft holds a heading
-    /// parallel to the original track until its return is clear of traffic.
-    pub awaiting_return: bool,
+    /// What the command is: a plan's segment, the parallel hold before the return, or the
+    /// capture of the original track after it.
+    pub guidance: Guidance,
 }
+
+/// The phases of the guidance a [`Command`] gives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Guidance {
+    /// A segment of the plan in [`Dms::plan`].
+    Plan,
+    /// The avoidance manoeuvre has ended; a heading parallel to the original track is held
+    /// until the return is clear of traffic.
+    Parallel,
+    /// The return has ended; the original track is captured (heading
+    /// `track - atan(e / (V t_L))`, `t_L` = 8 s) until within the return tolerance and aligned,
+    /// so that an autopilot that only follows the commands ends on the track.
+    Capture,
+}
+
+/// Look-ahead time of the track capture, s.
+const CAPTURE_LOOKAHEAD_S: f64 = 8.0;
+/// The capture ends once the heading is this close to the track's, rad.
+const CAPTURE_HEADING_TOLERANCE_RAD: f64 = 0.002;
 
 /// The result of one decision cycle.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -442,6 +462,8 @@ pub struct Dms {
     track: Option<(Vec3, f64)>,
     /// An avoidance manoeuvre ended and the return onto the track waits until it is safe.
     pending_return: bool,
+    /// The return ended; the track is being captured.
+    capturing: bool,
     det: Vec<Detection>,
     rel: Vec<Relative>,
     order: Vec<usize>,
@@ -461,6 +483,7 @@ impl Dms {
             active: None,
             track: None,
             pending_return: false,
+            capturing: false,
             det: Vec::new(),
             rel: Vec::new(),
             order: Vec::new(),
@@ -613,9 +636,9 @@ impl Dms {
                 let kind = active.plan.kind;
                 out.finished = Some(kind);
                 self.active = None;
-                // a return hands the last metres back to the mission's track following
+                // after the return the track is captured; after any other manoeuvre the return waits
                 if kind == ManoeuvreKind::Return {
-                    self.track = None;
+                    self.capturing = true;
                 } else {
                     self.pending_return = true;
                 }
@@ -661,6 +684,7 @@ impl Dms {
             if let (Some(plan), Some(i)) = (plan, adv.intruder) {
                 let psi = own.heading_rad();
                 self.track.get_or_insert((own.pos_m, psi));
+                self.capturing = false;
                 self.active = Some(Active {
                     plan,
                     target_id: intruders[i].id.clone(),
@@ -708,7 +732,7 @@ impl Dms {
                 started,
                 track_heading_rad: track_heading,
                 cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
-                awaiting_return: false,
+                guidance: Guidance::Plan,
             });
         } else if let (true, Some((origin, track_heading))) = (self.pending_return, self.track) {
             out.command = Some(Command {
@@ -720,8 +744,31 @@ impl Dms {
                 started: false,
                 track_heading_rad: track_heading,
                 cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
-                awaiting_return: true,
+                guidance: Guidance::Parallel,
             });
+        } else if let (true, Some((origin, track_heading))) = (self.capturing, self.track) {
+            let e = (own.pos_m - origin).dot(right_unit(track_heading));
+            let v = own.ground_speed_m_s().max(1.0);
+            let heading = track_heading - (e / (v * CAPTURE_LOOKAHEAD_S)).atan();
+            let aligned =
+                wrap_pi(own.heading_rad() - track_heading).abs() < CAPTURE_HEADING_TOLERANCE_RAD;
+            if e.abs() < self.cfg.manoeuvre.return_tolerance_m && aligned {
+                self.capturing = false;
+                self.track = None;
+                out.command = None;
+            } else {
+                out.command = Some(Command {
+                    segment: 0,
+                    heading_rate_rad_s: 0.0,
+                    guidance_rate_rad_s: guidance(0.0, heading),
+                    heading_rad: crate::geometry::wrap_two_pi(heading),
+                    elapsed_s: 0.0,
+                    started: false,
+                    track_heading_rad: track_heading,
+                    cross_track_m: e,
+                    guidance: Guidance::Capture,
+                });
+            }
         } else {
             out.command = None;
         }
@@ -753,7 +800,8 @@ impl Dms {
             .map(|t| t.heading_rate_rad_s)
             .unwrap_or(0.0);
         let Some(plan) = return_plan(e, v, rate, m) else {
-            self.track = None;
+            // already on the track: capture it (aligns the heading, then hands back)
+            self.capturing = true;
             self.pending_return = false;
             return false;
         };
