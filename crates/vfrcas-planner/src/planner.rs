@@ -73,7 +73,7 @@ impl Default for PlannerConfig {
             weights: Weights::default(),
             performance_penalty: PERFORMANCE_PENALTY,
             obstacle_penalty: OBSTACLE_PENALTY,
-            max_iterations: 60,
+            max_iterations: 40,
             time_budget_ms: 500.0,
             tolerance: 1e-6,
             candidates: true,
