@@ -722,7 +722,15 @@ impl Dms {
             let seg = a.plan.segments[a.segment];
             let dt = t_s - a.segment_start_t_s;
             let (origin, track_heading) = self.track.unwrap_or((own.pos_m, own.heading_rad()));
-            let heading = a.segment_start_heading_rad + seg.heading_rate_rad_s * dt;
+            // T4 is flown "parallel to the global trajectory" (Section 5.1.1): on the final leg
+            // the original track's heading, even for a manoeuvre that began during a return
+            let final_leg =
+                seg.until == Some(Event::Resolved) && a.segment + 1 == a.plan.segments.len();
+            let heading = if final_leg && self.track.is_some() {
+                track_heading
+            } else {
+                a.segment_start_heading_rad + seg.heading_rate_rad_s * dt
+            };
             out.command = Some(Command {
                 segment: a.segment,
                 heading_rate_rad_s: seg.heading_rate_rad_s,
