@@ -4,7 +4,7 @@
 //! inside every hard limit over the horizon.
 
 use crate::cost::{Obstacle, Problem, Weights, Yukawa, OBSTACLE_PENALTY, PERFORMANCE_PENALTY};
-use crate::solver::{Bfgs, InverseHessian, Lbfgs, Outcome, Report};
+use crate::solver::{Bfgs, InverseHessian, Outcome, Report, Settings};
 use crate::trajectory::{Horizon, Start, N_VARS};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -464,7 +464,7 @@ impl Planner {
         }
         starts.sort_by(|a, b| a.2.total_cmp(&b.2));
         let (start_name, mut x, _) = starts[0].clone();
-        let solver = Lbfgs {
+        let solver = Settings {
             max_iterations: self.cfg.max_iterations,
             time_budget: Duration::from_secs_f64(self.cfg.time_budget_ms / 1000.0),
             tolerance: 1e-9,

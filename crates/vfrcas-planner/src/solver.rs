@@ -1,7 +1,7 @@
 //! The gradient-based solver behind a small trait (the paper used MATLAB's `fminunc`, a
-//! quasi-Newton method): limited-memory BFGS with a backtracking Armijo line search, an
-//! iteration budget and a time budget. It never allocates, and when it stops early the best
-//! point so far is what the caller gets, with the reason.
+//! quasi-Newton method): BFGS with a backtracking Armijo line search, an iteration budget, a
+//! tolerance and a time budget. It never allocates, and when it stops early the best point so
+//! far is what the caller gets, with the reason.
 
 use crate::trajectory::N_VARS;
 use serde::Serialize;
@@ -78,9 +78,9 @@ pub struct Report {
     pub cost: f64,
 }
 
-/// L-BFGS settings.
+/// Budgets and tolerance of a solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Lbfgs {
+pub struct Settings {
     /// Iteration budget.
     pub max_iterations: usize,
     /// Time budget.
@@ -89,7 +89,7 @@ pub struct Lbfgs {
     pub tolerance: f64,
 }
 
-impl Default for Lbfgs {
+impl Default for Settings {
     fn default() -> Self {
         Self {
             max_iterations: 60,
@@ -99,144 +99,17 @@ impl Default for Lbfgs {
     }
 }
 
-const MEMORY: usize = 6;
-
 fn dot(a: &[f64; N_VARS], b: &[f64; N_VARS]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-impl Lbfgs {
-    /// Minimises `f` from `x`, leaving the best point found in `x`.
-    pub fn minimize(&self, f: &impl Objective, x: &mut [f64; N_VARS]) -> Report {
-        let t0 = Instant::now();
-        let mut g = [0.0; N_VARS];
-        let mut fx = f.cost_grad(x, &mut g);
-        let mut report = Report {
-            outcome: Outcome::Converged,
-            iterations: 0,
-            evaluations: 1,
-            initial_cost: fx,
-            cost: fx,
-        };
-        if !fx.is_finite() || g.iter().any(|v| !v.is_finite()) {
-            report.outcome = Outcome::NotFinite;
-            return report;
-        }
-        let mut s_hist = [[0.0; N_VARS]; MEMORY];
-        let mut y_hist = [[0.0; N_VARS]; MEMORY];
-        let mut rho = [0.0; MEMORY];
-        let mut len = 0usize;
-        let mut head = 0usize;
-        for it in 0..self.max_iterations {
-            report.iterations = it;
-            if t0.elapsed() > self.time_budget {
-                report.outcome = Outcome::TimeLimit;
-                return report;
-            }
-            // two-loop recursion: d = -H g
-            let mut q = g;
-            let mut alpha = [0.0; MEMORY];
-            for k in 0..len {
-                let j = (head + MEMORY - 1 - k) % MEMORY;
-                alpha[j] = rho[j] * dot(&s_hist[j], &q);
-                for (qi, yi) in q.iter_mut().zip(&y_hist[j]) {
-                    *qi -= alpha[j] * yi;
-                }
-            }
-            let scale = if len > 0 {
-                let j = (head + MEMORY - 1) % MEMORY;
-                dot(&s_hist[j], &y_hist[j]) / dot(&y_hist[j], &y_hist[j])
-            } else {
-                // first step: a unit-length step along -g in the variables' units (m/s)
-                1.0 / dot(&g, &g).sqrt().max(1e-300)
-            };
-            for qi in q.iter_mut() {
-                *qi *= scale;
-            }
-            for k in (0..len).rev() {
-                let j = (head + MEMORY - 1 - k) % MEMORY;
-                let b = rho[j] * dot(&y_hist[j], &q);
-                for (qi, si) in q.iter_mut().zip(&s_hist[j]) {
-                    *qi += si * (alpha[j] - b);
-                }
-            }
-            let mut d = q.map(|v| -v);
-            let mut slope = dot(&g, &d);
-            if slope.is_nan() || slope >= 0.0 {
-                // not a descent direction: restart from steepest descent
-                d = g.map(|v| -v / dot(&g, &g).sqrt().max(1e-300));
-                slope = dot(&g, &d);
-                len = 0;
-            }
-            // backtracking Armijo line search; the full step is tried with its gradient, since it
-            // is accepted most of the time
-            let mut step = 1.0;
-            let mut accepted = None;
-            let mut gn = [0.0; N_VARS];
-            let mut have_gradient = false;
-            for trial in 0..30 {
-                let mut xn = *x;
-                for (xi, di) in xn.iter_mut().zip(&d) {
-                    *xi += step * di;
-                }
-                let fn_ = if trial == 0 {
-                    f.cost_grad(&xn, &mut gn)
-                } else {
-                    f.cost(&xn)
-                };
-                report.evaluations += 1;
-                if fn_.is_finite() && fn_ <= fx + 1e-4 * step * slope {
-                    have_gradient = trial == 0;
-                    accepted = Some((xn, fn_));
-                    break;
-                }
-                step *= 0.5;
-            }
-            let Some((xn, fn_)) = accepted else {
-                report.outcome = Outcome::LineSearchFailed;
-                return report;
-            };
-            if !have_gradient {
-                f.cost_grad(&xn, &mut gn);
-                report.evaluations += 1;
-            }
-            let mut s = [0.0; N_VARS];
-            let mut y = [0.0; N_VARS];
-            for k in 0..N_VARS {
-                s[k] = xn[k] - x[k];
-                y[k] = gn[k] - g[k];
-            }
-            let sy = dot(&s, &y);
-            if sy > 1e-12 * dot(&y, &y).sqrt() * dot(&s, &s).sqrt() {
-                s_hist[head] = s;
-                y_hist[head] = y;
-                rho[head] = 1.0 / sy;
-                head = (head + 1) % MEMORY;
-                len = (len + 1).min(MEMORY);
-            }
-            let improvement = (fx - fn_) / fx.abs().max(1e-300);
-            *x = xn;
-            g = gn;
-            fx = fn_;
-            report.cost = fx;
-            report.iterations = it + 1;
-            if improvement < self.tolerance {
-                report.outcome = Outcome::Converged;
-                return report;
-            }
-        }
-        report.outcome = Outcome::IterationLimit;
-        report
-    }
-}
-
-/// Dense BFGS on the 12 variables, with an inverse-Hessian approximation that can be carried
-/// from one re-planning cycle to the next (consecutive problems are alike, so their curvature is
-/// too). Same line search and stopping rules as [`Lbfgs`].
+/// Dense BFGS on the 12 variables (a quasi-Newton method like fminunc's), with an Armijo
+/// backtracking line search and an inverse-Hessian approximation that can be carried from one
+/// re-planning cycle to the next (consecutive problems are alike, so their curvature is too).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bfgs {
     /// The budgets and tolerance.
-    pub settings: Lbfgs,
+    pub settings: Settings,
 }
 
 /// An inverse-Hessian approximation, row-major.
@@ -403,15 +276,18 @@ mod tests {
     fn finds_the_minimum_with_either_gradient() {
         for fd in [false, true] {
             let mut x = [50.0; N_VARS];
-            let solver = Lbfgs {
-                max_iterations: 500,
-                time_budget: Duration::from_secs(10),
-                tolerance: 1e-15,
+            let mut h = [[0.0; N_VARS]; N_VARS];
+            let solver = Bfgs {
+                settings: Settings {
+                    max_iterations: 500,
+                    time_budget: Duration::from_secs(10),
+                    tolerance: 1e-15,
+                },
             };
             let r = if fd {
-                solver.minimize(&FiniteDifference(&Bowl), &mut x)
+                solver.minimize(&FiniteDifference(&Bowl), &mut x, &mut h)
             } else {
-                solver.minimize(&Bowl, &mut x)
+                solver.minimize(&Bowl, &mut x, &mut h)
             };
             assert!(r.cost < 1e-8, "{r:?}");
             for (k, v) in x.iter().enumerate() {
@@ -422,7 +298,7 @@ mod tests {
 
     #[test]
     fn bfgs_finds_the_minimum_and_survives_a_stale_curvature() {
-        let settings = Lbfgs {
+        let settings = Settings {
             max_iterations: 500,
             time_budget: Duration::from_secs(10),
             tolerance: 1e-15,
@@ -449,11 +325,12 @@ mod tests {
     fn a_tiny_budget_returns_the_best_so_far() {
         let mut x = [50.0; N_VARS];
         let start = Bowl.cost(&x);
-        let r = Lbfgs {
+        let mut h = [[0.0; N_VARS]; N_VARS];
+        let settings = Settings {
             max_iterations: 2,
             ..Default::default()
-        }
-        .minimize(&Bowl, &mut x);
+        };
+        let r = Bfgs { settings }.minimize(&Bowl, &mut x, &mut h);
         assert_eq!(r.outcome, Outcome::IterationLimit);
         assert!(r.cost < start && (Bowl.cost(&x) - r.cost).abs() < 1e-9 * r.cost.max(1.0));
     }
