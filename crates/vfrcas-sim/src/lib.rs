@@ -3,6 +3,7 @@
 #![deny(missing_docs)]
 
 pub mod checks;
+pub mod eval;
 pub mod output;
 pub mod planner_run;
 pub mod run;
