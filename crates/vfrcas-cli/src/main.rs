@@ -37,11 +37,200 @@ enum Command {
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
     },
+    /// Monte Carlo safety evaluation over generated or recorded encounters; `eval merge` joins shard reports.
+    Eval(EvalArgs),
     /// Print the default DMS configuration as TOML, or a shipped scenario by name.
     Show {
         /// `config`, or the name of a shipped scenario.
         what: String,
     },
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct EvalArgs {
+    #[command(subcommand)]
+    merge: Option<EvalCommand>,
+    /// TOML file: seed, encounters, [model] distributions, [[configuration]], [dms].
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Number of generated encounters (overrides the file).
+    #[arg(long)]
+    encounters: Option<u64>,
+    /// Seed of the encounter set (overrides the file).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run shard K of N (1-based), for a cluster job array; join the reports with `eval merge`.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Evaluate these recorded encounter files instead of generated ones.
+    #[arg(long, num_args = 1..)]
+    recorded: Vec<PathBuf>,
+    /// Output folder for report.json and the plots.
+    #[arg(long, default_value = "out/eval")]
+    out: PathBuf,
+    /// No progress line.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Subcommand)]
+enum EvalCommand {
+    /// Merge shard reports of one run into one report (exact).
+    Merge {
+        /// The shards' report.json files.
+        #[arg(required = true)]
+        reports: Vec<PathBuf>,
+        /// The merged report.
+        #[arg(long, default_value = "out/eval/report.json")]
+        out: PathBuf,
+    },
+}
+
+fn eval(a: EvalArgs) -> Result<()> {
+    use vfrcas_sim::eval;
+    eval::install_interrupt_handler();
+    if let Some(EvalCommand::Merge { reports, out }) = a.merge {
+        let mut parsed = Vec::new();
+        for p in &reports {
+            let text = std::fs::read_to_string(p).with_context(|| format!("{}", p.display()))?;
+            parsed.push(
+                serde_json::from_str(&text)
+                    .with_context(|| format!("{}: not a report", p.display()))?,
+            );
+        }
+        let merged = eval::merge_reports(&parsed).map_err(anyhow::Error::msg)?;
+        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        std::fs::write(&out, serde_json::to_string_pretty(&merged)? + "\n")?;
+        print!("{}", vfrcas_sim::eval_output::table(&merged));
+        println!("wrote {}", out.display());
+        return Ok(());
+    }
+    let mut cfg = match &a.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("{}", p.display()))?;
+            toml::from_str::<eval::EvalConfig>(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.to_string().trim_end()))?
+        }
+        None => eval::EvalConfig::default(),
+    };
+    if let Some(n) = a.encounters {
+        cfg.encounters = n;
+    }
+    if let Some(s) = a.seed {
+        cfg.seed = s;
+    }
+    cfg.validate().map_err(|e| {
+        anyhow::anyhow!(
+            "{}: {e}",
+            a.config
+                .as_ref()
+                .map_or("eval configuration".into(), |p| p.display().to_string())
+        )
+    })?;
+    let recorded: Vec<eval::encounter::Encounter> = a
+        .recorded
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let text = std::fs::read_to_string(p).with_context(|| format!("{}", p.display()))?;
+            eval::encounter::read_recorded(&text, &p.display().to_string(), k as u64)
+                .map_err(anyhow::Error::from)
+        })
+        .collect::<Result<_>>()?;
+    let total = if recorded.is_empty() {
+        cfg.encounters
+    } else {
+        recorded.len() as u64
+    };
+    let (k, n) = match &a.shard {
+        Some(s) => {
+            let (k, n) = s
+                .split_once('/')
+                .ok_or_else(|| anyhow::anyhow!("--shard {s}: expected K/N, e.g. 3/100"))?;
+            let (k, n): (u64, u64) = (
+                k.trim().parse().context("--shard K")?,
+                n.trim().parse().context("--shard N")?,
+            );
+            anyhow::ensure!(
+                n >= 1 && (1..=n).contains(&k),
+                "--shard {s}: need 1 <= K <= N"
+            );
+            (k, n)
+        }
+        None => (1, 1),
+    };
+    let shard = eval::Shard { total, k, n };
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let generated = eval::generated(&cfg);
+    let source: Box<dyn Fn(u64) -> eval::encounter::Encounter + Sync> = if recorded.is_empty() {
+        Box::new(generated)
+    } else {
+        Box::new(|i: u64| recorded[i as usize].clone())
+    };
+    let t0 = std::time::Instant::now();
+    let show = !a.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut last = 0u64;
+    let mut progress = |done: u64, all: u64| {
+        if !show || (done == last && done != all) {
+            return;
+        }
+        last = done;
+        let el = t0.elapsed().as_secs_f64();
+        let rate = done as f64 / el.max(1e-9);
+        let eta = if rate > 0.0 {
+            (all - done) as f64 / rate
+        } else {
+            f64::INFINITY
+        };
+        let width = 30usize;
+        let filled = (done as usize * width)
+            .checked_div(all as usize)
+            .unwrap_or(width);
+        eprint!(
+            "\r[{}{}] {done}/{all} encounters, {rate:.0}/s, {eta:.0} s left   ",
+            "#".repeat(filled),
+            ".".repeat(width - filled)
+        );
+    };
+    let results = eval::run(&cfg, &*source, shard, threads, &mut progress);
+    if show {
+        eprintln!();
+    }
+    let elapsed = t0.elapsed().as_secs_f64();
+    let names: Vec<String> = cfg.configuration.iter().map(|c| c.name.clone()).collect();
+    let meta = serde_json::json!({"shard": format!("{k}/{n}"), "threads": threads, "runtime_s": elapsed,
+        "encounters_per_second": results.completed as f64 / elapsed.max(1e-9),
+        "source": if recorded.is_empty() { "generated".to_string() } else { format!("{} recorded files", recorded.len()) }});
+    let report = eval::report_json(&names, &results, cfg.seed, meta);
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
+    std::fs::write(
+        a.out.join("report.json"),
+        serde_json::to_string_pretty(&report)? + "\n",
+    )?;
+    vfrcas_sim::eval_output::write_plots(&report, &cfg, &*source, &a.out)?;
+    print!("{}", vfrcas_sim::eval_output::table(&report));
+    println!(
+        "{:.1} s, {:.0} encounters/s ({} configurations each); wrote {}",
+        elapsed,
+        results.completed as f64 / elapsed.max(1e-9),
+        names.len(),
+        a.out.display()
+    );
+    if results.partial {
+        println!(
+            "stopped early: the report is partial ({} of {} encounters)",
+            results.completed, results.requested
+        );
+    }
+    Ok(())
 }
 
 fn load_config(path: Option<&PathBuf>) -> Result<DmsConfig> {
@@ -80,6 +269,7 @@ fn advise(config: Option<&PathBuf>) -> Result<()> {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Advise { config } => advise(config.as_ref()),
+        Command::Eval(a) => eval(a),
         Command::Simulate { scenario, out } => {
             let text = std::fs::read_to_string(&scenario)
                 .with_context(|| format!("{}", scenario.display()))?;

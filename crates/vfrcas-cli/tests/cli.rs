@@ -169,3 +169,204 @@ fn shown_config_reads_back_and_demo_runs() {
     );
     assert!(d.join("demo/paper-6-1-rsl/summary.json").exists());
 }
+
+#[test]
+fn eval_generated_recorded_sharded_and_merged() {
+    let d = tmp("eval");
+    let out = vfrcas(
+        &[
+            "eval",
+            "--encounters",
+            "60",
+            "--threads",
+            "2",
+            "--out",
+            d.join("all").to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        table.contains("autonomous") && table.contains("risk ratio"),
+        "{table}"
+    );
+    let all: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("all/report.json")).unwrap()).unwrap();
+    assert_eq!(all["encounters"], 60);
+    assert_eq!(all["partial"], false);
+    for f in ["separation.svg", "risk_by_type.svg", "worst.svg"] {
+        assert!(d.join("all").join(f).exists(), "{f}");
+    }
+    // two shards, merged, give the whole run's numbers
+    let mut shards = Vec::new();
+    for k in 1..=2 {
+        let dir = d.join(format!("shard{k}"));
+        let o = vfrcas(
+            &[
+                "eval",
+                "--encounters",
+                "60",
+                "--shard",
+                &format!("{k}/2"),
+                "--out",
+                dir.to_str().unwrap(),
+            ],
+            "",
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        shards.push(dir.join("report.json").to_str().unwrap().to_string());
+    }
+    let merged = d.join("merged.json");
+    let o = vfrcas(
+        &[
+            "eval",
+            "merge",
+            &shards[0],
+            &shards[1],
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&merged).unwrap()).unwrap();
+    assert_eq!(m["configurations"], all["configurations"]);
+    // the recorded encounters of shared/data
+    let files: Vec<String> = (1..=5)
+        .map(|k| {
+            root()
+                .join(format!("../shared/data/encounters/{k}.txt"))
+                .to_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    let mut args = vec![
+        "eval",
+        "--out",
+        d.join("rec").to_str().unwrap().to_string().leak(),
+        "--recorded",
+    ];
+    args.extend(files.iter().map(String::as_str));
+    let o = vfrcas(&args, "");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("rec/report.json")).unwrap()).unwrap();
+    assert_eq!(r["encounters"], 5);
+    assert_eq!(r["configurations"][0]["nmac_count"], 0);
+    assert_eq!(
+        r["configurations"][0]["loss_of_well_clear_count"], 3,
+        "files 1, 4 and 5 lose well clear"
+    );
+}
+
+#[test]
+fn eval_errors_name_file_line_and_flag() {
+    let d = tmp("evalbad");
+    std::fs::create_dir_all(&d).unwrap();
+    let cfg = d.join("bad.toml");
+    std::fs::write(
+        &cfg,
+        "seed = 1\n[model]\nhmd_m = { dist = \"uniform\", min = 5, max = 1 }\n",
+    )
+    .unwrap();
+    let o = vfrcas(
+        &[
+            "eval",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            d.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("model.hmd_m"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::write(&cfg, "seed = 1\n[model]\nhmd = 3\n").unwrap();
+    let o = vfrcas(
+        &[
+            "eval",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            d.to_str().unwrap(),
+        ],
+        "",
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("bad.toml") && e.contains("line 3") && e.contains("hmd"),
+        "{e}"
+    );
+    let o = vfrcas(
+        &["eval", "--shard", "3/2", "--out", d.to_str().unwrap()],
+        "",
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 <= K <= N"));
+    let rec = d.join("rec.txt");
+    std::fs::write(&rec, "NAME, east, north, alt, trk, gs, vs, time\nunitless, [ft], [ft], [ft], [rad], [ftps], [ftps], [s]\nOWNSHIP, 0, 0, 100, 0, 10, 0, x\n").unwrap();
+    let o = vfrcas(
+        &[
+            "eval",
+            "--recorded",
+            rec.to_str().unwrap(),
+            "--out",
+            d.to_str().unwrap(),
+        ],
+        "",
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("rec.txt:3: time: 'x'"), "{e}");
+}
+
+/// Ctrl-C stops the workers at their next block; what finished is written, marked partial.
+#[test]
+fn eval_interrupted_writes_a_partial_report() {
+    let d = tmp("evalint");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas"))
+        .args([
+            "eval",
+            "--encounters",
+            "100000000",
+            "--out",
+            d.to_str().unwrap(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            assert!(status.success(), "exit {status:?}");
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "eval did not stop after Ctrl-C"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap();
+    assert_eq!(r["partial"], true);
+    assert!(
+        r["encounters"].as_u64().unwrap() > 0 && r["encounters"].as_u64().unwrap() < 100_000_000
+    );
+}

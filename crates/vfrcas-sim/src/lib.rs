@@ -4,6 +4,7 @@
 
 pub mod checks;
 pub mod eval;
+pub mod eval_output;
 pub mod output;
 pub mod planner_run;
 pub mod run;

@@ -46,7 +46,10 @@ impl Dist {
     pub fn sample(&self, r: &mut Rng) -> f64 {
         match *self {
             Dist::Uniform { min, max } => min + (max - min) * r.uniform(),
-            Dist::Normal { mean, sd, min, max } => (mean + sd * r.normal()).clamp(min.unwrap_or(f64::NEG_INFINITY), max.unwrap_or(f64::INFINITY)),
+            Dist::Normal { mean, sd, min, max } => (mean + sd * r.normal()).clamp(
+                min.unwrap_or(f64::NEG_INFINITY),
+                max.unwrap_or(f64::INFINITY),
+            ),
             Dist::Constant { value } => value,
         }
     }
@@ -55,24 +58,38 @@ impl Dist {
         let fin = |v: f64| v.is_finite();
         let ok = match *self {
             Dist::Uniform { min, max } => fin(min) && fin(max) && min <= max,
-            Dist::Normal { mean, sd, min, max } => fin(mean) && fin(sd) && sd >= 0.0 && min.is_none_or(fin) && max.is_none_or(fin) && min.zip(max).is_none_or(|(a, b)| a <= b),
+            Dist::Normal { mean, sd, min, max } => {
+                fin(mean)
+                    && fin(sd)
+                    && sd >= 0.0
+                    && min.is_none_or(fin)
+                    && max.is_none_or(fin)
+                    && min.zip(max).is_none_or(|(a, b)| a <= b)
+            }
             Dist::Constant { value } => fin(value),
         };
         if ok {
             Ok(())
         } else {
-            Err(format!("{name}: bounds must be finite with min <= max and sd >= 0"))
+            Err(format!(
+                "{name}: bounds must be finite with min <= max and sd >= 0"
+            ))
         }
     }
 
     fn within(&self, name: &str, lo: f64, hi: f64) -> Result<(), String> {
         let (a, b) = match *self {
             Dist::Uniform { min, max } => (min, max),
-            Dist::Normal { min, max, mean, sd } => (min.unwrap_or(mean - 6.0 * sd), max.unwrap_or(mean + 6.0 * sd)),
+            Dist::Normal { min, max, mean, sd } => (
+                min.unwrap_or(mean - 6.0 * sd),
+                max.unwrap_or(mean + 6.0 * sd),
+            ),
             Dist::Constant { value } => (value, value),
         };
         if a < lo || b > hi {
-            return Err(format!("{name}: values must lie in [{lo}, {hi}], the distribution reaches [{a}, {b}]"));
+            return Err(format!(
+                "{name}: values must lie in [{lo}, {hi}], the distribution reaches [{a}, {b}]"
+            ));
         }
         Ok(())
     }
@@ -125,12 +142,23 @@ impl Default for EncounterModel {
             own_speed_m_s: Dist::uniform(25.0, 80.0),
             intruder_speed_m_s: Dist::uniform(15.0, 120.0),
             own_vertical_speed_m_s: Dist::Constant { value: 0.0 },
-            intruder_vertical_speed_m_s: Dist::Normal { mean: 0.0, sd: 1.5, min: Some(-5.0), max: Some(5.0) },
+            intruder_vertical_speed_m_s: Dist::Normal {
+                mean: 0.0,
+                sd: 1.5,
+                min: Some(-5.0),
+                max: Some(5.0),
+            },
             manoeuvre_probability: 0.2,
             manoeuvre_time_fraction: Dist::uniform(0.2, 0.9),
             manoeuvre_turn_deg: Dist::uniform(-90.0, 90.0),
             manoeuvre_vertical_speed_m_s: Dist::uniform(-5.0, 5.0),
-            category_weights: [("powered".to_string(), 0.85), ("glider".to_string(), 0.1), ("balloon".to_string(), 0.05)].into_iter().collect(),
+            category_weights: [
+                ("powered".to_string(), 0.85),
+                ("glider".to_string(), 0.1),
+                ("balloon".to_string(), 0.05),
+            ]
+            .into_iter()
+            .collect(),
             altitude_m: 1000.0,
             after_cpa_s: 30.0,
         }
@@ -148,18 +176,26 @@ impl EncounterModel {
             ("own_speed_m_s", &self.own_speed_m_s),
             ("intruder_speed_m_s", &self.intruder_speed_m_s),
             ("own_vertical_speed_m_s", &self.own_vertical_speed_m_s),
-            ("intruder_vertical_speed_m_s", &self.intruder_vertical_speed_m_s),
+            (
+                "intruder_vertical_speed_m_s",
+                &self.intruder_vertical_speed_m_s,
+            ),
             ("manoeuvre_time_fraction", &self.manoeuvre_time_fraction),
             ("manoeuvre_turn_deg", &self.manoeuvre_turn_deg),
-            ("manoeuvre_vertical_speed_m_s", &self.manoeuvre_vertical_speed_m_s),
+            (
+                "manoeuvre_vertical_speed_m_s",
+                &self.manoeuvre_vertical_speed_m_s,
+            ),
         ] {
             d.check(n)?;
         }
         self.hmd_m.within("hmd_m", 0.0, 1e5)?;
         self.t_cpa_s.within("t_cpa_s", 5.0, 3600.0)?;
         self.own_speed_m_s.within("own_speed_m_s", 5.0, 300.0)?;
-        self.intruder_speed_m_s.within("intruder_speed_m_s", 0.0, 300.0)?;
-        self.manoeuvre_time_fraction.within("manoeuvre_time_fraction", 0.0, 1.0)?;
+        self.intruder_speed_m_s
+            .within("intruder_speed_m_s", 0.0, 300.0)?;
+        self.manoeuvre_time_fraction
+            .within("manoeuvre_time_fraction", 0.0, 1.0)?;
         if !(0.0..=1.0).contains(&self.manoeuvre_probability) {
             return Err("manoeuvre_probability: must be in [0, 1]".into());
         }
@@ -171,13 +207,16 @@ impl EncounterModel {
                 return Err(format!("category_weights: unknown category '{k}'"));
             }
             if !(w.is_finite() && *w >= 0.0) {
-                return Err(format!("category_weights.{k}: must be a finite weight >= 0"));
+                return Err(format!(
+                    "category_weights.{k}: must be a finite weight >= 0"
+                ));
             }
         }
         if self.category_weights.values().sum::<f64>() <= 0.0 {
             return Err("category_weights: the weights add up to zero".into());
         }
-        if !(self.altitude_m.is_finite() && self.after_cpa_s.is_finite() && self.after_cpa_s >= 0.0) {
+        if !(self.altitude_m.is_finite() && self.after_cpa_s.is_finite() && self.after_cpa_s >= 0.0)
+        {
             return Err("altitude_m and after_cpa_s must be finite, after_cpa_s >= 0".into());
         }
         Ok(())
@@ -257,7 +296,11 @@ pub fn generate(model: &EncounterModel, seed: u64, index: u64) -> Encounter {
     let rel = int_v - own_v;
     let rel_h = rel.horizontal_norm();
     // perpendicular to the relative velocity (any direction if there is none)
-    let perp = if rel_h > 1e-9 { Vec3::new(-rel.y / rel_h, rel.x / rel_h, 0.0) } else { Vec3::new(0.0, 1.0, 0.0) };
+    let perp = if rel_h > 1e-9 {
+        Vec3::new(-rel.y / rel_h, rel.x / rel_h, 0.0)
+    } else {
+        Vec3::new(0.0, 1.0, 0.0)
+    };
     let own_cpa = Vec3::new(0.0, 0.0, model.altitude_m);
     let int_cpa = own_cpa + perp * (side * hmd) + Vec3::new(0.0, 0.0, vmd);
     let own0 = own_cpa - own_v * t - Vec3::new(0.0, 0.0, vzo * t);
@@ -266,9 +309,17 @@ pub fn generate(model: &EncounterModel, seed: u64, index: u64) -> Encounter {
     let (tm, turn, vs) = if manoeuvres {
         let tm = model.manoeuvre_time_fraction.sample(&mut r) * t;
         if r.uniform() < 0.5 {
-            (tm, model.manoeuvre_turn_deg.sample(&mut r).to_radians(), None)
+            (
+                tm,
+                model.manoeuvre_turn_deg.sample(&mut r).to_radians(),
+                None,
+            )
         } else {
-            (tm, 0.0, Some(model.manoeuvre_vertical_speed_m_s.sample(&mut r)))
+            (
+                tm,
+                0.0,
+                Some(model.manoeuvre_vertical_speed_m_s.sample(&mut r)),
+            )
         }
     } else {
         (f64::INFINITY, 0.0, None)
@@ -285,8 +336,28 @@ pub fn generate(model: &EncounterModel, seed: u64, index: u64) -> Encounter {
     }
     Encounter {
         index,
-        own: Start { pos_m: own0, heading_rad: 0.0, speed_m_s: vo, vertical_speed_m_s: vzo, mission: Mission::Straight { t_s: f64::INFINITY, turn_rad: 0.0, vertical_speed_m_s: None } },
-        intruder: Start { pos_m: int0, heading_rad: wrap_two_pi(dpsi), speed_m_s: vi, vertical_speed_m_s: vzi, mission: Mission::Straight { t_s: tm, turn_rad: turn, vertical_speed_m_s: vs } },
+        own: Start {
+            pos_m: own0,
+            heading_rad: 0.0,
+            speed_m_s: vo,
+            vertical_speed_m_s: vzo,
+            mission: Mission::Straight {
+                t_s: f64::INFINITY,
+                turn_rad: 0.0,
+                vertical_speed_m_s: None,
+            },
+        },
+        intruder: Start {
+            pos_m: int0,
+            heading_rad: wrap_two_pi(dpsi),
+            speed_m_s: vi,
+            vertical_speed_m_s: vzi,
+            mission: Mission::Straight {
+                t_s: tm,
+                turn_rad: turn,
+                vertical_speed_m_s: vs,
+            },
+        },
         category,
         duration_s: t + model.after_cpa_s,
     }
@@ -304,24 +375,48 @@ pub struct RecordedError {
     pub reason: String,
 }
 
+/// One recorded row: time (s), position (m), track (rad), ground speed and vertical speed (m/s).
+type Row = (f64, Vec3, f64, f64, f64);
+
 /// Reads an encounter in the text format of `shared/data/encounters/` (a header
 /// `NAME, east, north, alt, trk, gs, vs, time`, a units line `[ft] [ft] [ft] [rad] [ftps] [ftps]
 /// [s]`, then one row per aircraft per time step). The ownship is the aircraft named `OWNSHIP`
 /// (else the first), the intruder the other one. Feet become metres; east/north become our y/x.
 pub fn read_recorded(text: &str, path: &str, index: u64) -> Result<Encounter, RecordedError> {
-    let err = |line: usize, reason: String| RecordedError { path: path.into(), line, reason };
+    let err = |line: usize, reason: String| RecordedError {
+        path: path.into(),
+        line,
+        reason,
+    };
     let mut lines = text.lines().enumerate();
     let (_, header) = lines.next().ok_or_else(|| err(0, "empty file".into()))?;
-    let cols: Vec<String> = header.split(',').map(|c| c.trim().to_ascii_lowercase()).collect();
+    let cols: Vec<String> = header
+        .split(',')
+        .map(|c| c.trim().to_ascii_lowercase())
+        .collect();
     let want = ["name", "east", "north", "alt", "trk", "gs", "vs", "time"];
     if cols != want {
-        return Err(err(1, format!("header must be `NAME, east, north, alt, trk, gs, vs, time`, got `{}`", header.trim())));
+        return Err(err(
+            1,
+            format!(
+                "header must be `NAME, east, north, alt, trk, gs, vs, time`, got `{}`",
+                header.trim()
+            ),
+        ));
     }
-    let (_, units) = lines.next().ok_or_else(|| err(2, "missing the units line".into()))?;
+    let (_, units) = lines
+        .next()
+        .ok_or_else(|| err(2, "missing the units line".into()))?;
     if !units.contains("[ft]") || !units.contains("[rad]") || !units.contains("[ftps]") {
-        return Err(err(2, format!("units must be [ft] [ft] [ft] [rad] [ftps] [ftps] [s], got `{}`", units.trim())));
+        return Err(err(
+            2,
+            format!(
+                "units must be [ft] [ft] [ft] [rad] [ftps] [ftps] [s], got `{}`",
+                units.trim()
+            ),
+        ));
     }
-    let mut tracks: Vec<(String, Vec<(f64, Vec3, f64, f64, f64)>)> = Vec::new();
+    let mut tracks: Vec<(String, Vec<Row>)> = Vec::new();
     for (n, line) in lines {
         let ln = n + 1;
         if line.trim().is_empty() {
@@ -329,22 +424,35 @@ pub fn read_recorded(text: &str, path: &str, index: u64) -> Result<Encounter, Re
         }
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
         if f.len() != 8 {
-            return Err(err(ln, format!("expected 8 comma-separated fields, got {}", f.len())));
+            return Err(err(
+                ln,
+                format!("expected 8 comma-separated fields, got {}", f.len()),
+            ));
         }
         let mut v = [0.0; 7];
         for (k, x) in f[1..].iter().enumerate() {
-            v[k] = x.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| err(ln, format!("{}: '{x}' is not a finite number", want[k + 1])))?;
+            v[k] = x
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| err(ln, format!("{}: '{x}' is not a finite number", want[k + 1])))?;
         }
         let [east, north, alt, trk, gs, vs, time] = v;
         if gs < 0.0 || gs * FT_M > 400.0 {
-            return Err(err(ln, format!("gs: {gs} ft/s is not a plausible ground speed")));
+            return Err(err(
+                ln,
+                format!("gs: {gs} ft/s is not a plausible ground speed"),
+            ));
         }
         let name = f[0].to_string();
         let idx = match tracks.iter().position(|t| t.0 == name) {
             Some(i) => i,
             None => {
                 if tracks.len() == 2 {
-                    return Err(err(ln, format!("a third aircraft '{name}': an encounter has two")));
+                    return Err(err(
+                        ln,
+                        format!("a third aircraft '{name}': an encounter has two"),
+                    ));
                 }
                 tracks.push((name, Vec::new()));
                 tracks.len() - 1
@@ -353,32 +461,70 @@ pub fn read_recorded(text: &str, path: &str, index: u64) -> Result<Encounter, Re
         let rows = &mut tracks[idx].1;
         if let Some(last) = rows.last() {
             if time <= last.0 {
-                return Err(err(ln, format!("time {time} s does not increase (previous {} s)", last.0)));
+                return Err(err(
+                    ln,
+                    format!("time {time} s does not increase (previous {} s)", last.0),
+                ));
             }
         }
-        rows.push((time, Vec3::new(north * FT_M, east * FT_M, alt * FT_M), trk, gs * FT_M, vs * FT_M));
+        rows.push((
+            time,
+            Vec3::new(north * FT_M, east * FT_M, alt * FT_M),
+            trk,
+            gs * FT_M,
+            vs * FT_M,
+        ));
     }
     if tracks.len() != 2 {
-        return Err(err(0, format!("an encounter has two aircraft, found {}", tracks.len())));
+        return Err(err(
+            0,
+            format!("an encounter has two aircraft, found {}", tracks.len()),
+        ));
     }
-    let own_i = tracks.iter().position(|t| t.0.eq_ignore_ascii_case("ownship")).unwrap_or(0);
+    let own_i = tracks
+        .iter()
+        .position(|t| t.0.eq_ignore_ascii_case("ownship"))
+        .unwrap_or(0);
     let (own, intr) = (&tracks[own_i].1, &tracks[1 - own_i].1);
     if own.len() < 2 || intr.len() != own.len() {
-        return Err(err(0, format!("the two aircraft need the same number of rows, at least 2 (got {} and {})", own.len(), intr.len())));
+        return Err(err(
+            0,
+            format!(
+                "the two aircraft need the same number of rows, at least 2 (got {} and {})",
+                own.len(),
+                intr.len()
+            ),
+        ));
     }
     let dt = own[1].0 - own[0].0;
     for w in own.windows(2) {
         if ((w[1].0 - w[0].0) - dt).abs() > 1e-6 {
-            return Err(err(0, format!("time steps must be regular: {dt} s, then {} s at {} s", w[1].0 - w[0].0, w[0].0)));
+            return Err(err(
+                0,
+                format!(
+                    "time steps must be regular: {dt} s, then {} s at {} s",
+                    w[1].0 - w[0].0,
+                    w[0].0
+                ),
+            ));
         }
     }
-    let start = |rows: &Vec<(f64, Vec3, f64, f64, f64)>| Start {
+    let start = |rows: &Vec<Row>| Start {
         pos_m: rows[0].1,
         heading_rad: rows[0].2,
         speed_m_s: rows[0].3,
         vertical_speed_m_s: rows[0].4,
-        mission: Mission::Recorded { dt_s: dt, pos_m: rows.iter().map(|r| r.1).collect(), trk_gs_vs: rows.iter().map(|r| (r.2, r.3, r.4)).collect() },
+        mission: Mission::Recorded {
+            dt_s: dt,
+            pos_m: rows.iter().map(|r| r.1).collect(),
+            trk_gs_vs: rows.iter().map(|r| (r.2, r.3, r.4)).collect(),
+        },
     };
-    Ok(Encounter { index, own: start(own), intruder: start(intr), category: Category::Powered, duration_s: own[own.len() - 1].0 - own[0].0 })
+    Ok(Encounter {
+        index,
+        own: start(own),
+        intruder: start(intr),
+        category: Category::Powered,
+        duration_s: own[own.len() - 1].0 - own[0].0,
+    })
 }
-

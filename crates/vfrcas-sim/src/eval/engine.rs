@@ -48,9 +48,17 @@ pub struct Configuration {
 impl Configuration {
     /// Checks the values; the error names the configuration and the field.
     pub fn validate(&self) -> Result<(), String> {
-        for (f, v) in [("response_delay_s", self.response_delay_s), ("noise_position_m", self.noise_position_m), ("noise_velocity_m_s", self.noise_velocity_m_s), ("latency_s", self.latency_s)] {
+        for (f, v) in [
+            ("response_delay_s", self.response_delay_s),
+            ("noise_position_m", self.noise_position_m),
+            ("noise_velocity_m_s", self.noise_velocity_m_s),
+            ("latency_s", self.latency_s),
+        ] {
             if !(v.is_finite() && (0.0..=120.0).contains(&v)) {
-                return Err(format!("configuration '{}': {f} must be in [0, 120], got {v}", self.name));
+                return Err(format!(
+                    "configuration '{}': {f} must be in [0, 120], got {v}",
+                    self.name
+                ));
             }
         }
         if self.name.is_empty() {
@@ -126,13 +134,20 @@ impl Body {
 
     fn state(&self) -> AircraftState {
         let h = heading_unit(self.psi) * self.v;
-        AircraftState { pos_m: self.pos, vel_m_s: Vec3::new(h.x, h.y, self.vz) }
+        AircraftState {
+            pos_m: self.pos,
+            vel_m_s: Vec3::new(h.x, h.y, self.vz),
+        }
     }
 
     /// One step of flight: the delayed command if any, else the mission.
     fn fly(&mut self, t: f64, k: usize, delay: f64, limits: &AircraftLimits) {
         // the command issued `delay` ago is the one followed now
-        while self.queue.front().is_some_and(|(ti, _)| *ti <= t - delay + 1e-9) {
+        while self
+            .queue
+            .front()
+            .is_some_and(|(ti, _)| *ti <= t - delay + 1e-9)
+        {
             let (ti, c) = self.queue.pop_front().expect("checked");
             self.active = c.map(|c| (c, ti));
         }
@@ -144,7 +159,11 @@ impl Body {
                 c.heading_rad + c.heading_rate_rad_s * (t - delay - ti)
             }
             None => match &self.mission {
-                Mission::Straight { t_s, turn_rad, vertical_speed_m_s } => {
+                Mission::Straight {
+                    t_s,
+                    turn_rad,
+                    vertical_speed_m_s,
+                } => {
                     if !self.mission_started && t >= *t_s {
                         self.mission_started = true;
                         self.mission_heading += turn_rad;
@@ -158,7 +177,11 @@ impl Body {
                     rate_ff = slew / DT_S;
                     self.mission_ref
                 }
-                Mission::Recorded { dt_s, pos_m, trk_gs_vs } => {
+                Mission::Recorded {
+                    dt_s,
+                    pos_m,
+                    trk_gs_vs,
+                } => {
                     let i = ((t / dt_s).round() as usize).min(trk_gs_vs.len() - 1);
                     let (trk, gs, vs) = trk_gs_vs[i];
                     self.v = gs;
@@ -182,15 +205,21 @@ impl Body {
         let rate_des = (rate_ff + 0.8 * wrap_pi(psi_ref - self.psi)).clamp(-max_rate, max_rate);
         let phi_cmd = bank_for_heading_rate_rad(v, rate_des).clamp(-usable, usable);
         // exact first-order response over the step, within the roll-rate limit
-        let target = self.phi + (phi_cmd - self.phi) * (1.0 - (-DT_S / limits.bank_time_constant_s).exp());
+        let target =
+            self.phi + (phi_cmd - self.phi) * (1.0 - (-DT_S / limits.bank_time_constant_s).exp());
         let max_step = limits.max_bank_rate_rad_s * DT_S;
         self.phi += (target - self.phi).clamp(-max_step, max_step);
-        let psi_dot = if self.v > 0.1 { G_M_S2 * self.phi.tan() / self.v } else { 0.0 };
+        let psi_dot = if self.v > 0.1 {
+            G_M_S2 * self.phi.tan() / self.v
+        } else {
+            0.0
+        };
         let mid = self.psi + 0.5 * psi_dot * DT_S;
         let dvz = (self.vz_target - self.vz).clamp(-2.0 * DT_S, 2.0 * DT_S);
         let vz_mid = self.vz + 0.5 * dvz;
         self.vz += dvz;
-        self.pos = self.pos + heading_unit(mid) * (self.v * DT_S) + Vec3::new(0.0, 0.0, vz_mid * DT_S);
+        self.pos =
+            self.pos + heading_unit(mid) * (self.v * DT_S) + Vec3::new(0.0, 0.0, vz_mid * DT_S);
         self.psi += psi_dot * DT_S;
     }
 }
@@ -199,7 +228,9 @@ impl Body {
 fn nominal(s: &Start, t: f64) -> Vec3 {
     match &s.mission {
         Mission::Straight { .. } => s.pos_m + heading_unit(s.heading_rad) * (s.speed_m_s * t),
-        Mission::Recorded { dt_s, pos_m, .. } => pos_m[((t / dt_s).round() as usize).min(pos_m.len() - 1)],
+        Mission::Recorded { dt_s, pos_m, .. } => {
+            pos_m[((t / dt_s).round() as usize).min(pos_m.len() - 1)]
+        }
     }
 }
 
@@ -214,7 +245,14 @@ pub struct Thresholds {
 
 /// Flies `e` under `cfg`. `noise_seed` seeds the sensor noise. `path`, when given, receives
 /// both aircraft's positions every step (for the plots of the worst encounters).
-pub fn fly(e: &Encounter, cfg: &Configuration, dms_cfg: &DmsConfig, th: &Thresholds, noise_seed: u64, mut path: Option<&mut Vec<(Vec3, Vec3)>>) -> Outcome {
+pub fn fly(
+    e: &Encounter,
+    cfg: &Configuration,
+    dms_cfg: &DmsConfig,
+    th: &Thresholds,
+    noise_seed: u64,
+    mut path: Option<&mut Vec<(Vec3, Vec3)>>,
+) -> Outcome {
     let make = |cat: Category, equipped: bool| {
         equipped.then(|| {
             let mut c = dms_cfg.clone();
@@ -229,7 +267,10 @@ pub fn fly(e: &Encounter, cfg: &Configuration, dms_cfg: &DmsConfig, th: &Thresho
     let lag = (cfg.latency_s / DT_S).round() as usize;
     let mut history: VecDeque<(AircraftState, AircraftState)> = VecDeque::with_capacity(lag + 2);
     let mut out = CycleOutput::default();
-    let mut o = Outcome { min_horizontal_m: f64::INFINITY, ..Default::default() };
+    let mut o = Outcome {
+        min_horizontal_m: f64::INFINITY,
+        ..Default::default()
+    };
     let mut last_ra = Ra::None;
     let steps = (e.duration_s / DT_S).round() as usize;
     let ids = ["ownship".to_string(), "intruder".to_string()];
@@ -245,13 +286,29 @@ pub fn fly(e: &Encounter, cfg: &Configuration, dms_cfg: &DmsConfig, th: &Thresho
             if cfg.noise_position_m == 0.0 && cfg.noise_velocity_m_s == 0.0 {
                 return s;
             }
-            let n = |rng: &mut Rng, sd: f64| Vec3::new(rng.normal() * sd, rng.normal() * sd, rng.normal() * sd * 0.3);
-            AircraftState { pos_m: s.pos_m + n(rng, cfg.noise_position_m), vel_m_s: s.vel_m_s + n(rng, cfg.noise_velocity_m_s) }
+            let n = |rng: &mut Rng, sd: f64| {
+                Vec3::new(
+                    rng.normal() * sd,
+                    rng.normal() * sd,
+                    rng.normal() * sd * 0.3,
+                )
+            };
+            AircraftState {
+                pos_m: s.pos_m + n(rng, cfg.noise_position_m),
+                vel_m_s: s.vel_m_s + n(rng, cfg.noise_velocity_m_s),
+            }
         };
-        for (which, me, other, other_cat) in [(0usize, &mut own, seen_i, e.category), (1usize, &mut intr, seen_o, Category::Powered)] {
+        for (which, me, other, other_cat) in [
+            (0usize, &mut own, seen_i, e.category),
+            (1usize, &mut intr, seen_o, Category::Powered),
+        ] {
             let Some(dms) = me.dms.as_mut() else { continue };
             let mine = if which == 0 { so } else { si };
-            let traffic = [Intruder { id: ids[1 - which].clone(), state: noisy(other, &mut rng), category: other_cat }];
+            let traffic = [Intruder {
+                id: ids[1 - which].clone(),
+                state: noisy(other, &mut rng),
+                category: other_cat,
+            }];
             if dms.step_into(t, &mine, &traffic, &mut out).is_err() {
                 // an implausible noisy state: the cycle is skipped, as on board
                 continue;
@@ -261,7 +318,10 @@ pub fn fly(e: &Encounter, cfg: &Configuration, dms_cfg: &DmsConfig, th: &Thresho
                 if adv.ra != last_ra {
                     if adv.ra != Ra::None {
                         o.advisories += 1;
-                        o.compliant += u32::from(side_allowed(adv.encounter, adv.rule, adv.ra) && adv.encounter != Kind::None);
+                        o.compliant += u32::from(
+                            side_allowed(adv.encounter, adv.rule, adv.ra)
+                                && adv.encounter != Kind::None,
+                        );
                         o.first_alert_s.get_or_insert(t);
                     }
                     last_ra = adv.ra;
@@ -283,9 +343,29 @@ pub fn fly(e: &Encounter, cfg: &Configuration, dms_cfg: &DmsConfig, th: &Thresho
         o.nmac |= is_nmac(h, d.z);
         o.loss_of_well_clear |= th.well_clear.lost(&so, &si);
         o.loss_of_well_clear_small |= th.well_clear_small.lost(&so, &si);
-        o.max_deviation_m = o.max_deviation_m.max((so.pos_m - nominal(&e.own, t)).horizontal_norm());
-        own.fly(t, k, if cfg.ownship_equipped { cfg.response_delay_s } else { 0.0 }, &limits);
-        intr.fly(t, k, if cfg.intruder_equipped { cfg.response_delay_s } else { 0.0 }, &limits);
+        o.max_deviation_m = o
+            .max_deviation_m
+            .max((so.pos_m - nominal(&e.own, t)).horizontal_norm());
+        own.fly(
+            t,
+            k,
+            if cfg.ownship_equipped {
+                cfg.response_delay_s
+            } else {
+                0.0
+            },
+            &limits,
+        );
+        intr.fly(
+            t,
+            k,
+            if cfg.intruder_equipped {
+                cfg.response_delay_s
+            } else {
+                0.0
+            },
+            &limits,
+        );
     }
     o
 }

@@ -64,15 +64,16 @@ pub struct EvalConfig {
 
 impl Default for EvalConfig {
     fn default() -> Self {
-        let c = |name: &str, own: bool, both: bool, delay: f64, noise: (f64, f64, f64)| Configuration {
-            name: name.into(),
-            ownship_equipped: own,
-            intruder_equipped: both,
-            response_delay_s: delay,
-            noise_position_m: noise.0,
-            noise_velocity_m_s: noise.1,
-            latency_s: noise.2,
-        };
+        let c =
+            |name: &str, own: bool, both: bool, delay: f64, noise: (f64, f64, f64)| Configuration {
+                name: name.into(),
+                ownship_equipped: own,
+                intruder_equipped: both,
+                response_delay_s: delay,
+                noise_position_m: noise.0,
+                noise_velocity_m_s: noise.1,
+                latency_s: noise.2,
+            };
         Self {
             seed: 1,
             encounters: 10_000,
@@ -86,7 +87,11 @@ impl Default for EvalConfig {
                 c("autonomous_noisy", true, false, 0.0, (30.0, 2.0, 1.0)),
             ],
             dms: DmsConfig::default(),
-            small_uas_well_clear: WellClear { horizontal_m: 2000.0 * vfrcas_core::geometry::FT_M, tau_mod_s: 0.0, vertical_m: 250.0 * vfrcas_core::geometry::FT_M },
+            small_uas_well_clear: WellClear {
+                horizontal_m: 2000.0 * vfrcas_core::geometry::FT_M,
+                tau_mod_s: 0.0,
+                vertical_m: 250.0 * vfrcas_core::geometry::FT_M,
+            },
             worst: 3,
         }
     }
@@ -97,18 +102,30 @@ impl EvalConfig {
     pub fn validate(&self) -> Result<(), String> {
         self.model.validate().map_err(|e| format!("model.{e}"))?;
         self.dms.validate().map_err(|e| e.to_string())?;
-        if self.configuration.is_empty() || self.configuration[0].ownship_equipped || self.configuration[0].intruder_equipped {
-            return Err("configuration: the first configuration must be the unequipped reference".into());
+        if self.configuration.is_empty()
+            || self.configuration[0].ownship_equipped
+            || self.configuration[0].intruder_equipped
+        {
+            return Err(
+                "configuration: the first configuration must be the unequipped reference".into(),
+            );
         }
         for c in &self.configuration {
             c.validate()?;
         }
-        let names: std::collections::BTreeSet<&str> = self.configuration.iter().map(|c| c.name.as_str()).collect();
+        let names: std::collections::BTreeSet<&str> =
+            self.configuration.iter().map(|c| c.name.as_str()).collect();
         if names.len() != self.configuration.len() {
             return Err("configuration: names must be unique".into());
         }
         let w = self.small_uas_well_clear;
-        if !(w.horizontal_m > 0.0 && w.vertical_m > 0.0 && w.tau_mod_s >= 0.0 && w.horizontal_m.is_finite() && w.vertical_m.is_finite() && w.tau_mod_s.is_finite()) {
+        if !(w.horizontal_m > 0.0
+            && w.vertical_m > 0.0
+            && w.tau_mod_s >= 0.0
+            && w.horizontal_m.is_finite()
+            && w.vertical_m.is_finite()
+            && w.tau_mod_s.is_finite())
+        {
             return Err("small_uas_well_clear: thresholds must be positive and finite".into());
         }
         Ok(())
@@ -116,7 +133,14 @@ impl EvalConfig {
 }
 
 /// Encounter types, in report order.
-pub const KINDS: [Kind; 6] = [Kind::HeadOn, Kind::ConvergingRight, Kind::ConvergingLeft, Kind::Overtaking, Kind::Overtaken, Kind::None];
+pub const KINDS: [Kind; 6] = [
+    Kind::HeadOn,
+    Kind::ConvergingRight,
+    Kind::ConvergingLeft,
+    Kind::Overtaking,
+    Kind::Overtaken,
+    Kind::None,
+];
 
 /// Bins of the minimum-separation histogram: 25 m wide up to 1000 m, then one overflow bin.
 pub const HIST_BIN_M: f64 = 25.0;
@@ -240,23 +264,87 @@ pub struct Results {
 
 /// The encounter type at the start, from the ownship's view (closing only).
 fn kind_of(e: &Encounter) -> usize {
-    let s = |a: &encounter::Start| AircraftState { pos_m: a.pos_m, vel_m_s: heading_unit(a.heading_rad) * a.speed_m_s + Vec3::new(0.0, 0.0, a.vertical_speed_m_s) };
+    let s = |a: &encounter::Start| AircraftState {
+        pos_m: a.pos_m,
+        vel_m_s: heading_unit(a.heading_rad) * a.speed_m_s
+            + Vec3::new(0.0, 0.0, a.vertical_speed_m_s),
+    };
     let (o, i) = (s(&e.own), s(&e.intruder));
     let rel = Relative::new(&o, &i);
-    let k = assess(&o, Category::Powered, &i, e.category, &rel, &AssessmentConfig::default()).encounter;
-    KINDS.iter().position(|x| *x == k).unwrap_or(KINDS.len() - 1)
+    let k = assess(
+        &o,
+        Category::Powered,
+        &i,
+        e.category,
+        &rel,
+        &AssessmentConfig::default(),
+    )
+    .encounter;
+    KINDS
+        .iter()
+        .position(|x| *x == k)
+        .unwrap_or(KINDS.len() - 1)
 }
 
-/// Flies every encounter under every configuration on `threads` threads. `source` gives
-/// encounter `i`; `indices` are the encounters of this run (a shard's share). `progress` is
-/// called from the main thread about twice a second with (done, total).
-pub fn run(cfg: &EvalConfig, source: &(dyn Fn(u64) -> Encounter + Sync), indices: &[u64], threads: usize, progress: &mut dyn FnMut(u64, u64)) -> Results {
-    let th = Thresholds { well_clear: WellClear::default(), well_clear_small: cfg.small_uas_well_clear };
+/// The encounters of shard `k` of `n` (1-based `k`) among `total`: every `n`-th index from
+/// `k - 1`, so shards are alike in their mix and any `n` splits a set exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// Encounters in the whole set.
+    pub total: u64,
+    /// This shard, 1-based.
+    pub k: u64,
+    /// Number of shards.
+    pub n: u64,
+}
+
+impl Shard {
+    /// The whole set as one shard.
+    pub fn all(total: u64) -> Self {
+        Self { total, k: 1, n: 1 }
+    }
+
+    /// Encounters in this shard.
+    pub fn len(&self) -> u64 {
+        if self.k > self.total {
+            0
+        } else {
+            (self.total - (self.k - 1)).div_ceil(self.n)
+        }
+    }
+
+    /// True for an empty shard.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The encounter index of this shard's `j`-th encounter.
+    pub fn index(&self, j: u64) -> u64 {
+        self.k - 1 + j * self.n
+    }
+}
+
+/// Flies every encounter of `shard` under every configuration on `threads` threads. `source`
+/// gives encounter `i`. `progress` is called from the main thread about five times a second
+/// with (done, total).
+pub fn run(
+    cfg: &EvalConfig,
+    source: &(dyn Fn(u64) -> Encounter + Sync),
+    shard: Shard,
+    threads: usize,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Results {
+    let th = Thresholds {
+        well_clear: WellClear::default(),
+        well_clear_small: cfg.small_uas_well_clear,
+    };
     let block = 64usize;
     let next = AtomicU64::new(0);
     let done = AtomicU64::new(0);
-    let n_blocks = indices.len().div_ceil(block) as u64;
-    let total: Mutex<(Vec<Tally>, Vec<Worst>)> = Mutex::new((vec![Tally::default(); cfg.configuration.len()], Vec::new()));
+    let count = shard.len();
+    let n_blocks = count.div_ceil(block as u64);
+    let total: Mutex<(Vec<Tally>, Vec<Worst>)> =
+        Mutex::new((vec![Tally::default(); cfg.configuration.len()], Vec::new()));
     let keep = cfg.worst;
     std::thread::scope(|scope| {
         for _ in 0..threads.max(1) {
@@ -270,8 +358,10 @@ pub fn run(cfg: &EvalConfig, source: &(dyn Fn(u64) -> Encounter + Sync), indices
                 }
                 let mut local = vec![Tally::default(); cfg.configuration.len()];
                 let mut worst: Vec<Worst> = Vec::new();
-                let lo = b as usize * block;
-                for &i in &indices[lo..(lo + block).min(indices.len())] {
+                let lo = b * block as u64;
+                let hi = (lo + block as u64).min(count);
+                for j in lo..hi {
+                    let i = shard.index(j);
                     let e = source(i);
                     let kind = kind_of(&e);
                     let mut unequipped_nmac = false;
@@ -280,7 +370,11 @@ pub fn run(cfg: &EvalConfig, source: &(dyn Fn(u64) -> Encounter + Sync), indices
                         if c == 0 {
                             unequipped_nmac = o.nmac;
                         } else if keep > 0 {
-                            worst.push((conf.name.clone(), i, (o.min_horizontal_m * 1000.0).round() as u64));
+                            worst.push((
+                                conf.name.clone(),
+                                i,
+                                (o.min_horizontal_m * 1000.0).round() as u64,
+                            ));
                         }
                         local[c].add_outcome(&o, kind, unequipped_nmac);
                     }
@@ -294,13 +388,13 @@ pub fn run(cfg: &EvalConfig, source: &(dyn Fn(u64) -> Encounter + Sync), indices
                 t.1.extend(worst);
                 t.1.sort_by(|a, b| a.2.cmp(&b.2).then(a.1.cmp(&b.1)).then(a.0.cmp(&b.0)));
                 t.1.truncate(keep);
-                done.fetch_add((lo + block).min(indices.len()) as u64 - lo as u64, Ordering::Relaxed);
+                done.fetch_add(hi - lo, Ordering::Relaxed);
             });
         }
         loop {
             let d = done.load(Ordering::Relaxed);
-            progress(d, indices.len() as u64);
-            if d >= indices.len() as u64 || (STOP.load(Ordering::Relaxed) && next.load(Ordering::Relaxed) >= n_blocks.min(next.load(Ordering::Relaxed))) {
+            progress(d, count);
+            if d >= count || STOP.load(Ordering::Relaxed) {
                 break;
             }
             std::thread::sleep(std::time::Duration::from_millis(200));
@@ -308,12 +402,13 @@ pub fn run(cfg: &EvalConfig, source: &(dyn Fn(u64) -> Encounter + Sync), indices
     });
     let (tallies, worst) = total.into_inner().expect("no worker panics");
     let completed = tallies.first().map_or(0, |t| t.n);
-    Results { partial: completed < indices.len() as u64, tallies, completed, requested: indices.len() as u64, worst }
-}
-
-/// The encounters of shard `k` of `n` (1-based `k`) among `total`: every `n`-th index.
-pub fn shard_indices(total: u64, k: u64, n: u64) -> Vec<u64> {
-    (k - 1..total).step_by(n as usize).collect()
+    Results {
+        partial: completed < count,
+        tallies,
+        completed,
+        requested: count,
+        worst,
+    }
 }
 
 /// The `report.json` of a run (interface.md): tallies (exact, for `merge`) and what follows
@@ -373,35 +468,68 @@ pub fn report_json(cfg_names: &[String], r: &Results, seed: u64, meta: Value) ->
 /// Merges shard reports of one run into one (the tallies add exactly).
 pub fn merge_reports(reports: &[Value]) -> Result<Value, String> {
     let first = reports.first().ok_or("nothing to merge")?;
-    let names: Vec<String> = first["configurations"].as_array().ok_or("report has no configurations")?.iter().map(|c| c["name"].as_str().unwrap_or("").to_string()).collect();
+    let names: Vec<String> = first["configurations"]
+        .as_array()
+        .ok_or("report has no configurations")?
+        .iter()
+        .map(|c| c["name"].as_str().unwrap_or("").to_string())
+        .collect();
     let seed = first["seed"].as_u64().ok_or("report has no seed")?;
     let mut tallies = vec![Tally::default(); names.len()];
     let (mut completed, mut requested, mut partial) = (0, 0, false);
     let mut worst: Vec<Worst> = Vec::new();
     for (k, r) in reports.iter().enumerate() {
         if r["seed"].as_u64() != Some(seed) {
-            return Err(format!("report {}: seed {} differs from the first report's {seed}", k + 1, r["seed"]));
+            return Err(format!(
+                "report {}: seed {} differs from the first report's {seed}",
+                k + 1,
+                r["seed"]
+            ));
         }
-        let cs = r["configurations"].as_array().ok_or(format!("report {}: no configurations", k + 1))?;
-        let these: Vec<&str> = cs.iter().map(|c| c["name"].as_str().unwrap_or("")).collect();
+        let cs = r["configurations"]
+            .as_array()
+            .ok_or(format!("report {}: no configurations", k + 1))?;
+        let these: Vec<&str> = cs
+            .iter()
+            .map(|c| c["name"].as_str().unwrap_or(""))
+            .collect();
         if these != names.iter().map(String::as_str).collect::<Vec<_>>() {
-            return Err(format!("report {}: configurations {these:?} differ from {names:?}", k + 1));
+            return Err(format!(
+                "report {}: configurations {these:?} differ from {names:?}",
+                k + 1
+            ));
         }
         for (t, c) in tallies.iter_mut().zip(cs) {
-            let other: Tally = serde_json::from_value(c["tally"].clone()).map_err(|e| format!("report {}: tally: {e}", k + 1))?;
+            let other: Tally = serde_json::from_value(c["tally"].clone())
+                .map_err(|e| format!("report {}: tally: {e}", k + 1))?;
             t.merge(&other);
         }
         completed += r["encounters"].as_u64().unwrap_or(0);
         requested += r["requested"].as_u64().unwrap_or(0);
         partial |= r["partial"].as_bool().unwrap_or(true);
         for w in r["worst"].as_array().into_iter().flatten() {
-            worst.push((w["configuration"].as_str().unwrap_or("").into(), w["encounter"].as_u64().unwrap_or(0), (w["min_horizontal_m"].as_f64().unwrap_or(0.0) * 1000.0).round() as u64));
+            worst.push((
+                w["configuration"].as_str().unwrap_or("").into(),
+                w["encounter"].as_u64().unwrap_or(0),
+                (w["min_horizontal_m"].as_f64().unwrap_or(0.0) * 1000.0).round() as u64,
+            ));
         }
     }
     worst.sort_by(|a, b| a.2.cmp(&b.2).then(a.1.cmp(&b.1)).then(a.0.cmp(&b.0)));
     worst.truncate(first["worst"].as_array().map_or(0, Vec::len));
-    let results = Results { tallies, completed, requested, partial, worst };
-    Ok(report_json(&names, &results, seed, json!({"merged_from": reports.len()})))
+    let results = Results {
+        tallies,
+        completed,
+        requested,
+        partial,
+        worst,
+    };
+    Ok(report_json(
+        &names,
+        &results,
+        seed,
+        json!({"merged_from": reports.len()}),
+    ))
 }
 
 /// Generated encounter `i` of a configuration's model.

@@ -41,9 +41,14 @@ mod tests {
 
     #[test]
     fn deterministic_and_roughly_uniform() {
-        let a: Vec<u64> = (0..5).map(|_| Rng::for_encounter(7, 3).next_u64()).collect();
+        let a: Vec<u64> = (0..5)
+            .map(|_| Rng::for_encounter(7, 3).next_u64())
+            .collect();
         assert!(a.windows(2).all(|w| w[0] == w[1]));
-        assert_ne!(Rng::for_encounter(7, 3).next_u64(), Rng::for_encounter(7, 4).next_u64());
+        assert_ne!(
+            Rng::for_encounter(7, 3).next_u64(),
+            Rng::for_encounter(7, 4).next_u64()
+        );
         let mut r = Rng::for_encounter(1, 1);
         let mean: f64 = (0..20000).map(|_| r.uniform()).sum::<f64>() / 20000.0;
         assert!((mean - 0.5).abs() < 0.01, "{mean}");

@@ -19,14 +19,26 @@ pub struct RiskRatio {
 /// ratio is 0; with zero reference events there is no ratio.
 pub fn risk_ratio(events: u64, n: u64, ref_events: u64, ref_n: u64) -> RiskRatio {
     if ref_events == 0 || n == 0 || ref_n == 0 {
-        return RiskRatio { ratio: None, low: None, high: None };
+        return RiskRatio {
+            ratio: None,
+            low: None,
+            high: None,
+        };
     }
     let (a, n1, b, n0) = (events as f64, n as f64, ref_events as f64, ref_n as f64);
     let ratio = (a / n1) / (b / n0);
     let a_c = if events == 0 { 0.5 } else { a };
     let se = (1.0 / a_c - 1.0 / n1 + 1.0 / b - 1.0 / n0).max(0.0).sqrt();
     let centre = ((a_c / n1) / (b / n0)).ln();
-    RiskRatio { ratio: Some(ratio), low: Some(if events == 0 { 0.0 } else { (centre - 1.96 * se).exp() }), high: Some((centre + 1.96 * se).exp()) }
+    RiskRatio {
+        ratio: Some(ratio),
+        low: Some(if events == 0 {
+            0.0
+        } else {
+            (centre - 1.96 * se).exp()
+        }),
+        high: Some((centre + 1.96 * se).exp()),
+    }
 }
 
 #[cfg(test)]
