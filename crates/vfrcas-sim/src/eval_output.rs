@@ -144,7 +144,7 @@ pub fn write_plots(
         let mut c = Chart::new(
             format!(
                 "encounter {i}, {name}: {:.0} m",
-                w["min_horizontal_m"].as_f64().unwrap_or(0.0)
+                w["min_distance_m"].as_f64().unwrap_or(0.0)
             ),
             "east y [m]",
             "north x [m]",

@@ -77,6 +77,8 @@ pub struct Outcome {
     pub vertical_at_min_m: f64,
     /// Time of the minimum horizontal separation, s.
     pub t_min_s: f64,
+    /// Minimum 3-D distance, m.
+    pub min_distance_m: f64,
     /// Ever inside the NMAC volume.
     pub nmac: bool,
     /// Ever lost DO-365 well clear.
@@ -269,6 +271,7 @@ pub fn fly(
     let mut out = CycleOutput::default();
     let mut o = Outcome {
         min_horizontal_m: f64::INFINITY,
+        min_distance_m: f64::INFINITY,
         ..Default::default()
     };
     let mut last_ra = Ra::None;
@@ -340,6 +343,7 @@ pub fn fly(
             o.vertical_at_min_m = d.z.abs();
             o.t_min_s = t;
         }
+        o.min_distance_m = o.min_distance_m.min(d.norm());
         o.nmac |= is_nmac(h, d.z);
         o.loss_of_well_clear |= th.well_clear.lost(&so, &si);
         o.loss_of_well_clear_small |= th.well_clear_small.lost(&so, &si);

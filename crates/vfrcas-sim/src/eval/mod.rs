@@ -244,7 +244,7 @@ impl Tally {
     }
 }
 
-/// A worst encounter: configuration, encounter index, minimum horizontal separation in mm.
+/// A worst encounter: configuration, encounter index, minimum 3-D distance in mm.
 pub type Worst = (String, u64, u64);
 
 /// What a run produced.
@@ -258,7 +258,7 @@ pub struct Results {
     pub requested: u64,
     /// Stopped early (Ctrl-C): a partial report.
     pub partial: bool,
-    /// The worst encounters of the equipped configurations (smallest separation).
+    /// The worst encounters of the equipped configurations (smallest 3-D distance).
     pub worst: Vec<Worst>,
 }
 
@@ -373,7 +373,7 @@ pub fn run(
                             worst.push((
                                 conf.name.clone(),
                                 i,
-                                (o.min_horizontal_m * 1000.0).round() as u64,
+                                (o.min_distance_m * 1000.0).round() as u64,
                             ));
                         }
                         local[c].add_outcome(&o, kind, unequipped_nmac);
@@ -460,7 +460,7 @@ pub fn report_json(cfg_names: &[String], r: &Results, seed: u64, meta: Value) ->
         "partial": r.partial,
         "seed": seed,
         "configurations": configs,
-        "worst": r.worst.iter().map(|(c, i, mm)| json!({"configuration": c, "encounter": i, "min_horizontal_m": *mm as f64 / 1000.0})).collect::<Vec<_>>(),
+        "worst": r.worst.iter().map(|(c, i, mm)| json!({"configuration": c, "encounter": i, "min_distance_m": *mm as f64 / 1000.0})).collect::<Vec<_>>(),
         "meta": meta,
     })
 }
@@ -511,7 +511,7 @@ pub fn merge_reports(reports: &[Value]) -> Result<Value, String> {
             worst.push((
                 w["configuration"].as_str().unwrap_or("").into(),
                 w["encounter"].as_u64().unwrap_or(0),
-                (w["min_horizontal_m"].as_f64().unwrap_or(0.0) * 1000.0).round() as u64,
+                (w["min_distance_m"].as_f64().unwrap_or(0.0) * 1000.0).round() as u64,
             ));
         }
     }
