@@ -47,11 +47,11 @@ mod tests {
 
     #[test]
     fn katz_interval_by_hand() {
-        // 10 of 1000 equipped, 100 of 1000 unequipped: RR 0.1; se = sqrt(1/10 - 1/1000 + 1/100 - 1/1000) = 0.3302
+        // 10 of 1000 equipped, 100 of 1000 unequipped: RR 0.1; se = sqrt(1/10 - 1/1000 + 1/100 - 1/1000) = sqrt(0.108) = 0.32863
         let r = risk_ratio(10, 1000, 100, 1000);
         assert!((r.ratio.unwrap() - 0.1).abs() < 1e-12);
-        assert!((r.low.unwrap() - 0.1 * (-1.96f64 * 0.33015).exp()).abs() < 1e-4);
-        assert!((r.high.unwrap() - 0.1 * (1.96f64 * 0.33015).exp()).abs() < 1e-4);
+        assert!((r.low.unwrap() - 0.05250).abs() < 1e-4, "{r:?}");
+        assert!((r.high.unwrap() - 0.19046).abs() < 1e-4, "{r:?}");
         assert_eq!(risk_ratio(3, 100, 0, 100).ratio, None);
         let z = risk_ratio(0, 1000, 50, 1000);
         assert_eq!((z.ratio, z.low), (Some(0.0), Some(0.0)));
