@@ -1142,22 +1142,4 @@ mod tests {
         assert!(svg.len() < 400_000, "not thinned: {} bytes", svg.len());
         check_well_formed(&svg).unwrap();
     }
-
-    #[test]
-    #[ignore = "writes sample SVGs to /tmp for visual inspection"]
-    fn write_samples() {
-        let dir = std::env::temp_dir();
-        let panels = sample_time_panels();
-        let files = [
-            ("vfrcas_topview.svg", sample_top_view().to_svg()),
-            (
-                "vfrcas_stacked.svg",
-                stacked("Avoidance manoeuvre", &panels, 800.0, 200.0),
-            ),
-            ("vfrcas_grid.svg", grid("Grid", &panels, 2, 520.0, 260.0)),
-        ];
-        for (name, svg) in files {
-            std::fs::write(dir.join(name), svg).unwrap();
-        }
-    }
 }
