@@ -143,7 +143,7 @@ impl Body {
     }
 
     /// One step of flight: the delayed command if any, else the mission.
-    fn fly(&mut self, t: f64, k: usize, delay: f64, limits: &AircraftLimits) {
+    fn fly(&mut self, t: f64, delay: f64, limits: &AircraftLimits) {
         // the command issued `delay` ago is the one followed now
         while self
             .queue
@@ -194,7 +194,6 @@ impl Body {
                         self.pos = pos_m[j];
                         self.psi = trk;
                         self.vz = vs;
-                        let _ = k;
                         return;
                     }
                     trk
@@ -204,7 +203,8 @@ impl Body {
         let v = self.v.max(0.1);
         let usable = limits.usable_bank_rad(v);
         let max_rate = G_M_S2 * usable.tan() / v;
-        let rate_des = (rate_ff + 0.8 * wrap_pi(psi_ref - self.psi)).clamp(-max_rate, max_rate);
+        let rate_des = (rate_ff + crate::run::HEADING_GAIN_1_S * wrap_pi(psi_ref - self.psi))
+            .clamp(-max_rate, max_rate);
         let phi_cmd = bank_for_heading_rate_rad(v, rate_des).clamp(-usable, usable);
         // exact first-order response over the step, within the roll-rate limit
         let target =
@@ -352,7 +352,6 @@ pub fn fly(
             .max((so.pos_m - nominal(&e.own, t)).horizontal_norm());
         own.fly(
             t,
-            k,
             if cfg.ownship_equipped {
                 cfg.response_delay_s
             } else {
@@ -362,7 +361,6 @@ pub fn fly(
         );
         intr.fly(
             t,
-            k,
             if cfg.intruder_equipped {
                 cfg.response_delay_s
             } else {
