@@ -6,6 +6,7 @@ pub mod checks;
 pub mod eval;
 pub mod eval_output;
 pub mod output;
+pub mod pilot;
 pub mod planner_run;
 pub mod run;
 pub mod scenario;

@@ -3,19 +3,15 @@
 //! plan gives bank, thrust and load factor, which drive the point-mass model (eq. 30, RK4) through
 //! a bank-rate limit, so tracking errors are real.
 
+use crate::pilot::Pilot;
 use serde::Deserialize;
 use thiserror::Error;
-use vfrcas_core::dms::advise::Ra;
-use vfrcas_core::dms::manoeuvre::ManoeuvreKind;
-use vfrcas_core::dms::profile::ProfileGenerator;
-use vfrcas_core::dms::{Dms, DmsConfig};
+use vfrcas_core::dms::DmsConfig;
 use vfrcas_core::geometry::{heading_unit, Vec3};
-use vfrcas_core::pointmass::{step_rk4, trim_input, PmInput, PmState, PointMassParams};
+use vfrcas_core::pointmass::{step_rk4, PmInput, PmState, PointMassParams};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 use vfrcas_planner::cost::Obstacle;
-use vfrcas_planner::planner::{
-    velocity, Line, PlanReport, PlanStart, Planner, PlannerConfig, PlannerError, Reference, Sampled,
-};
+use vfrcas_planner::planner::{Line, PlanReport, PlannerConfig, PlannerError};
 
 /// The UAV flown by the planner.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -361,14 +357,24 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
         t_s,
         error,
     };
-    let mut planner = Planner::new(s.planner.clone(), s.params.clone()).map_err(|e| err(0.0, e))?;
+    let invalid = |field: String, reason: String| PlannerScenarioError::Invalid {
+        path: s.name.clone(),
+        field,
+        reason,
+    };
+    let mut pilot = Pilot::new(
+        s.planner.clone(),
+        s.params.clone(),
+        s.dms.as_ref(),
+        &s.initial,
+    )
+    .map_err(|e| invalid("planner".into(), e))?;
     let p = &s.params;
     let mut state = s.initial;
-    let mut input = trim_input(p, &state);
-    let mut jerk = Vec3::ZERO;
     let mut known = vec![false; s.obstacles.len()];
     let steps = (s.duration_s / s.dt_s).round() as usize;
     let every = ((s.planner.replan_period_s / s.dt_s).round() as usize).max(1);
+    let dms_every = ((0.2 / s.dt_s).round() as usize).max(1);
     let mut run = PlannerRun {
         samples: Vec::with_capacity(steps + 1),
         replans: Vec::new(),
@@ -381,25 +387,6 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
         dms_manoeuvres: Vec::new(),
         dms_advisories: Vec::new(),
     };
-    let mut dms = match &s.dms {
-        Some(cfg) => {
-            let mut cfg = cfg.clone();
-            cfg.ownship.limits.max_bank_rad = p.bank_max_rad;
-            cfg.ownship.limits.max_bank_rate_rad_s = p.bank_rate_max_rad_s;
-            cfg.ownship.limits.stall_speed_m_s = p.stall_speed_m_s();
-            Some(Dms::new(cfg).map_err(|e| PlannerScenarioError::Invalid {
-                path: s.name.clone(),
-                field: "dms".into(),
-                reason: e.to_string(),
-            })?)
-        }
-        None => None,
-    };
-    let dms_every = ((0.2 / s.dt_s).round() as usize).max(1);
-    let mut profiles = ProfileGenerator::new();
-    // the planner's global trajectory: the mission line, or a DMS manoeuvre's profile
-    let mut manoeuvre_ref: Option<Sampled> = None;
-    let mut last_ra = Ra::None;
     let mut clear: Vec<(String, f64, f64)> = s
         .obstacles
         .iter()
@@ -420,11 +407,7 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
             let d = (state.pos_m - Vec3::from_array(o.center_m)).norm();
             known[j] |= o.popup_range_m.is_none_or(|r| d <= r + o.radius_m);
         }
-        if let (Some(d), true) = (dms.as_mut(), k % dms_every == 0) {
-            let own = AircraftState {
-                pos_m: state.pos_m,
-                vel_m_s: velocity(&state),
-            };
+        if k % dms_every == 0 {
             let traffic: Vec<Intruder> = s
                 .intruders
                 .iter()
@@ -437,65 +420,9 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
                     category: Category::Powered,
                 })
                 .collect();
-            let out = d
-                .step(t, &own, &traffic)
-                .map_err(|e| PlannerScenarioError::Invalid {
-                    path: s.name.clone(),
-                    field: format!("dms at t = {t:.1} s"),
-                    reason: e.to_string(),
-                })?;
-            if out.advisory.ra != last_ra {
-                last_ra = out.advisory.ra;
-                let who = out
-                    .advisory
-                    .intruder
-                    .map_or(String::new(), |i| traffic[i].id.clone());
-                run.dms_advisories.push((
-                    t,
-                    who,
-                    out.advisory.encounter.name().into(),
-                    out.advisory.ra.name().into(),
-                ));
-            }
-            let avoiding = d.plan().filter(|p| p.kind != ManoeuvreKind::Return);
-            match (out.command, avoiding) {
-                (Some(c), Some(plan)) if c.started => {
-                    let prof = profiles
-                        .generate(
-                            plan,
-                            own.pos_m,
-                            own.heading_rad(),
-                            s.dms.as_ref().map_or(0.2, |c| c.manoeuvre.sample_time_s),
-                        )
-                        .map_err(|e| PlannerScenarioError::Invalid {
-                            path: s.name.clone(),
-                            field: "dms profile".into(),
-                            reason: e.to_string(),
-                        })?;
-                    let z = state.pos_m.z;
-                    manoeuvre_ref = Some(Sampled {
-                        t0_s: t,
-                        dt_s: prof.t_s.get(1).copied().unwrap_or(0.2),
-                        pos_m: prof
-                            .euler_pos_m
-                            .iter()
-                            .map(|q| Vec3::new(q[0], q[1], z))
-                            .collect(),
-                        vel_m_s: prof
-                            .euler_vel_m_s
-                            .iter()
-                            .map(|v| Vec3::from_array(*v))
-                            .collect(),
-                    });
-                    run.dms_manoeuvres.push((
-                        t,
-                        plan.kind.name().into(),
-                        d.plan_target().unwrap_or("").into(),
-                    ));
-                }
-                (_, None) => manoeuvre_ref = None,
-                _ => {}
-            }
+            pilot
+                .dms_cycle(t, &state, &traffic)
+                .map_err(|e| invalid("dms".into(), e))?;
         }
         if k % every == 0 {
             let mut obstacles: Vec<Obstacle> = s
@@ -514,34 +441,12 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
                 vel_m_s: heading_unit(i.heading_rad) * i.speed_m_s,
                 radius_m: i.protection_radius_m,
             }));
-            let reference: &dyn Reference = match &manoeuvre_ref {
-                Some(r) => r,
-                None => &s.global,
-            };
-            let report = planner
-                .replan(
-                    &PlanStart {
-                        t_s: t,
-                        state,
-                        input,
-                        jerk_m_s3: jerk,
-                    },
-                    reference,
-                    &obstacles,
-                )
+            let report = pilot
+                .replan(t, &state, &s.global, &obstacles)
                 .map_err(|e| err(t, e))?;
             run.replans.push(report);
         }
-        if let Some((u, j)) = planner.command(t) {
-            // the bank follows its command within the bank-rate limit
-            let max_step = p.bank_rate_max_rad_s * s.dt_s;
-            let bank = input.bank_rad + (u.bank_rad - input.bank_rad).clamp(-max_step, max_step);
-            input = PmInput {
-                bank_rad: bank,
-                ..u
-            };
-            jerk = j;
-        }
+        let input = pilot.command(t, s.dt_s);
         let mut pos_int = [Vec3::ZERO; 4];
         for (j, i) in s.intruders.iter().enumerate() {
             let q = intruder_at(i, t);
@@ -575,6 +480,8 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
     run.final_cross_track_m = s.global.cross_track_m(last.pos_m);
     run.final_vertical_offset_m = last.pos_m.z - s.global.start_m.z;
     run.clearances = clear;
+    run.dms_advisories = std::mem::take(&mut pilot.advisories);
+    run.dms_manoeuvres = std::mem::take(&mut pilot.manoeuvres);
     run.checks = checks(s, &run);
     Ok(run)
 }
