@@ -1,6 +1,7 @@
 //! Encounters per second on one core with the geometric DMS in the loop:
 //! `cargo bench -p vfrcas-sim --bench eval_throughput`. One iteration flies 100 generated
-//! encounters under one configuration (unequipped, or autonomous with the DMS).
+//! encounters under one configuration (unequipped, or autonomous with the DMS); the planner
+//! configuration (a point mass flown by the local trajectory planner) flies 10.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
@@ -27,6 +28,23 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+    // the planner-flown ownship: 10 encounters an iteration
+    let planner = vfrcas_sim::eval::engine::Configuration {
+        name: "planner".into(),
+        ownship_equipped: true,
+        planner: true,
+        ..cfg.configuration[0].clone()
+    };
+    let mut g = c.benchmark_group("eval_10_encounters");
+    g.throughput(Throughput::Elements(10)).sample_size(10);
+    g.bench_function("planner", |b| {
+        b.iter(|| {
+            for e in &encounters[..10] {
+                black_box(fly(e, &planner, &cfg.dms, &th, 1, None));
+            }
+        })
+    });
     g.finish();
 }
 

@@ -2,7 +2,7 @@
 //! the DMS whose manoeuvre profiles become the planner's reference (the paper's conclusion).
 //! Used by the planner scenarios and by `vfrcas eval`'s planner configuration.
 
-use vfrcas_core::dms::advise::Ra;
+use vfrcas_core::dms::advise::{side_allowed, Ra};
 use vfrcas_core::dms::manoeuvre::ManoeuvreKind;
 use vfrcas_core::dms::profile::ProfileGenerator;
 use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig};
@@ -29,6 +29,9 @@ pub struct Pilot {
     pub advisories: Vec<(f64, String, String, String)>,
     /// DMS manoeuvres started and handed to the planner: (time, kind, intruder).
     pub manoeuvres: Vec<(f64, String, String)>,
+    /// Of the advisory changes to a turn, hold or level-off, those that keep to the rules of
+    /// the air for their encounter type.
+    pub compliant: u32,
 }
 
 impl Pilot {
@@ -65,6 +68,7 @@ impl Pilot {
             out: CycleOutput::default(),
             advisories: Vec::new(),
             manoeuvres: Vec::new(),
+            compliant: 0,
         })
     }
 
@@ -112,6 +116,9 @@ impl Pilot {
             let who = adv
                 .intruder
                 .map_or(String::new(), |i| traffic[i].id.clone());
+            let typed =
+                adv.ra != Ra::None && adv.encounter != vfrcas_core::dms::assess::Encounter::None;
+            self.compliant += u32::from(typed && side_allowed(adv.encounter, adv.rule, adv.ra));
             self.advisories
                 .push((t, who, adv.encounter.name().into(), adv.ra.name().into()));
         }

@@ -270,3 +270,52 @@ fn the_example_configuration_is_the_default() {
     cfg.validate().unwrap();
     assert_eq!(cfg, EvalConfig::default());
 }
+
+/// The planner-flown ownship (`planner = true`) avoids collision courses within the Aerosonde's
+/// speed range: the planner keeps it out of the intruder's protection sphere.
+#[test]
+fn the_planner_configuration_avoids_collision_courses() {
+    use vfrcas_sim::eval::encounter::Dist;
+    let model = EncounterModel {
+        hmd_m: Dist::Constant { value: 0.0 },
+        vmd_m: Dist::Constant { value: 0.0 },
+        t_cpa_s: Dist::Constant { value: 50.0 },
+        own_speed_m_s: Dist::uniform(25.0, 32.0),
+        intruder_speed_m_s: Dist::uniform(15.0, 40.0),
+        intruder_vertical_speed_m_s: Dist::Constant { value: 0.0 },
+        manoeuvre_probability: 0.0,
+        after_cpa_s: 10.0,
+        ..Default::default()
+    };
+    let planner = Configuration {
+        name: "planner".into(),
+        ownship_equipped: true,
+        planner: true,
+        ..unequipped()
+    };
+    planner.validate().unwrap();
+    for i in 0..4 {
+        let e = generate(&model, 3, i);
+        let base = fly(
+            &e,
+            &unequipped(),
+            &DmsConfig::default(),
+            &thresholds(),
+            0,
+            None,
+        );
+        assert!(base.nmac, "{i}: the reference must collide");
+        let o = fly(&e, &planner, &DmsConfig::default(), &thresholds(), 0, None);
+        assert!(
+            !o.nmac && o.min_distance_m > 100.0,
+            "{i}: planner passed {} m away",
+            o.min_distance_m
+        );
+        assert!(o.first_alert_s.is_some() && o.max_deviation_m.is_finite());
+    }
+    let bad = Configuration {
+        response_delay_s: 5.0,
+        ..planner
+    };
+    assert!(bad.validate().unwrap_err().contains("planner"));
+}

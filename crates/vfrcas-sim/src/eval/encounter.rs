@@ -38,7 +38,8 @@ pub enum Dist {
 }
 
 impl Dist {
-    fn uniform(min: f64, max: f64) -> Self {
+    /// A uniform distribution on `[min, max]`.
+    pub fn uniform(min: f64, max: f64) -> Self {
         Dist::Uniform { min, max }
     }
 

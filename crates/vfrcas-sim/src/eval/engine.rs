@@ -5,6 +5,7 @@
 
 use super::encounter::{Encounter, Mission, Start};
 use super::rng::Rng;
+use crate::pilot::Pilot;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use vfrcas_core::aircraft::{bank_for_heading_rate_rad, AircraftLimits};
@@ -12,8 +13,11 @@ use vfrcas_core::dms::advise::{side_allowed, Ra};
 use vfrcas_core::dms::assess::Encounter as Kind;
 use vfrcas_core::dms::{Command, CycleOutput, Dms, DmsConfig};
 use vfrcas_core::geometry::{heading_unit, wrap_pi, Vec3, G_M_S2};
+use vfrcas_core::pointmass::{step_rk4, PmState, PointMassParams};
 use vfrcas_core::separation::{is_nmac, WellClear};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
+use vfrcas_planner::cost::Obstacle;
+use vfrcas_planner::planner::{velocity, Line, PlannerConfig, Reference};
 
 /// Step of the evaluation loop and the DMS period, s.
 pub const DT_S: f64 = 0.2;
@@ -43,6 +47,19 @@ pub struct Configuration {
     /// Age of the intruder's state when the DMS sees it, s.
     #[serde(default)]
     pub latency_s: f64,
+    /// The ownship is a planner-flown UAV (Section 7): the local trajectory planner avoids the
+    /// intruder's protection sphere and tracks the DMS's manoeuvres. Its point-mass model has the
+    /// Aerosonde's mass and aerodynamics with the speed range widened to 0.6-1.3 times the
+    /// encounter's speed and the thrust limit scaled with the square of the top speed.
+    #[serde(default)]
+    pub planner: bool,
+    /// Radius of the intruder's protection sphere for the planner, m.
+    #[serde(default = "default_protection")]
+    pub protection_radius_m: f64,
+}
+
+fn default_protection() -> f64 {
+    150.0
 }
 
 impl Configuration {
@@ -60,6 +77,17 @@ impl Configuration {
                     self.name
                 ));
             }
+        }
+        if self.planner
+            && (!self.ownship_equipped || self.intruder_equipped || self.response_delay_s > 0.0)
+        {
+            return Err(format!("configuration '{}': planner needs ownship_equipped, an unequipped intruder and no response delay", self.name));
+        }
+        if !(self.protection_radius_m.is_finite() && self.protection_radius_m > 0.0) {
+            return Err(format!(
+                "configuration '{}': protection_radius_m must be positive",
+                self.name
+            ));
         }
         if self.name.is_empty() {
             return Err("configuration: empty name".into());
@@ -236,6 +264,41 @@ fn nominal(s: &Start, t: f64) -> Vec3 {
     }
 }
 
+impl Outcome {
+    fn start() -> Self {
+        Outcome {
+            min_horizontal_m: f64::INFINITY,
+            min_distance_m: f64::INFINITY,
+            ..Default::default()
+        }
+    }
+
+    /// One step's separations and the ownship's deviation from its mission path.
+    fn record(
+        &mut self,
+        t: f64,
+        so: &AircraftState,
+        si: &AircraftState,
+        th: &Thresholds,
+        nominal_m: Vec3,
+    ) {
+        let d = si.pos_m - so.pos_m;
+        let h = d.horizontal_norm();
+        if h < self.min_horizontal_m {
+            self.min_horizontal_m = h;
+            self.vertical_at_min_m = d.z.abs();
+            self.t_min_s = t;
+        }
+        self.min_distance_m = self.min_distance_m.min(d.norm());
+        self.nmac |= is_nmac(h, d.z);
+        self.loss_of_well_clear |= th.well_clear.lost(so, si);
+        self.loss_of_well_clear_small |= th.well_clear_small.lost(so, si);
+        self.max_deviation_m = self
+            .max_deviation_m
+            .max((so.pos_m - nominal_m).horizontal_norm());
+    }
+}
+
 /// The thresholds an evaluation uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Thresholds {
@@ -255,6 +318,9 @@ pub fn fly(
     noise_seed: u64,
     mut path: Option<&mut Vec<(Vec3, Vec3)>>,
 ) -> Outcome {
+    if cfg.planner {
+        return fly_planner(e, cfg, dms_cfg, th, noise_seed, path);
+    }
     let make = |cat: Category, equipped: bool| {
         equipped.then(|| {
             let mut c = dms_cfg.clone();
@@ -269,11 +335,7 @@ pub fn fly(
     let lag = (cfg.latency_s / DT_S).round() as usize;
     let mut history: VecDeque<(AircraftState, AircraftState)> = VecDeque::with_capacity(lag + 2);
     let mut out = CycleOutput::default();
-    let mut o = Outcome {
-        min_horizontal_m: f64::INFINITY,
-        min_distance_m: f64::INFINITY,
-        ..Default::default()
-    };
+    let mut o = Outcome::start();
     let mut last_ra = Ra::None;
     let steps = (e.duration_s / DT_S).round() as usize;
     let ids = ["ownship".to_string(), "intruder".to_string()];
@@ -336,20 +398,7 @@ pub fn fly(
         if let Some(p) = path.as_deref_mut() {
             p.push((so.pos_m, si.pos_m));
         }
-        let d = si.pos_m - so.pos_m;
-        let h = d.horizontal_norm();
-        if h < o.min_horizontal_m {
-            o.min_horizontal_m = h;
-            o.vertical_at_min_m = d.z.abs();
-            o.t_min_s = t;
-        }
-        o.min_distance_m = o.min_distance_m.min(d.norm());
-        o.nmac |= is_nmac(h, d.z);
-        o.loss_of_well_clear |= th.well_clear.lost(&so, &si);
-        o.loss_of_well_clear_small |= th.well_clear_small.lost(&so, &si);
-        o.max_deviation_m = o
-            .max_deviation_m
-            .max((so.pos_m - nominal(&e.own, t)).horizontal_norm());
+        o.record(t, &so, &si, th, nominal(&e.own, t));
         own.fly(
             t,
             if cfg.ownship_equipped {
@@ -369,5 +418,115 @@ pub fn fly(
             &limits,
         );
     }
+    o
+}
+
+/// Re-planning period of the planner configuration, in evaluation steps (2 s).
+const REPLAN_STEPS: usize = 10;
+
+/// The point-mass aircraft of the planner configuration for an ownship flying `speed_m_s`.
+fn planner_aircraft(speed_m_s: f64) -> PointMassParams {
+    let mut p = PointMassParams::aerosonde();
+    p.speed_min_m_s = p.speed_min_m_s.min(0.6 * speed_m_s);
+    p.speed_max_m_s = p.speed_max_m_s.max(1.3 * speed_m_s);
+    p.thrust_max_n *= (p.speed_max_m_s / 35.0).powi(2).max(1.0);
+    p
+}
+
+/// `fly` for the planner configuration: the ownship is a point mass flown by the planner with
+/// the DMS (see [`Configuration::planner`]); the intruder flies its mission.
+fn fly_planner(
+    e: &Encounter,
+    cfg: &Configuration,
+    dms_cfg: &DmsConfig,
+    th: &Thresholds,
+    noise_seed: u64,
+    mut path: Option<&mut Vec<(Vec3, Vec3)>>,
+) -> Outcome {
+    let params = planner_aircraft(e.own.speed_m_s);
+    let limits = dms_cfg.ownship.limits.clone();
+    let v = e.own.speed_m_s.max(1.0);
+    let mut state = PmState {
+        pos_m: e.own.pos_m,
+        flight_path_rad: (e.own.vertical_speed_m_s / v).atan(),
+        heading_rad: e.own.heading_rad,
+        speed_m_s: e.own.speed_m_s,
+    };
+    let mission = Line {
+        start_m: e.own.pos_m,
+        vel_m_s: heading_unit(e.own.heading_rad) * e.own.speed_m_s
+            + Vec3::new(0.0, 0.0, e.own.vertical_speed_m_s),
+    };
+    let mut o = Outcome::start();
+    let Ok(mut pilot) = Pilot::new(
+        PlannerConfig::default(),
+        params.clone(),
+        Some(dms_cfg),
+        &state,
+    ) else {
+        return o;
+    };
+    let mut intr = Body::new(&e.intruder, None);
+    let mut rng = Rng::for_encounter(noise_seed, e.index);
+    let lag = (cfg.latency_s / DT_S).round() as usize;
+    let mut history: VecDeque<AircraftState> = VecDeque::with_capacity(lag + 2);
+    let steps = (e.duration_s / DT_S).round() as usize;
+    for k in 0..=steps {
+        let t = k as f64 * DT_S;
+        let so = AircraftState {
+            pos_m: state.pos_m,
+            vel_m_s: velocity(&state),
+        };
+        let si = intr.state();
+        history.push_back(si);
+        if history.len() > lag + 1 {
+            history.pop_front();
+        }
+        let mut seen = history.front().copied().expect("pushed");
+        if cfg.noise_position_m > 0.0 || cfg.noise_velocity_m_s > 0.0 {
+            let n = |rng: &mut Rng, sd: f64| {
+                Vec3::new(
+                    rng.normal() * sd,
+                    rng.normal() * sd,
+                    rng.normal() * sd * 0.3,
+                )
+            };
+            seen = AircraftState {
+                pos_m: seen.pos_m + n(&mut rng, cfg.noise_position_m),
+                vel_m_s: seen.vel_m_s + n(&mut rng, cfg.noise_velocity_m_s),
+            };
+        }
+        let traffic = [Intruder {
+            id: "intruder".into(),
+            state: seen,
+            category: e.category,
+        }];
+        let before = pilot.advisories.len();
+        if pilot.dms_cycle(t, &state, &traffic).is_ok()
+            && pilot.advisories.len() > before
+            && pilot.last_ra() != Ra::None
+        {
+            o.advisories += 1;
+            o.first_alert_s.get_or_insert(t);
+        }
+        o.manoeuvred |= pilot.following_manoeuvre();
+        if k % REPLAN_STEPS == 0 {
+            let obstacles = [Obstacle {
+                center_m: seen.pos_m,
+                vel_m_s: seen.vel_m_s,
+                radius_m: cfg.protection_radius_m,
+            }];
+            // a state the planner refuses (a stall on the way) keeps the previous plan
+            let _ = pilot.replan(t, &state, &mission, &obstacles);
+        }
+        if let Some(p) = path.as_deref_mut() {
+            p.push((so.pos_m, si.pos_m));
+        }
+        o.record(t, &so, &si, th, mission.at(t).0);
+        let input = pilot.command(t, DT_S);
+        state = step_rk4(&params, &state, &input, DT_S);
+        intr.fly(t, 0.0, &limits);
+    }
+    o.compliant = pilot.compliant;
     o
 }

@@ -73,6 +73,8 @@ impl Default for EvalConfig {
                 noise_position_m: noise.0,
                 noise_velocity_m_s: noise.1,
                 latency_s: noise.2,
+                planner: false,
+                protection_radius_m: 150.0,
             };
         Self {
             seed: 1,
