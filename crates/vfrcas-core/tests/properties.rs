@@ -508,13 +508,22 @@ fn check_mirror_pair(
             prop_assert_eq!(ra_m, ra);
         }
         Encounter::Overtaken => {
-            let expect = if last_resort {
-                (Ra::LeftLeft, Rule::LastResort)
+            if last_resort {
+                // away from the overtaker's passing side: mirrored with the geometry (both turn
+                // left only when it comes straight up behind)
+                prop_assert_eq!(ra.1, Rule::LastResort);
+                prop_assert_eq!(ra_m.1, Rule::LastResort);
+                prop_assert!(ra.0.is_double() && ra.0.turn_sign() != 0);
+                prop_assert!(
+                    ra_m.0 == ra.0.mirrored() || ra_m.0 == Ra::LeftLeft || ra.0 == Ra::LeftLeft,
+                    "{:?} / {:?}",
+                    ra,
+                    ra_m
+                );
             } else {
-                (Ra::Hold, Rule::StandOn)
-            };
-            prop_assert_eq!(ra, expect);
-            prop_assert_eq!(ra_m, expect);
+                prop_assert_eq!(ra, (Ra::Hold, Rule::StandOn));
+                prop_assert_eq!(ra_m, ra);
+            }
         }
         Encounter::ConvergingRight | Encounter::ConvergingLeft => {
             // (the side with the intruder on the right, the side with it on the left)
@@ -681,8 +690,23 @@ fn check_sides(
         }
         Encounter::Overtaking => prop_assert_eq!((s, rule), (1, Rule::OvertakeRight)),
         Encounter::Overtaken => {
-            prop_assert!(s <= 0, "overtaken turns right: {:?}", ra);
             prop_assert!(matches!(rule, Rule::StandOn | Rule::LastResort));
+            if rule == Rule::LastResort {
+                // the last resort turns away from the side the overtaker is passing on
+                let away = if r.relative.lateral_cpa_m < 0.0 {
+                    1
+                } else {
+                    -1
+                };
+                prop_assert_eq!(
+                    s,
+                    away,
+                    "overtaken last resort turns towards the overtaker: {:?}",
+                    ra
+                );
+            } else {
+                prop_assert_eq!(s, 0);
+            }
         }
     }
     Ok(())
@@ -1844,9 +1868,20 @@ fn kept_turn_keeps_its_rule() {
         (top.index, top.assessment.encounter),
         (0, Encounter::Overtaken)
     );
-    assert_eq!((top.ra, top.rule), (Ra::LeftLeft, Rule::LastResort));
+    // the last resort turns away from the side the overtaker passes on
+    let away = if top.relative.lateral_cpa_m < 0.0 {
+        Ra::RightRight
+    } else {
+        Ra::LeftLeft
+    };
+    assert_eq!((top.ra, top.rule), (away, Rule::LastResort));
     let a = out.advisory;
     assert!(side_allowed(a.encounter, a.rule, a.ra), "advisory {a:?}");
+    assert_eq!(
+        a.rule,
+        Rule::LastResort,
+        "the rule's own turn keeps the rule's name"
+    );
 }
 
 /// After a manoeuvre the DMS waits for the heading to be within 0.035 rad of the track's before

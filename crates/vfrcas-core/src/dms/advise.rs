@@ -198,7 +198,16 @@ pub fn advise(
                 (_, false) => (Ra::Hold, Rule::StandOn),
             }
         }
-        Encounter::Overtaken if last_resort => (Ra::LeftLeft, Rule::LastResort),
+        // away from the side the overtaker is passing on (it should pass on the right, so left
+        // when it comes straight up behind); an unequipped overtaker may pass either side
+        Encounter::Overtaken if last_resort => (
+            if rel.lateral_cpa_m < 0.0 {
+                Ra::RightRight
+            } else {
+                Ra::LeftLeft
+            },
+            Rule::LastResort,
+        ),
         Encounter::Overtaken => (Ra::Hold, Rule::StandOn),
     }
 }
@@ -213,7 +222,7 @@ pub fn side_allowed(encounter: Encounter, rule: Rule, ra: Ra) -> bool {
         (Encounter::ConvergingRight, s) => s > 0,
         (Encounter::ConvergingLeft, -1) => rule == Rule::GiveWayLeft,
         (Encounter::Overtaking, s) => s > 0,
-        (Encounter::Overtaken, s) => s < 0 && rule == Rule::LastResort,
+        (Encounter::Overtaken, _) => rule == Rule::LastResort,
         _ => true,
     }
 }
