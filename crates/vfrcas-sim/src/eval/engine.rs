@@ -254,6 +254,54 @@ impl Body {
     }
 }
 
+/// The sensor model: what one aircraft's DMS sees of another, `latency_s` old and with Gaussian
+/// noise (the vertical components at 0.3 of the horizontal standard deviation).
+struct Sensor {
+    lag: usize,
+    history: VecDeque<AircraftState>,
+    position_sd_m: f64,
+    velocity_sd_m_s: f64,
+}
+
+impl Sensor {
+    fn new(cfg: &Configuration) -> Self {
+        let lag = (cfg.latency_s / DT_S).round() as usize;
+        Self {
+            lag,
+            history: VecDeque::with_capacity(lag + 2),
+            position_sd_m: cfg.noise_position_m,
+            velocity_sd_m_s: cfg.noise_velocity_m_s,
+        }
+    }
+
+    /// Records the other aircraft's true state of this step.
+    fn record(&mut self, s: AircraftState) {
+        self.history.push_back(s);
+        if self.history.len() > self.lag + 1 {
+            self.history.pop_front();
+        }
+    }
+
+    /// The state as sensed now (no draw from `rng` without noise).
+    fn sensed(&self, rng: &mut Rng) -> AircraftState {
+        let s = self.history.front().copied().unwrap_or_default();
+        if self.position_sd_m == 0.0 && self.velocity_sd_m_s == 0.0 {
+            return s;
+        }
+        let n = |rng: &mut Rng, sd: f64| {
+            Vec3::new(
+                rng.normal() * sd,
+                rng.normal() * sd,
+                rng.normal() * sd * 0.3,
+            )
+        };
+        AircraftState {
+            pos_m: s.pos_m + n(rng, self.position_sd_m),
+            vel_m_s: s.vel_m_s + n(rng, self.velocity_sd_m_s),
+        }
+    }
+}
+
 /// The ownship's position under its mission alone at time `t` (the undisturbed path).
 fn nominal(s: &Start, t: f64) -> Vec3 {
     match &s.mission {
@@ -332,8 +380,8 @@ pub fn fly(
     let mut own = Body::new(&e.own, make(Category::Powered, cfg.ownship_equipped));
     let mut intr = Body::new(&e.intruder, make(e.category, cfg.intruder_equipped));
     let mut rng = Rng::for_encounter(noise_seed, e.index);
-    let lag = (cfg.latency_s / DT_S).round() as usize;
-    let mut history: VecDeque<(AircraftState, AircraftState)> = VecDeque::with_capacity(lag + 2);
+    // what the ownship's DMS sees of the intruder, and the intruder's of the ownship
+    let (mut of_intruder, mut of_own) = (Sensor::new(cfg), Sensor::new(cfg));
     let mut out = CycleOutput::default();
     let mut o = Outcome::start();
     let mut last_ra = Ra::None;
@@ -342,36 +390,17 @@ pub fn fly(
     for k in 0..=steps {
         let t = k as f64 * DT_S;
         let (so, si) = (own.state(), intr.state());
-        history.push_back((so, si));
-        if history.len() > lag + 1 {
-            history.pop_front();
-        }
-        let (seen_o, seen_i) = history.front().copied().expect("pushed");
-        let noisy = |s: AircraftState, rng: &mut Rng| {
-            if cfg.noise_position_m == 0.0 && cfg.noise_velocity_m_s == 0.0 {
-                return s;
-            }
-            let n = |rng: &mut Rng, sd: f64| {
-                Vec3::new(
-                    rng.normal() * sd,
-                    rng.normal() * sd,
-                    rng.normal() * sd * 0.3,
-                )
-            };
-            AircraftState {
-                pos_m: s.pos_m + n(rng, cfg.noise_position_m),
-                vel_m_s: s.vel_m_s + n(rng, cfg.noise_velocity_m_s),
-            }
-        };
-        for (which, me, other, other_cat) in [
-            (0usize, &mut own, seen_i, e.category),
-            (1usize, &mut intr, seen_o, Category::Powered),
+        of_intruder.record(si);
+        of_own.record(so);
+        for (which, me, sensor, other_cat) in [
+            (0usize, &mut own, &of_intruder, e.category),
+            (1usize, &mut intr, &of_own, Category::Powered),
         ] {
             let Some(dms) = me.dms.as_mut() else { continue };
             let mine = if which == 0 { so } else { si };
             let traffic = [Intruder {
                 id: ids[1 - which].clone(),
-                state: noisy(other, &mut rng),
+                state: sensor.sensed(&mut rng),
                 category: other_cat,
             }];
             if dms.step_into(t, &mine, &traffic, &mut out).is_err() {
@@ -468,8 +497,7 @@ fn fly_planner(
     };
     let mut intr = Body::new(&e.intruder, None);
     let mut rng = Rng::for_encounter(noise_seed, e.index);
-    let lag = (cfg.latency_s / DT_S).round() as usize;
-    let mut history: VecDeque<AircraftState> = VecDeque::with_capacity(lag + 2);
+    let mut sensor = Sensor::new(cfg);
     let steps = (e.duration_s / DT_S).round() as usize;
     for k in 0..=steps {
         let t = k as f64 * DT_S;
@@ -478,24 +506,8 @@ fn fly_planner(
             vel_m_s: velocity(&state),
         };
         let si = intr.state();
-        history.push_back(si);
-        if history.len() > lag + 1 {
-            history.pop_front();
-        }
-        let mut seen = history.front().copied().expect("pushed");
-        if cfg.noise_position_m > 0.0 || cfg.noise_velocity_m_s > 0.0 {
-            let n = |rng: &mut Rng, sd: f64| {
-                Vec3::new(
-                    rng.normal() * sd,
-                    rng.normal() * sd,
-                    rng.normal() * sd * 0.3,
-                )
-            };
-            seen = AircraftState {
-                pos_m: seen.pos_m + n(&mut rng, cfg.noise_position_m),
-                vel_m_s: seen.vel_m_s + n(&mut rng, cfg.noise_velocity_m_s),
-            };
-        }
+        sensor.record(si);
+        let seen = sensor.sensed(&mut rng);
         let traffic = [Intruder {
             id: "intruder".into(),
             state: seen,
