@@ -103,6 +103,17 @@ fn dot(a: &[f64; N_VARS], b: &[f64; N_VARS]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// Sets `h` to the identity scaled so that the first step along `-h g` is one unit long in the
+/// variables (m/s); returns the scale.
+fn scaled_identity(h: &mut InverseHessian, g: &[f64; N_VARS]) -> f64 {
+    let scale = 1.0 / dot(g, g).sqrt().max(1e-300);
+    *h = [[0.0; N_VARS]; N_VARS];
+    for (k, row) in h.iter_mut().enumerate() {
+        row[k] = scale;
+    }
+    scale
+}
+
 /// Dense BFGS on the 12 variables (a quasi-Newton method like fminunc's), with an Armijo
 /// backtracking line search and an inverse-Hessian approximation that can be carried from one
 /// re-planning cycle to the next (consecutive problems are alike, so their curvature is too).
@@ -142,11 +153,7 @@ impl Bfgs {
         let fresh = h.iter().all(|r| r.iter().all(|v| *v == 0.0))
             || h.iter().flatten().any(|v| !v.is_finite());
         if fresh {
-            let scale = 1.0 / dot(&g, &g).sqrt().max(1e-300);
-            *h = [[0.0; N_VARS]; N_VARS];
-            for (k, row) in h.iter_mut().enumerate() {
-                row[k] = scale;
-            }
+            scaled_identity(h, &g);
         }
         let mut just_reset = fresh;
         for it in 0..cfg.max_iterations {
@@ -161,11 +168,7 @@ impl Bfgs {
             }
             let mut slope = dot(&g, &d);
             if slope.is_nan() || slope >= 0.0 {
-                let scale = 1.0 / dot(&g, &g).sqrt().max(1e-300);
-                *h = [[0.0; N_VARS]; N_VARS];
-                for (k, row) in h.iter_mut().enumerate() {
-                    row[k] = scale;
-                }
+                let scale = scaled_identity(h, &g);
                 d = g.map(|v| -v * scale);
                 slope = dot(&g, &d);
             }
@@ -197,11 +200,7 @@ impl Bfgs {
                     return report;
                 }
                 // a stale carried curvature: start again from the scaled identity
-                let scale = 1.0 / dot(&g, &g).sqrt().max(1e-300);
-                *h = [[0.0; N_VARS]; N_VARS];
-                for (k, row) in h.iter_mut().enumerate() {
-                    row[k] = scale;
-                }
+                scaled_identity(h, &g);
                 just_reset = true;
                 continue;
             };

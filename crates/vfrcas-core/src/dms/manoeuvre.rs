@@ -183,6 +183,17 @@ impl Segment {
             cap_s: duration_s,
         }
     }
+
+    /// The final leg `T_4`: straight, parallel to the track, until RF, at most `max_wait_s`
+    /// longer than planned.
+    fn until_resolved(duration_s: f64, max_wait_s: f64) -> Self {
+        Self {
+            heading_rate_rad_s: 0.0,
+            duration_s,
+            until: Some(Event::Resolved),
+            cap_s: duration_s + max_wait_s,
+        }
+    }
 }
 
 /// The numbers of eq. 8 (RSL / RS-LS), for reports and tests.
@@ -424,12 +435,7 @@ pub fn head_on_plan(
             Segment::timed(s * rate, t1),
             Segment::timed(0.0, t2),
             Segment::timed(-s * rate, t1),
-            Segment {
-                heading_rate_rad_s: 0.0,
-                duration_s: t4,
-                until: Some(Event::Resolved),
-                cap_s: t4 + max_wait_s,
-            },
+            Segment::until_resolved(t4, max_wait_s),
         ],
         approach: None,
     })
@@ -517,12 +523,7 @@ pub fn approach_plan(
                     cap_s: part - t1,
                 },
                 Segment::timed(-s * rate, t1),
-                Segment {
-                    heading_rate_rad_s: 0.0,
-                    duration_s: t4,
-                    until: Some(Event::Resolved),
-                    cap_s: t4 + cfg.max_resolve_wait_s,
-                },
+                Segment::until_resolved(t4, cfg.max_resolve_wait_s),
             ],
             t4,
             t1 + t2 + part,
@@ -534,12 +535,7 @@ pub fn approach_plan(
                 Segment::timed(s * rate, t1),
                 Segment::timed(0.0, t2),
                 Segment::timed(-s * rate, t1),
-                Segment {
-                    heading_rate_rad_s: 0.0,
-                    duration_s: t4,
-                    until: Some(Event::Resolved),
-                    cap_s: t4 + cfg.max_resolve_wait_s,
-                },
+                Segment::until_resolved(t4, cfg.max_resolve_wait_s),
             ],
             t4,
             2.0 * t1 + t2 + t4,
@@ -594,12 +590,7 @@ pub fn circle_plan(
         manoeuvre_time_s: tt + t4,
         segments: vec![
             Segment::timed(f64::from(direction.signum()) * rate, tt),
-            Segment {
-                heading_rate_rad_s: 0.0,
-                duration_s: t4,
-                until: Some(Event::Resolved),
-                cap_s: t4 + cfg.max_resolve_wait_s,
-            },
+            Segment::until_resolved(t4, cfg.max_resolve_wait_s),
         ],
         approach: Some(g),
     }

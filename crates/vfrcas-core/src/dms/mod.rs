@@ -402,6 +402,30 @@ pub struct Command {
     pub guidance: Guidance,
 }
 
+impl Command {
+    /// A command with no plan behind it (the parallel hold or the track capture): hold
+    /// `heading_rad`, turning at `guidance_rate_rad_s` towards it.
+    fn steady(
+        guidance: Guidance,
+        heading_rad: f64,
+        guidance_rate_rad_s: f64,
+        track_heading_rad: f64,
+        cross_track_m: f64,
+    ) -> Self {
+        Self {
+            segment: 0,
+            heading_rate_rad_s: 0.0,
+            guidance_rate_rad_s,
+            heading_rad: crate::geometry::wrap_two_pi(heading_rad),
+            elapsed_s: 0.0,
+            started: false,
+            track_heading_rad,
+            cross_track_m,
+            guidance,
+        }
+    }
+}
+
 /// The phases of the guidance a [`Command`] gives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -743,17 +767,14 @@ impl Dms {
                 guidance: Guidance::Plan,
             });
         } else if let (true, Some((origin, track_heading))) = (self.pending_return, self.track) {
-            out.command = Some(Command {
-                segment: 0,
-                heading_rate_rad_s: 0.0,
-                guidance_rate_rad_s: guidance(0.0, track_heading),
-                heading_rad: crate::geometry::wrap_two_pi(track_heading),
-                elapsed_s: 0.0,
-                started: false,
-                track_heading_rad: track_heading,
-                cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
-                guidance: Guidance::Parallel,
-            });
+            let e = (own.pos_m - origin).dot(right_unit(track_heading));
+            out.command = Some(Command::steady(
+                Guidance::Parallel,
+                track_heading,
+                guidance(0.0, track_heading),
+                track_heading,
+                e,
+            ));
         } else if let (true, Some((origin, track_heading))) = (self.capturing, self.track) {
             let e = (own.pos_m - origin).dot(right_unit(track_heading));
             let v = own.ground_speed_m_s().max(1.0);
@@ -765,17 +786,13 @@ impl Dms {
                 self.track = None;
                 out.command = None;
             } else {
-                out.command = Some(Command {
-                    segment: 0,
-                    heading_rate_rad_s: 0.0,
-                    guidance_rate_rad_s: guidance(0.0, heading),
-                    heading_rad: crate::geometry::wrap_two_pi(heading),
-                    elapsed_s: 0.0,
-                    started: false,
-                    track_heading_rad: track_heading,
-                    cross_track_m: e,
-                    guidance: Guidance::Capture,
-                });
+                out.command = Some(Command::steady(
+                    Guidance::Capture,
+                    heading,
+                    guidance(0.0, heading),
+                    track_heading,
+                    e,
+                ));
             }
         } else {
             out.command = None;
@@ -1124,18 +1141,15 @@ fn advance(a: &mut Active, t_s: f64, target: Option<&IntruderReport>, tol: f64) 
         };
         let dt = t_s - a.segment_start_t_s;
         let event = match (seg.until, target) {
-            (Some(Event::Beam(side)), Some(r)) => {
-                beam_reached(r, side, tol)
-                    || (side < 0 && r.assessment.nf)
-                    || (side > 0 && r.assessment.three_oclock)
-            }
+            // NF (or 3 o'clock) itself lies inside: within `tol` of the beam
+            (Some(Event::Beam(side)), Some(r)) => beam_reached(r, side, tol),
             (Some(Event::Resolved), Some(r)) => r.assessment.rf,
             (Some(Event::Resolved), None) => true,
             _ => false,
         };
         let end_t = if dt >= seg.cap_s {
             a.segment_start_t_s + seg.cap_s
-        } else if event && (seg.until != Some(Event::Resolved) || dt >= 0.0) {
+        } else if event {
             t_s
         } else {
             return false;
