@@ -8,6 +8,23 @@ use std::process::ExitCode;
 use vfrcas_core::dms::DmsConfig;
 use vfrcas_io::advise::{Session, CONTRACT_VERSION};
 
+/// `println!` that returns an error instead of panicking when standard output is gone (a
+/// closed pipe: `vfrcas demo | head`); `main` ends such a run quietly, as Unix tools do.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($t)*)?;
+    }};
+}
+
+/// `print!` with the same behaviour as [`say!`].
+macro_rules! say_inline {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($t)*)?;
+    }};
+}
+
 #[derive(Parser)]
 #[command(name = "vfrcas", version, about = "A rules-of-the-air collision avoidance system for VFR aircraft and UAVs", long_about = None)]
 struct Cli {
@@ -107,8 +124,8 @@ fn eval(a: EvalArgs) -> Result<()> {
             std::fs::create_dir_all(dir)?;
         }
         std::fs::write(&out, serde_json::to_string_pretty(&merged)? + "\n")?;
-        print!("{}", vfrcas_sim::eval_output::table(&merged));
-        println!("wrote {}", out.display());
+        say_inline!("{}", vfrcas_sim::eval_output::table(&merged));
+        say!("wrote {}", out.display());
         return Ok(());
     }
     let mut cfg = match &a.config {
@@ -216,8 +233,8 @@ fn eval(a: EvalArgs) -> Result<()> {
         serde_json::to_string_pretty(&report)? + "\n",
     )?;
     vfrcas_sim::eval_output::write_plots(&report, &cfg, &*source, &a.out)?;
-    print!("{}", vfrcas_sim::eval_output::table(&report));
-    println!(
+    say_inline!("{}", vfrcas_sim::eval_output::table(&report));
+    say!(
         "{:.1} s, {:.0} encounters/s ({} configurations each); wrote {}",
         elapsed,
         results.completed as f64 / elapsed.max(1e-9),
@@ -225,9 +242,10 @@ fn eval(a: EvalArgs) -> Result<()> {
         a.out.display()
     );
     if results.partial {
-        println!(
+        say!(
             "stopped early: the report is partial ({} of {} encounters)",
-            results.completed, results.requested
+            results.completed,
+            results.requested
         );
     }
     Ok(())
@@ -279,16 +297,16 @@ fn run(cli: Cli) -> Result<()> {
                 let r = vfrcas_sim::planner_run::run(&s)?;
                 vfrcas_sim::output::write_planner(&s, &r, &out)
                     .with_context(|| format!("writing {}", out.display()))?;
-                println!("{}", vfrcas_sim::output::planner_table(&[(&s, &r)]));
-                println!("wrote {}", out.display());
+                say!("{}", vfrcas_sim::output::planner_table(&[(&s, &r)]));
+                say!("wrote {}", out.display());
                 return Ok(());
             }
             let s = vfrcas_sim::scenario::parse(&text, &origin)?;
             let result = vfrcas_sim::run::run(&s)?;
             vfrcas_sim::output::write_all(&s, &result, &out)
                 .with_context(|| format!("writing {}", out.display()))?;
-            println!("{}", vfrcas_sim::output::table(&[(&s, &result)]));
-            println!("wrote {}", out.display());
+            say!("{}", vfrcas_sim::output::table(&[(&s, &result)]));
+            say!("wrote {}", out.display());
             Ok(())
         }
         Command::Demo { out } => {
@@ -302,7 +320,7 @@ fn run(cli: Cli) -> Result<()> {
                 rows.push((s, result));
             }
             let refs: Vec<_> = rows.iter().map(|(s, r)| (s, r)).collect();
-            println!("{}", vfrcas_sim::output::table(&refs));
+            say!("{}", vfrcas_sim::output::table(&refs));
             let mut prow = Vec::new();
             for (name, text) in vfrcas_sim::scenario::SHIPPED_PLANNER {
                 let s = vfrcas_sim::planner_run::parse(text, name)?;
@@ -313,14 +331,14 @@ fn run(cli: Cli) -> Result<()> {
                 prow.push((s, r));
             }
             let prefs: Vec<_> = prow.iter().map(|(s, r)| (s, r)).collect();
-            println!("{}", vfrcas_sim::output::planner_table(&prefs));
-            println!("plots, histories and summaries in {}", out.display());
+            say!("{}", vfrcas_sim::output::planner_table(&prefs));
+            say!("plots, histories and summaries in {}", out.display());
             Ok(())
         }
         Command::Show { what } => {
             if what == "config" {
-                println!("# vfrcas DMS configuration (contract version {CONTRACT_VERSION}); every key is optional");
-                println!(
+                say!("# vfrcas DMS configuration (contract version {CONTRACT_VERSION}); every key is optional");
+                say!(
                     "{}",
                     vfrcas_io::config::to_toml(&DmsConfig::default())
                         .map_err(anyhow::Error::msg)?
@@ -332,7 +350,7 @@ fn run(cli: Cli) -> Result<()> {
                 .find(|(n, _)| *n == what || n.trim_end_matches(".toml") == what);
             match found {
                 Some((_, text)) => {
-                    print!("{text}");
+                    say_inline!("{text}");
                     Ok(())
                 }
                 None => {
@@ -354,6 +372,15 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // the reader of our output went away: nothing more to say to anyone
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("vfrcas: error: {e:#}");
             ExitCode::from(2)

@@ -370,3 +370,47 @@ fn eval_interrupted_writes_a_partial_report() {
         r["encounters"].as_u64().unwrap() > 0 && r["encounters"].as_u64().unwrap() < 100_000_000
     );
 }
+
+/// `vfrcas demo | head -1`: the reader closes the pipe early; the command ends quietly, with no
+/// panic (Rust's `println!` would panic on the broken pipe).
+#[test]
+fn a_closed_output_pipe_is_not_a_panic() {
+    let d = tmp("pipe");
+    for args in [
+        vec!["demo", "--out", d.to_str().unwrap()],
+        vec!["show", "config"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas"))
+        .arg("advise")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let line =
+        r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": []}"#;
+    let mut stdin = child.stdin.take().unwrap();
+    for _ in 0..200 {
+        if writeln!(stdin, "{line}").is_err() {
+            break;
+        }
+    }
+    drop(stdin);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "advise: {err}");
+    assert_eq!(out.status.code(), Some(0), "advise: {err}");
+}
