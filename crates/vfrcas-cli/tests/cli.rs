@@ -20,10 +20,12 @@ fn vfrcas(args: &[&str], stdin: &str) -> Output {
     child.wait_with_output().unwrap()
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vfrcas-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+/// A fresh directory for one test's outputs, removed when the test ends (pass or fail).
+fn tmp(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("vfrcas-cli-{name}-"))
+        .tempdir()
+        .unwrap()
 }
 
 fn root() -> PathBuf {
@@ -57,7 +59,8 @@ fn advise_answers_every_line_and_survives_bad_ones() {
 
 #[test]
 fn advise_with_a_config_file_and_a_bad_one() {
-    let d = tmp("cfg");
+    let dir = tmp("cfg");
+    let d = dir.path();
     std::fs::create_dir_all(&d).unwrap();
     let good = d.join("good.toml");
     std::fs::write(&good, "[manoeuvre]\nenabled = false\n").unwrap();
@@ -83,7 +86,8 @@ fn advise_with_a_config_file_and_a_bad_one() {
 
 #[test]
 fn simulate_writes_plots_histories_and_summary() {
-    let d = tmp("sim");
+    let dir = tmp("sim");
+    let d = dir.path();
     let scenario = root().join("scenarios/paper-6-2-circle.toml");
     let out = vfrcas(
         &[
@@ -125,7 +129,8 @@ fn errors_are_clean_exits_not_panics() {
     let out = vfrcas(&["simulate", "/no/such/file.toml"], "");
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/file.toml"));
-    let d = tmp("bad");
+    let dir = tmp("bad");
+    let d = dir.path();
     std::fs::create_dir_all(&d).unwrap();
     let f = d.join("s.toml");
     std::fs::write(&f, "name = \"x\"\nduration_s = 10\n[[aircraft]]\nid = \"a\"\nspeed_m_s = -3\npos_m = [0, 0, 0]\n").unwrap();
@@ -141,7 +146,8 @@ fn errors_are_clean_exits_not_panics() {
 fn shown_config_reads_back_and_demo_runs() {
     let out = vfrcas(&["show", "config"], "");
     assert!(out.status.success());
-    let d = tmp("show");
+    let dir = tmp("show");
+    let d = dir.path();
     std::fs::create_dir_all(&d).unwrap();
     let f = d.join("default.toml");
     std::fs::write(&f, &out.stdout).unwrap();
@@ -171,7 +177,8 @@ fn shown_config_reads_back_and_demo_runs() {
 
 #[test]
 fn eval_generated_recorded_sharded_and_merged() {
-    let d = tmp("eval");
+    let dir = tmp("eval");
+    let d = dir.path();
     let out = vfrcas(
         &[
             "eval",
@@ -236,11 +243,11 @@ fn eval_generated_recorded_sharded_and_merged() {
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&merged).unwrap()).unwrap();
     assert_eq!(m["configurations"], all["configurations"]);
-    // the recorded encounters of shared/data
+    // the recorded encounters of data/
     let files: Vec<String> = (1..=5)
         .map(|k| {
             root()
-                .join(format!("../shared/data/encounters/{k}.txt"))
+                .join(format!("data/encounters/{k}.txt"))
                 .to_str()
                 .unwrap()
                 .to_string()
@@ -267,7 +274,8 @@ fn eval_generated_recorded_sharded_and_merged() {
 
 #[test]
 fn eval_errors_name_file_line_and_flag() {
-    let d = tmp("evalbad");
+    let dir = tmp("evalbad");
+    let d = dir.path();
     std::fs::create_dir_all(&d).unwrap();
     let cfg = d.join("bad.toml");
     std::fs::write(
@@ -331,7 +339,8 @@ fn eval_errors_name_file_line_and_flag() {
 /// Ctrl-C stops the workers at their next block; what finished is written, marked partial.
 #[test]
 fn eval_interrupted_writes_a_partial_report() {
-    let d = tmp("evalint");
+    let dir = tmp("evalint");
+    let d = dir.path();
     let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas"))
         .args([
             "eval",
@@ -374,7 +383,8 @@ fn eval_interrupted_writes_a_partial_report() {
 /// panic (Rust's `println!` would panic on the broken pipe).
 #[test]
 fn a_closed_output_pipe_is_not_a_panic() {
-    let d = tmp("pipe");
+    let dir = tmp("pipe");
+    let d = dir.path();
     for args in [
         vec!["demo", "--out", d.to_str().unwrap()],
         vec!["show", "config"],
@@ -414,13 +424,9 @@ fn a_closed_output_pipe_is_not_a_panic() {
     assert_eq!(out.status.code(), Some(0), "advise: {err}");
 }
 
-fn shared(rel: &str) -> String {
-    root()
-        .join("../shared/data")
-        .join(rel)
-        .to_str()
-        .unwrap()
-        .to_string()
+/// A file of the repository's `data/` folder (see data/README.md).
+fn data(rel: &str) -> String {
+    root().join("data").join(rel).to_str().unwrap().to_string()
 }
 
 /// Runs `vfrcas args`, asserts that it succeeded, and returns its stdout and stderr.
@@ -436,8 +442,9 @@ fn run_ok(args: &[&str]) -> (String, String) {
 
 #[test]
 fn replay_a_real_recording_and_its_pairs() {
-    let d = tmp("replay");
-    let file = shared("adsb/quickstart.json.gz");
+    let dir = tmp("replay");
+    let d = dir.path();
+    let file = data("adsb/quickstart.json.gz");
     let (stdout, _) = run_ok(&[
         "replay",
         &file,
@@ -485,7 +492,8 @@ fn replay_a_real_recording_and_its_pairs() {
 
 #[test]
 fn a_simulated_scenario_goes_to_daidalus_and_back() {
-    let d = tmp("daa");
+    let dir = tmp("daa");
+    let d = dir.path();
     let scenario = root().join("scenarios/paper-6-1-rsl.toml");
     run_ok(&[
         "simulate",
@@ -512,13 +520,14 @@ fn a_simulated_scenario_goes_to_daidalus_and_back() {
         "{stdout}"
     );
     // And the MIT Lincoln Laboratory files replay too.
-    let mit = shared("encounters/1.txt");
+    let mit = data("encounters/1.txt");
     run_ok(&["replay", &mit, "--out", r.to_str().unwrap()]);
 }
 
 #[test]
 fn replay_and_serve_errors_say_what_and_where() {
-    let d = tmp("replay-bad");
+    let dir = tmp("replay-bad");
+    let d = dir.path();
     std::fs::create_dir_all(&d).unwrap();
     let cases: [(&str, &str, &str); 4] = [
         ("rows.json", r#"[{"timestamp": 1, "icao24": "abc"}, {"timestamp": 2}]"#, "row 1: missing field `icao24`"),
@@ -594,7 +603,8 @@ fn replay_and_serve_errors_say_what_and_where() {
 fn an_sbs_log_and_a_beast_capture_replay() {
     use vfrcas_io::feed::Update;
     use vfrcas_io::geodesy::Geodetic;
-    let d = tmp("replay-sbs");
+    let dir = tmp("replay-sbs");
+    let d = dir.path();
     std::fs::create_dir_all(&d).unwrap();
     // A head-on encounter as dump1090 logs it: MSG,3 positions and MSG,4 velocities, 2 Hz.
     let reference = Geodetic::new(48.0, 2.0, 1000.0).unwrap();
@@ -649,7 +659,7 @@ fn an_sbs_log_and_a_beast_capture_replay() {
     assert!(stdout.contains("3C6444   4840D6"), "{stdout}");
     assert!(stderr.contains("(Sbs): 160 rows, 160 used"), "{stderr}");
 
-    let capture = shared("adsb/sample_dump1090.bin");
+    let capture = data("adsb/sample_dump1090.bin");
     let (stdout, stderr) = run_ok(&[
         "replay",
         &capture,

@@ -24,11 +24,14 @@ fn lines(path: &std::path::Path) -> Vec<Value> {
         .collect()
 }
 
-/// A fresh file for a test's advisory lines.
-fn out_file(test: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("vfrcas-live-{test}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join("advisories.jsonl")
+/// A fresh file for a test's advisory lines, in a directory removed when the test ends.
+fn out_file(test: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("vfrcas-live-{test}-"))
+        .tempdir()
+        .unwrap();
+    let file = dir.path().join("advisories.jsonl");
+    (dir, file)
 }
 
 /// `vfrcas serve` on an SBS-1 feed served by the test, with the ownship 3C6444 a feed track,
@@ -117,7 +120,7 @@ fn pymavlink_head_on_gets_statustext_and_guidance() {
         .local_addr()
         .unwrap()
         .port();
-    let out = out_file("mav");
+    let (_dir, out) = out_file("mav");
     let mut serve = vfrcas()
         .args(["serve", "--mavlink", &format!("127.0.0.1:{port}")])
         .args(["--mode", "guidance", "--ownship-icao", "3C6444"])
@@ -260,7 +263,7 @@ fn sbs_pair(icao: u32, north_m: f64, track_deg: f64, reference: Geodetic) -> [Up
 
 #[test]
 fn an_sbs_feed_over_tcp_gives_the_advise_decisions_and_a_stopped_feed_none() {
-    let out = out_file("sbs");
+    let (_dir, out) = out_file("sbs");
     let (serve, mut feed) = serve_on_sbs(
         &["--duration-s", "7", "--stale-s", "1.5", "--status-s", "1"],
         &out,
@@ -331,7 +334,7 @@ fn an_sbs_feed_over_tcp_gives_the_advise_decisions_and_a_stopped_feed_none() {
 
 #[test]
 fn a_thousand_tracks_at_once_are_bounded_counted_and_still_advised() {
-    let out = out_file("flood");
+    let (_dir, out) = out_file("flood");
     let (serve, mut feed) = serve_on_sbs(
         &[
             "--duration-s",
@@ -421,9 +424,9 @@ fn a_thousand_tracks_at_once_are_bounded_counted_and_still_advised() {
 fn the_real_beast_capture_over_tcp_makes_a_track_and_garbage_is_counted() {
     let capture = std::fs::read(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/adsb/sample_dump1090.bin"
+        "/../../data/adsb/sample_dump1090.bin"
     ))
-    .expect("the shared Beast capture");
+    .expect("data/adsb/sample_dump1090.bin");
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = listener.local_addr().unwrap();
     let serve = vfrcas()

@@ -2,7 +2,7 @@
 //! `cargo bench -p vfrcas-io --bench feeds`
 //!
 //! - `decode/*`: messages per second through each parser (MAVLink ADSB_VEHICLE frames, SBS-1
-//!   lines, and the real Beast capture `shared/data/adsb/sample_dump1090.bin`, framed and
+//!   lines, and the real Beast capture `data/adsb/sample_dump1090.bin`, framed and
 //!   decoded as Mode S / ADS-B).
 //! - `serve_cycle/1000_tracks`: what `vfrcas serve` does every cycle: the track table's
 //!   intruders about the ownship (WGS84 to the local frame for each track), the DMS's input
@@ -87,9 +87,9 @@ fn decode(c: &mut Criterion) {
 
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/adsb/sample_dump1090.bin"
+        "/../../data/adsb/sample_dump1090.bin"
     );
-    let capture = std::fs::read(path).expect("the shared Beast capture");
+    let capture = std::fs::read(path).expect("data/adsb/sample_dump1090.bin");
     let mut g = c.benchmark_group("decode");
     g.throughput(Throughput::Elements(239));
     g.bench_function("beast_capture_frames", |b| {

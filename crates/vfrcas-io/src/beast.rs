@@ -372,14 +372,14 @@ impl BeastFramer {
 mod tests {
     use super::*;
 
-    /// The capture of `shared/data/adsb/`, read or the test fails saying why.
+    /// The capture of `data/adsb/`, read or the test fails saying why.
     fn capture() -> Vec<u8> {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/adsb/sample_dump1090.bin"
+            "/../../data/adsb/sample_dump1090.bin"
         );
         std::fs::read(path).unwrap_or_else(|e| {
-            panic!("test data {path} is missing ({e}): it is shared/data/adsb/sample_dump1090.bin")
+            panic!("test data {path} is missing ({e}): it is data/adsb/sample_dump1090.bin in the repository")
         })
     }
 
@@ -579,7 +579,7 @@ mod tests {
     #[test]
     fn the_real_capture_frames_cleanly_in_any_chunking() {
         // 239 frames, 185 short and 54 long, no garbage: the file's own description
-        // (shared/data/README.md), and an independent Python reading of the file (scratch
+        // (data/README.md), and an independent Python reading of the file (scratch
         // script, unescaping as the format says) found the same.
         let bytes = capture();
         let mut reference = None;

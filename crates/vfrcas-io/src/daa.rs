@@ -2,7 +2,7 @@
 //!
 //! NASA's DAIDALUS reads aircraft states from a text table: one line of column names, an
 //! optional line of units in brackets, then one row per aircraft per time. The MIT Lincoln
-//! Laboratory encounter tools write the same kind of table (`shared/data/encounters/`).
+//! Laboratory encounter tools write the same kind of table (`data/encounters/`).
 //!
 //! # What [`read`] accepts
 //!
@@ -1184,13 +1184,13 @@ pub fn write(file: &DaaFile) -> Result<String, WriteError> {
 mod tests {
     use super::*;
 
-    fn shared(k: usize) -> String {
+    fn encounter(k: usize) -> String {
         let p = format!(
-            "{}/../../../shared/data/encounters/{k}.txt",
+            "{}/../../data/encounters/{k}.txt",
             env!("CARGO_MANIFEST_DIR")
         );
         std::fs::read_to_string(&p)
-            .unwrap_or_else(|e| panic!("{p}: {e} (the tests need shared/ beside the checkout)"))
+            .unwrap_or_else(|e| panic!("{p}: {e} (data/encounters/ of the repository)"))
     }
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -1224,7 +1224,7 @@ mod tests {
     #[test]
     fn reads_the_five_mit_ll_encounters() {
         for k in 1..=5 {
-            let text = shared(k);
+            let text = encounter(k);
             let name = format!("{k}.txt");
             let f = read(&text, &name).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(f.aircraft.len(), 2, "{name}");
@@ -1241,7 +1241,7 @@ mod tests {
             assert_eq!(f.aircraft[1].samples[0].line, 1803);
         }
         // 1.txt, line 3: OWNSHIP, 0.000, 0.000, 2759.320, 0.00, 156.23, 0.00, 0.0
-        let f = read(&shared(1), "1.txt").unwrap();
+        let f = read(&encounter(1), "1.txt").unwrap();
         let s = f.aircraft[0].samples[0];
         assert_eq!(
             s.pos,
@@ -1632,7 +1632,7 @@ time NAME  vz    sz   vx   vy   sx  sy  alerter
             }
         }
         // a recorded file, rewritten as SI Euclidean columns
-        let f = read(&shared(2), "2.txt").unwrap();
+        let f = read(&encounter(2), "2.txt").unwrap();
         let text = write(&f).unwrap();
         assert!(text.starts_with(
             "NAME sx sy sz vx vy vz time\n[none] [m] [m] [m] [m/s] [m/s] [m/s] [s]\nOWNSHIP, "
@@ -1719,7 +1719,7 @@ time NAME  vz    sz   vx   vy   sx  sy  alerter
     #[test]
     fn garbage_never_panics() {
         let mut r = XorShift(0x1234_5678_9abc_def1);
-        let seeds = [shared(1)[..4000].to_string(), GEODETIC.to_string()];
+        let seeds = [encounter(1)[..4000].to_string(), GEODETIC.to_string()];
         let alphabet = b"NAMElatonsxyzvtrkg ,;\t\n#=\"[]-+.eE0123456789";
         let mut accepted = 0;
         for round in 0..4000 {

@@ -1,4 +1,4 @@
-//! vfrcas-io: the machine interfaces of `shared/docs/interface.md` — the `advise` JSON Lines
+//! vfrcas-io: the machine interfaces of `docs/interface.md` — the `advise` JSON Lines
 //! contract — and the TOML configuration files.
 #![deny(missing_docs)]
 

@@ -1690,14 +1690,14 @@ mod tests {
         assert!(s.positions_global > 0 && s.positions_local > 0);
     }
 
-    /// The capture of `shared/data/adsb/`, read or the test fails saying why.
+    /// The capture of `data/adsb/`, read or the test fails saying why.
     fn capture() -> Vec<u8> {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/adsb/sample_dump1090.bin"
+            "/../../data/adsb/sample_dump1090.bin"
         );
         std::fs::read(path).unwrap_or_else(|e| {
-            panic!("test data {path} is missing ({e}): it is shared/data/adsb/sample_dump1090.bin")
+            panic!("test data {path} is missing ({e}): it is data/adsb/sample_dump1090.bin in the repository")
         })
     }
 

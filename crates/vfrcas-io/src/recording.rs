@@ -1,5 +1,5 @@
 //! Recorded ADS-B traffic in the JSON row format of the `traffic` Python package and of
-//! OpenSky exports (`../shared/data/adsb/quickstart.json.gz`): a JSON list of rows, or one row
+//! OpenSky exports (`data/adsb/quickstart.json.gz`): a JSON list of rows, or one row
 //! per line (JSON Lines), gzipped or not. A row:
 //!
 //! `{"timestamp": 1633608773000, "icao24": "0101de", "callsign": "MSR799",
@@ -502,9 +502,9 @@ mod tests {
     fn the_real_beast_capture_reads_as_a_recording() {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/adsb/sample_dump1090.bin"
+            "/../../data/adsb/sample_dump1090.bin"
         );
-        let bytes = std::fs::read(path).expect("the shared Beast capture");
+        let bytes = std::fs::read(path).expect("data/adsb/sample_dump1090.bin");
         assert_eq!(sniff(&bytes), Some(Format::Beast));
         let (format, rec) = read_any(&bytes, path).unwrap();
         assert_eq!(format, Format::Beast);

@@ -1,6 +1,6 @@
 //! The evaluation's metrics on hand-made cases and on the five recorded encounters of
-//! `shared/data/encounters/` (MIT Lincoln Laboratory pairing tool), whose miss distances and
-//! well-clear outcomes `shared/data/README.md` gives.
+//! `data/encounters/` (MIT Lincoln Laboratory pairing tool), whose miss distances and
+//! well-clear outcomes `data/README.md` gives.
 
 use vfrcas_core::dms::DmsConfig;
 use vfrcas_core::geometry::FT_M;
@@ -22,12 +22,12 @@ fn unequipped() -> Configuration {
 
 fn data(file: &str) -> Option<String> {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/encounters")
+        .join("../../data/encounters")
         .join(file);
     std::fs::read_to_string(p).ok()
 }
 
-/// X-Val: shared/data/README.md — HMD/VMD about 150/211, 139/664, 1483/717, 421/245, 359/481 ft;
+/// X-Val: data/README.md — HMD/VMD about 150/211, 139/664, 1483/717, 421/245, 359/481 ft;
 /// none an NMAC; 1, 4 and 5 lose DO-365 well clear.
 #[test]
 fn the_five_recorded_encounters() {
@@ -39,9 +39,7 @@ fn the_five_recorded_encounters() {
         (359.0, 481.0, true),
     ];
     let Some(_) = data("1.txt") else {
-        panic!(
-            "shared/data/encounters/1.txt is missing: the tests need shared/ beside the checkout"
-        );
+        panic!("data/encounters/1.txt is missing from the checkout");
     };
     for (k, (hmd_ft, vmd_ft, lowc)) in expected.iter().enumerate() {
         let name = format!("{}.txt", k + 1);
@@ -78,7 +76,7 @@ fn the_five_recorded_encounters() {
 
 #[test]
 fn recorded_files_with_errors_say_file_and_line() {
-    let good = data("1.txt").expect("shared data");
+    let good = data("1.txt").expect("data/encounters/1.txt");
     let lines: Vec<&str> = good.lines().collect();
     let with = |k: usize, new: &str| {
         let mut l = lines.clone();

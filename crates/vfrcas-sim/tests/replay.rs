@@ -1,4 +1,4 @@
-//! The real ADS-B recording of `../shared/data/adsb/` replayed end to end, and its close
+//! The real ADS-B recording of `data/adsb/` replayed end to end, and its close
 //! pairs checked against an independent computation: the raw JSON read here with
 //! serde_json's `Value`, distances on a sphere by the haversine formula, every pair of every
 //! time compared by brute force (the library reads typed rows, measures in WGS84's tangent
@@ -12,12 +12,12 @@ use vfrcas_sim::replay::{self, PairConfig, ReplayConfig};
 
 const QUICKSTART: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/adsb/quickstart.json.gz"
+    "/../../data/adsb/quickstart.json.gz"
 );
 
 fn bytes() -> Vec<u8> {
     std::fs::read(QUICKSTART).unwrap_or_else(|e| {
-        panic!("{QUICKSTART}: {e}: the shared test data must sit beside the project")
+        panic!("{QUICKSTART}: {e}: it is part of the repository (data/README.md)")
     })
 }
 
@@ -261,10 +261,7 @@ fn each_pair_reports_what_both_aircraft_would_have_been_advised() {
 
 #[test]
 fn a_mit_encounter_file_replays_as_daa() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/encounters/1.txt"
-    );
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/encounters/1.txt");
     let text = std::fs::read_to_string(path).unwrap();
     let file = vfrcas_io::daa::read(&text, path).unwrap();
     let (rows, names) = replay::daa_rows(&file);

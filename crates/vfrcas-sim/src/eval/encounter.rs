@@ -380,7 +380,7 @@ pub struct RecordedError {
 type Row = (f64, Vec3, f64, f64, f64);
 
 /// Reads a recorded encounter: a DAIDALUS-style table as [`vfrcas_io::daa::read`] reads it,
-/// such as the MIT Lincoln Laboratory files of `shared/data/encounters/` (a header
+/// such as the MIT Lincoln Laboratory files of `data/encounters/` (a header
 /// `NAME, east, north, alt, trk, gs, vs, time`, a units line `[ft] [ft] [ft] [rad] [ftps]
 /// [ftps] [s]`, then one row per aircraft per time step). Columns may come in any order and in
 /// any units the reader knows; positions must be local (`east north alt` or `sx sy sz`): a
