@@ -1,3 +1,3 @@
 #![no_main]
-//! cargo fuzz target: see `vfrcas_io::fuzzing::adsb_json`.
-libfuzzer_sys::fuzz_target!(|data: &[u8]| vfrcas_io::fuzzing::adsb_json(data));
+//! cargo fuzz target: see `vfrcas_fuzzing::adsb_json`.
+libfuzzer_sys::fuzz_target!(|data: &[u8]| vfrcas_fuzzing::adsb_json(data));

@@ -1,3 +1,3 @@
 #![no_main]
-//! cargo fuzz target: see `vfrcas_io::fuzzing::beast`.
-libfuzzer_sys::fuzz_target!(|data: &[u8]| vfrcas_io::fuzzing::beast(data));
+//! cargo fuzz target: see `vfrcas_fuzzing::beast`.
+libfuzzer_sys::fuzz_target!(|data: &[u8]| vfrcas_fuzzing::beast(data));

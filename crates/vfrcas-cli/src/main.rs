@@ -6,7 +6,7 @@ use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use vfrcas_core::dms::DmsConfig;
-use vfrcas_io::advise::{Session, CONTRACT_VERSION};
+use vfrcas_formats::advise::{Session, CONTRACT_VERSION};
 
 /// `println!` that returns an error instead of panicking when standard output is gone (a
 /// closed pipe: `vfrcas demo | head`); `main` ends such a run quietly, as Unix tools do.
@@ -182,7 +182,7 @@ struct ReplayArgs {
 
 fn replay(a: ReplayArgs) -> Result<()> {
     use std::collections::HashMap;
-    use vfrcas_sim::replay::{self, PairConfig, ReplayConfig};
+    use vfrcas_live::replay::{self, PairConfig, ReplayConfig};
     for (name, v) in [
         ("--horizontal-m", a.horizontal_m),
         ("--vertical-m", a.vertical_m),
@@ -196,8 +196,8 @@ fn replay(a: ReplayArgs) -> Result<()> {
     }
     let path = a.file.display().to_string();
     let bytes = std::fs::read(&a.file).with_context(|| path.clone())?;
-    let (rows, names, default_ownship) = if vfrcas_io::recording::sniff(&bytes).is_some() {
-        let (format, rec) = vfrcas_io::recording::read_any(&bytes, &path)?;
+    let (rows, names, default_ownship) = if vfrcas_formats::recording::sniff(&bytes).is_some() {
+        let (format, rec) = vfrcas_formats::recording::read_any(&bytes, &path)?;
         let s = rec.stats;
         eprintln!(
             "{path} ({format:?}): {} rows, {} used, {} without a position, {} with an impossible value, {} not decoded",
@@ -205,13 +205,13 @@ fn replay(a: ReplayArgs) -> Result<()> {
         );
         (rec.rows, HashMap::new(), None)
     } else {
-        let file = vfrcas_io::daa::read_bytes(&bytes, &path)?;
+        let file = vfrcas_formats::daa::read_bytes(&bytes, &path)?;
         let first = file.ownship().map(|t| t.name.clone());
         let (rows, names) = replay::daa_rows(&file);
         (rows, names, first)
     };
     let cfg = ReplayConfig {
-        tracks: vfrcas_io::track::TrackConfig {
+        tracks: vfrcas_live::track::TrackConfig {
             stale_after_s: a.stale_s,
             ..Default::default()
         },
@@ -275,7 +275,7 @@ fn replay(a: ReplayArgs) -> Result<()> {
 }
 
 fn serve(a: ServeArgs) -> Result<()> {
-    use vfrcas_io::serve::{self, Mode, ServeConfig};
+    use vfrcas_live::serve::{self, Mode, ServeConfig};
     let mode = match a.mode.as_str() {
         "advisory" => Mode::Advisory,
         "guidance" => Mode::Guidance,
@@ -297,7 +297,7 @@ fn serve(a: ServeArgs) -> Result<()> {
         beast: a.beast,
         rate_hz: a.rate_hz,
         mode,
-        tracks: vfrcas_io::track::TrackConfig {
+        tracks: vfrcas_live::track::TrackConfig {
             stale_after_s: a.stale_s,
             max_tracks: a.max_tracks,
             ownship_icao,
@@ -311,7 +311,7 @@ fn serve(a: ServeArgs) -> Result<()> {
         qnh_hpa: a.qnh_hpa,
         ..ServeConfig::default()
     };
-    vfrcas_sim::eval::install_interrupt_handler();
+    vfrcas_eval::install_interrupt_handler();
     let mut out: Box<dyn Write> = match &a.out {
         Some(p) => Box::new(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("{}", p.display()))?,
@@ -322,7 +322,7 @@ fn serve(a: ServeArgs) -> Result<()> {
         &cfg,
         &mut out,
         &mut std::io::stderr(),
-        &vfrcas_sim::eval::STOP,
+        &vfrcas_eval::STOP,
     )?;
     out.flush()?;
     eprintln!(
@@ -350,7 +350,7 @@ enum EvalCommand {
 }
 
 fn eval(a: EvalArgs) -> Result<()> {
-    use vfrcas_sim::eval;
+    use vfrcas_eval as eval;
     eval::install_interrupt_handler();
     if let Some(EvalCommand::Merge { reports, out }) = a.merge {
         let mut parsed = Vec::new();
@@ -366,7 +366,7 @@ fn eval(a: EvalArgs) -> Result<()> {
             std::fs::create_dir_all(dir)?;
         }
         std::fs::write(&out, serde_json::to_string_pretty(&merged)? + "\n")?;
-        say_inline!("{}", vfrcas_sim::eval_output::table(&merged));
+        say_inline!("{}", vfrcas_eval::report_output::table(&merged));
         say!("wrote {}", out.display());
         return Ok(());
     }
@@ -474,8 +474,8 @@ fn eval(a: EvalArgs) -> Result<()> {
         a.out.join("report.json"),
         serde_json::to_string_pretty(&report)? + "\n",
     )?;
-    vfrcas_sim::eval_output::write_plots(&report, &cfg, &*source, &a.out)?;
-    say_inline!("{}", vfrcas_sim::eval_output::table(&report));
+    vfrcas_eval::report_output::write_plots(&report, &cfg, &*source, &a.out)?;
+    say_inline!("{}", vfrcas_eval::report_output::table(&report));
     say!(
         "{:.1} s, {:.0} encounters/s ({} configurations each); wrote {}",
         elapsed,
@@ -495,7 +495,7 @@ fn eval(a: EvalArgs) -> Result<()> {
 
 fn load_config(path: Option<&PathBuf>) -> Result<DmsConfig> {
     match path {
-        Some(p) => Ok(vfrcas_io::config::load_dms_config(p)?),
+        Some(p) => Ok(vfrcas_formats::config::load_dms_config(p)?),
         None => Ok(DmsConfig::default()),
     }
 }
@@ -584,7 +584,7 @@ fn run(cli: Cli) -> Result<()> {
                 say!("# vfrcas DMS configuration (contract version {CONTRACT_VERSION}); every key is optional");
                 say!(
                     "{}",
-                    vfrcas_io::config::to_toml(&DmsConfig::default())
+                    vfrcas_formats::config::to_toml(&DmsConfig::default())
                         .map_err(anyhow::Error::msg)?
                 );
                 return Ok(());

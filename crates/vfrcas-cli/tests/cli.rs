@@ -601,8 +601,8 @@ fn replay_and_serve_errors_say_what_and_where() {
 
 #[test]
 fn an_sbs_log_and_a_beast_capture_replay() {
-    use vfrcas_io::feed::Update;
-    use vfrcas_io::geodesy::Geodetic;
+    use vfrcas_formats::feed::Update;
+    use vfrcas_live::geodesy::Geodetic;
     let dir = tmp("replay-sbs");
     let d = dir.path();
     std::fs::create_dir_all(&d).unwrap();
@@ -631,7 +631,7 @@ fn an_sbs_log_and_a_beast_capture_replay() {
                 ..Update::default()
             };
             for u in [position, velocity] {
-                log += &vfrcas_io::sbs::format_line(&u, "2026/12/13", &time);
+                log += &vfrcas_formats::sbs::format_line(&u, "2026/12/13", &time);
                 log += "\r\n";
             }
         }

@@ -8,9 +8,9 @@ use std::net::{TcpListener, TcpStream, UdpSocket};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use vfrcas_io::feed::Update;
-use vfrcas_io::geodesy::Geodetic;
-use vfrcas_io::sbs::format_line;
+use vfrcas_formats::feed::Update;
+use vfrcas_live::geodesy::Geodetic;
+use vfrcas_formats::sbs::format_line;
 
 fn vfrcas() -> Command {
     Command::new(env!("CARGO_BIN_EXE_vfrcas"))
@@ -470,7 +470,7 @@ fn the_real_beast_capture_over_tcp_makes_a_track_and_garbage_is_counted() {
 /// keep it well clear.
 #[test]
 fn a_guided_autopilot_following_the_setpoints_avoids_a_head_on_intruder() {
-    use vfrcas_io::mavlink::{Encoder, GlobalPosition, Message, Parser};
+    use vfrcas_formats::mavlink::{Encoder, GlobalPosition, Message, Parser};
     let port = UdpSocket::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()

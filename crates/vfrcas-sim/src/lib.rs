@@ -1,14 +1,12 @@
-//! vfrcas-sim: closed-loop encounters with the decision-making system in the loop, scenario
-//! files, `summary.json`, CSV histories and SVG plots (the paper's Figures 19-24).
+//! vfrcas-sim: closed-loop encounters with the decision-making system in the loop, the
+//! shipped scenario files, their checks, `summary.json`, CSV histories and the SVG plots of the
+//! paper's Figures 19-30.
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod checks;
-pub mod eval;
-pub mod eval_output;
 pub mod output;
 pub mod pilot;
 pub mod planner_run;
-pub mod replay;
 pub mod run;
 pub mod scenario;
-pub mod svg;

@@ -4,7 +4,7 @@
 use crate::planner_run::{PlannerRun, PlannerScenario};
 use crate::run::{RunResult, Sample};
 use crate::scenario::Scenario;
-use crate::svg::{grid, Chart, LineStyle, Marker, MarkerShape, Segment, Series};
+use vfrcas_plot::{grid, Chart, LineStyle, Marker, MarkerShape, Segment, Series};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -212,8 +212,8 @@ pub fn attitude_svg(title: &str, samples: &[Sample]) -> String {
 
 /// The run's trajectories as a DAIDALUS encounter (local frame, SI units), one state per
 /// `stride` steps; the first aircraft of the scenario is the DAIDALUS ownship.
-pub fn daa_file(r: &RunResult, stride: usize) -> vfrcas_io::daa::DaaFile {
-    use vfrcas_io::daa::{DaaFile, DaaSample, DaaTrack, Position, Velocity};
+pub fn daa_file(r: &RunResult, stride: usize) -> vfrcas_formats::daa::DaaFile {
+    use vfrcas_formats::daa::{DaaFile, DaaSample, DaaTrack, Position, Velocity};
     DaaFile {
         aircraft: r
             .tracks
@@ -262,7 +262,7 @@ pub fn write_all(s: &Scenario, r: &RunResult, dir: &Path) -> std::io::Result<()>
         serde_json::to_string_pretty(&summary_json(s, r)).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("summary.json"), summary + "\n")?;
     std::fs::write(dir.join("paths.svg"), paths_svg(s, r))?;
-    let daa = vfrcas_io::daa::write(&daa_file(r, stride)).map_err(std::io::Error::other)?;
+    let daa = vfrcas_formats::daa::write(&daa_file(r, stride)).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("trajectories.daa"), daa)?;
     for (k, (id, samples)) in r.tracks.iter().enumerate() {
         if s.aircraft[k].spec.equipped {
@@ -587,13 +587,13 @@ pub fn write_planner(s: &PlannerScenario, r: &PlannerRun, dir: &Path) -> std::io
             .iter()
             .find(|x| x.t_s >= k)
             .map_or(Vec3::ZERO, |x| x.intruders_m[j]);
-        top.circles.push(crate::svg::Circle::new(
+        top.circles.push(vfrcas_plot::Circle::new(
             at.x,
             at.y,
             i.protection_radius_m,
             format!("{} zone at {k:.0} s", i.id),
         ));
-        side.circles.push(crate::svg::Circle::new(
+        side.circles.push(vfrcas_plot::Circle::new(
             at.x,
             at.z,
             i.protection_radius_m,
@@ -601,13 +601,13 @@ pub fn write_planner(s: &PlannerScenario, r: &PlannerRun, dir: &Path) -> std::io
         ));
     }
     for (j, o) in s.obstacles.iter().enumerate() {
-        top.circles.push(crate::svg::Circle::new(
+        top.circles.push(vfrcas_plot::Circle::new(
             o.center_m[0],
             o.center_m[1],
             o.radius_m,
             format!("obstacle {j}"),
         ));
-        side.circles.push(crate::svg::Circle::new(
+        side.circles.push(vfrcas_plot::Circle::new(
             o.center_m[0],
             o.center_m[2],
             o.radius_m,
@@ -617,7 +617,7 @@ pub fn write_planner(s: &PlannerScenario, r: &PlannerRun, dir: &Path) -> std::io
     let _ = t_end;
     std::fs::write(
         dir.join("paths.svg"),
-        crate::svg::stacked(
+        vfrcas_plot::stacked(
             &format!("{}: paths (top and side views)", s.name),
             &[top, side],
             1100.0,

@@ -1,0 +1,544 @@
+//! One encounter flown under one configuration, with its metrics accumulated on the fly (no
+//! histories): coordinated turns with a first-order, rate-limited bank (as in `vfrcas
+//! simulate`), the DMS at 5 Hz, a pilot response delay, and sensor noise and latency on the
+//! intruder's state.
+
+use super::encounter::{Encounter, Mission, Start};
+use super::rng::Rng;
+use vfrcas_sim::pilot::Pilot;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use vfrcas_core::aircraft::{bank_for_heading_rate_rad, AircraftLimits};
+use vfrcas_core::dms::advise::{side_allowed, Ra};
+use vfrcas_core::dms::assess::Encounter as Kind;
+use vfrcas_core::dms::{Command, CycleOutput, Dms, DmsConfig};
+use vfrcas_core::geometry::{heading_unit, wrap_pi, Vec3, G_M_S2};
+use vfrcas_core::pointmass::{step_rk4, PmState, PointMassParams};
+use vfrcas_core::separation::{is_nmac, WellClear};
+use vfrcas_core::traffic::{AircraftState, Category, Intruder};
+use vfrcas_planner::cost::Obstacle;
+use vfrcas_planner::planner::{velocity, Line, PlannerConfig, Reference};
+
+/// Step of the evaluation loop and the DMS period, s.
+pub const DT_S: f64 = 0.2;
+
+/// One configuration of the evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Configuration {
+    /// Its name in the report.
+    pub name: String,
+    /// The ownship runs the DMS.
+    #[serde(default)]
+    pub ownship_equipped: bool,
+    /// The intruder runs the DMS too.
+    #[serde(default)]
+    pub intruder_equipped: bool,
+    /// Time from an advisory to the aircraft following it, s (0 for autonomous, about 5 for a
+    /// remote pilot, 12.5 for a pilot, the paper's figure).
+    #[serde(default)]
+    pub response_delay_s: f64,
+    /// Standard deviation of the noise on the intruder's position as the DMS sees it, m.
+    #[serde(default)]
+    pub noise_position_m: f64,
+    /// Standard deviation of the noise on the intruder's velocity, m/s.
+    #[serde(default)]
+    pub noise_velocity_m_s: f64,
+    /// Age of the intruder's state when the DMS sees it, s.
+    #[serde(default)]
+    pub latency_s: f64,
+    /// The ownship is a planner-flown UAV (Section 7): the local trajectory planner avoids the
+    /// intruder's protection sphere and tracks the DMS's manoeuvres. Its point-mass model has the
+    /// Aerosonde's mass and aerodynamics with the speed range widened to 0.6-1.3 times the
+    /// encounter's speed and the thrust limit scaled with the square of the top speed.
+    #[serde(default)]
+    pub planner: bool,
+    /// Radius of the intruder's protection sphere for the planner, m.
+    #[serde(default = "default_protection")]
+    pub protection_radius_m: f64,
+}
+
+fn default_protection() -> f64 {
+    150.0
+}
+
+impl Configuration {
+    /// Checks the values; the error names the configuration and the field.
+    pub fn validate(&self) -> Result<(), String> {
+        for (f, v) in [
+            ("response_delay_s", self.response_delay_s),
+            ("noise_position_m", self.noise_position_m),
+            ("noise_velocity_m_s", self.noise_velocity_m_s),
+            ("latency_s", self.latency_s),
+        ] {
+            if !(v.is_finite() && (0.0..=120.0).contains(&v)) {
+                return Err(format!(
+                    "configuration '{}': {f} must be in [0, 120], got {v}",
+                    self.name
+                ));
+            }
+        }
+        if self.planner
+            && (!self.ownship_equipped || self.intruder_equipped || self.response_delay_s > 0.0)
+        {
+            return Err(format!("configuration '{}': planner needs ownship_equipped, an unequipped intruder and no response delay", self.name));
+        }
+        if !(self.protection_radius_m.is_finite() && self.protection_radius_m > 0.0) {
+            return Err(format!(
+                "configuration '{}': protection_radius_m must be positive",
+                self.name
+            ));
+        }
+        if self.name.is_empty() {
+            return Err("configuration: empty name".into());
+        }
+        Ok(())
+    }
+}
+
+/// What one encounter under one configuration gave.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outcome {
+    /// Minimum horizontal separation, m.
+    pub min_horizontal_m: f64,
+    /// Vertical separation at that time, m.
+    pub vertical_at_min_m: f64,
+    /// Time of the minimum horizontal separation, s.
+    pub t_min_s: f64,
+    /// Minimum 3-D distance, m.
+    pub min_distance_m: f64,
+    /// Ever inside the NMAC volume.
+    pub nmac: bool,
+    /// Ever lost DO-365 well clear.
+    pub loss_of_well_clear: bool,
+    /// Ever lost the small-UAS well clear.
+    pub loss_of_well_clear_small: bool,
+    /// Time of the ownship's first advisory, s.
+    pub first_alert_s: Option<f64>,
+    /// Largest horizontal distance of the ownship from where its mission alone would have put it, m.
+    pub max_deviation_m: f64,
+    /// Advisory changes of the ownship (turns, holds, level-offs).
+    pub advisories: u32,
+    /// Of those, the ones that keep to the rules of the air for their encounter type.
+    pub compliant: u32,
+    /// The ownship flew an avoidance manoeuvre.
+    pub manoeuvred: bool,
+}
+
+struct Body {
+    pos: Vec3,
+    psi: f64,
+    v: f64,
+    vz: f64,
+    vz_target: f64,
+    phi: f64,
+    mission_heading: f64,
+    mission_ref: f64,
+    mission: Mission,
+    mission_started: bool,
+    displaced: bool,
+    dms: Option<Dms>,
+    queue: VecDeque<(f64, Option<Command>)>,
+    active: Option<(Command, f64)>,
+}
+
+impl Body {
+    fn new(s: &Start, dms: Option<Dms>) -> Self {
+        Self {
+            pos: s.pos_m,
+            psi: s.heading_rad,
+            v: s.speed_m_s,
+            vz: s.vertical_speed_m_s,
+            vz_target: s.vertical_speed_m_s,
+            phi: 0.0,
+            mission_heading: s.heading_rad,
+            mission_ref: s.heading_rad,
+            mission: s.mission.clone(),
+            mission_started: false,
+            displaced: false,
+            dms,
+            queue: VecDeque::new(),
+            active: None,
+        }
+    }
+
+    fn state(&self) -> AircraftState {
+        let h = heading_unit(self.psi) * self.v;
+        AircraftState {
+            pos_m: self.pos,
+            vel_m_s: Vec3::new(h.x, h.y, self.vz),
+        }
+    }
+
+    /// One step of flight: the delayed command if any, else the mission.
+    fn fly(&mut self, t: f64, delay: f64, limits: &AircraftLimits) {
+        // the command issued `delay` ago is the one followed now
+        while self
+            .queue
+            .front()
+            .is_some_and(|(ti, _)| *ti <= t - delay + 1e-9)
+        {
+            let (ti, c) = self.queue.pop_front().expect("checked");
+            self.active = c.map(|c| (c, ti));
+        }
+        let mut rate_ff = 0.0;
+        let psi_ref = match self.active {
+            Some((c, ti)) => {
+                self.displaced = true;
+                rate_ff = c.heading_rate_rad_s;
+                c.heading_rad + c.heading_rate_rad_s * (t - delay - ti)
+            }
+            None => match &self.mission {
+                Mission::Straight {
+                    t_s,
+                    turn_rad,
+                    vertical_speed_m_s,
+                } => {
+                    if !self.mission_started && t >= *t_s {
+                        self.mission_started = true;
+                        self.mission_heading += turn_rad;
+                        if let Some(vs) = vertical_speed_m_s {
+                            self.vz_target = *vs;
+                        }
+                    }
+                    let step = 3f64.to_radians() * DT_S;
+                    let slew = (self.mission_heading - self.mission_ref).clamp(-step, step);
+                    self.mission_ref += slew;
+                    rate_ff = slew / DT_S;
+                    self.mission_ref
+                }
+                Mission::Recorded {
+                    dt_s,
+                    pos_m,
+                    trk_gs_vs,
+                } => {
+                    let i = ((t / dt_s).round() as usize).min(trk_gs_vs.len() - 1);
+                    let (trk, gs, vs) = trk_gs_vs[i];
+                    self.v = gs;
+                    self.vz_target = vs;
+                    if !self.displaced {
+                        // never commanded: the recording itself
+                        let j = (((t + DT_S) / dt_s).round() as usize).min(pos_m.len() - 1);
+                        self.pos = pos_m[j];
+                        self.psi = trk;
+                        self.vz = vs;
+                        return;
+                    }
+                    trk
+                }
+            },
+        };
+        let v = self.v.max(0.1);
+        let usable = limits.usable_bank_rad(v);
+        let max_rate = G_M_S2 * usable.tan() / v;
+        let rate_des = (rate_ff + vfrcas_sim::run::HEADING_GAIN_1_S * wrap_pi(psi_ref - self.psi))
+            .clamp(-max_rate, max_rate);
+        let phi_cmd = bank_for_heading_rate_rad(v, rate_des).clamp(-usable, usable);
+        // exact first-order response over the step, within the roll-rate limit
+        let target =
+            self.phi + (phi_cmd - self.phi) * (1.0 - (-DT_S / limits.bank_time_constant_s).exp());
+        let max_step = limits.max_bank_rate_rad_s * DT_S;
+        self.phi += (target - self.phi).clamp(-max_step, max_step);
+        let psi_dot = if self.v > 0.1 {
+            G_M_S2 * self.phi.tan() / self.v
+        } else {
+            0.0
+        };
+        let mid = self.psi + 0.5 * psi_dot * DT_S;
+        let dvz = (self.vz_target - self.vz).clamp(-2.0 * DT_S, 2.0 * DT_S);
+        let vz_mid = self.vz + 0.5 * dvz;
+        self.vz += dvz;
+        self.pos =
+            self.pos + heading_unit(mid) * (self.v * DT_S) + Vec3::new(0.0, 0.0, vz_mid * DT_S);
+        self.psi += psi_dot * DT_S;
+    }
+}
+
+/// The sensor model: what one aircraft's DMS sees of another, `latency_s` old and with Gaussian
+/// noise (the vertical components at 0.3 of the horizontal standard deviation).
+struct Sensor {
+    lag: usize,
+    history: VecDeque<AircraftState>,
+    position_sd_m: f64,
+    velocity_sd_m_s: f64,
+}
+
+impl Sensor {
+    fn new(cfg: &Configuration) -> Self {
+        let lag = (cfg.latency_s / DT_S).round() as usize;
+        Self {
+            lag,
+            history: VecDeque::with_capacity(lag + 2),
+            position_sd_m: cfg.noise_position_m,
+            velocity_sd_m_s: cfg.noise_velocity_m_s,
+        }
+    }
+
+    /// Records the other aircraft's true state of this step.
+    fn record(&mut self, s: AircraftState) {
+        self.history.push_back(s);
+        if self.history.len() > self.lag + 1 {
+            self.history.pop_front();
+        }
+    }
+
+    /// The state as sensed now (no draw from `rng` without noise).
+    fn sensed(&self, rng: &mut Rng) -> AircraftState {
+        let s = self.history.front().copied().unwrap_or_default();
+        if self.position_sd_m == 0.0 && self.velocity_sd_m_s == 0.0 {
+            return s;
+        }
+        let n = |rng: &mut Rng, sd: f64| {
+            Vec3::new(
+                rng.normal() * sd,
+                rng.normal() * sd,
+                rng.normal() * sd * 0.3,
+            )
+        };
+        AircraftState {
+            pos_m: s.pos_m + n(rng, self.position_sd_m),
+            vel_m_s: s.vel_m_s + n(rng, self.velocity_sd_m_s),
+        }
+    }
+}
+
+/// The ownship's position under its mission alone at time `t` (the undisturbed path).
+fn nominal(s: &Start, t: f64) -> Vec3 {
+    match &s.mission {
+        Mission::Straight { .. } => s.pos_m + heading_unit(s.heading_rad) * (s.speed_m_s * t),
+        Mission::Recorded { dt_s, pos_m, .. } => {
+            pos_m[((t / dt_s).round() as usize).min(pos_m.len() - 1)]
+        }
+    }
+}
+
+impl Outcome {
+    fn start() -> Self {
+        Outcome {
+            min_horizontal_m: f64::INFINITY,
+            min_distance_m: f64::INFINITY,
+            ..Default::default()
+        }
+    }
+
+    /// One step's separations and the ownship's deviation from its mission path.
+    fn record(
+        &mut self,
+        t: f64,
+        so: &AircraftState,
+        si: &AircraftState,
+        th: &Thresholds,
+        nominal_m: Vec3,
+    ) {
+        let d = si.pos_m - so.pos_m;
+        let h = d.horizontal_norm();
+        if h < self.min_horizontal_m {
+            self.min_horizontal_m = h;
+            self.vertical_at_min_m = d.z.abs();
+            self.t_min_s = t;
+        }
+        self.min_distance_m = self.min_distance_m.min(d.norm());
+        self.nmac |= is_nmac(h, d.z);
+        self.loss_of_well_clear |= th.well_clear.lost(so, si);
+        self.loss_of_well_clear_small |= th.well_clear_small.lost(so, si);
+        self.max_deviation_m = self
+            .max_deviation_m
+            .max((so.pos_m - nominal_m).horizontal_norm());
+    }
+}
+
+/// The thresholds an evaluation uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thresholds {
+    /// DO-365 well clear.
+    pub well_clear: WellClear,
+    /// The small-UAS variant.
+    pub well_clear_small: WellClear,
+}
+
+/// Flies `e` under `cfg`. `noise_seed` seeds the sensor noise. `path`, when given, receives
+/// both aircraft's positions every step (for the plots of the worst encounters).
+pub fn fly(
+    e: &Encounter,
+    cfg: &Configuration,
+    dms_cfg: &DmsConfig,
+    th: &Thresholds,
+    noise_seed: u64,
+    mut path: Option<&mut Vec<(Vec3, Vec3)>>,
+) -> Outcome {
+    if cfg.planner {
+        return fly_planner(e, cfg, dms_cfg, th, noise_seed, path);
+    }
+    let make = |cat: Category, equipped: bool| {
+        equipped.then(|| {
+            let mut c = dms_cfg.clone();
+            c.ownship.category = cat;
+            Dms::new(c).expect("validated configuration")
+        })
+    };
+    let limits = dms_cfg.ownship.limits.clone();
+    let mut own = Body::new(&e.own, make(Category::Powered, cfg.ownship_equipped));
+    let mut intr = Body::new(&e.intruder, make(e.category, cfg.intruder_equipped));
+    let mut rng = Rng::for_encounter(noise_seed, e.index);
+    // what the ownship's DMS sees of the intruder, and the intruder's of the ownship
+    let (mut of_intruder, mut of_own) = (Sensor::new(cfg), Sensor::new(cfg));
+    let mut out = CycleOutput::default();
+    let mut o = Outcome::start();
+    let mut last_ra = Ra::None;
+    let steps = (e.duration_s / DT_S).round() as usize;
+    let ids = ["ownship".to_string(), "intruder".to_string()];
+    for k in 0..=steps {
+        let t = k as f64 * DT_S;
+        let (so, si) = (own.state(), intr.state());
+        of_intruder.record(si);
+        of_own.record(so);
+        for (which, me, sensor, other_cat) in [
+            (0usize, &mut own, &of_intruder, e.category),
+            (1usize, &mut intr, &of_own, Category::Powered),
+        ] {
+            let Some(dms) = me.dms.as_mut() else { continue };
+            let mine = if which == 0 { so } else { si };
+            let traffic = [Intruder {
+                id: ids[1 - which].clone(),
+                state: sensor.sensed(&mut rng),
+                category: other_cat,
+            }];
+            if dms.step_into(t, &mine, &traffic, &mut out).is_err() {
+                // an implausible noisy state: the cycle is skipped, as on board
+                continue;
+            }
+            if which == 0 {
+                let adv = out.advisory;
+                if adv.ra != last_ra {
+                    if adv.ra != Ra::None {
+                        o.advisories += 1;
+                        o.compliant += u32::from(
+                            side_allowed(adv.encounter, adv.rule, adv.ra)
+                                && adv.encounter != Kind::None,
+                        );
+                        o.first_alert_s.get_or_insert(t);
+                    }
+                    last_ra = adv.ra;
+                }
+                o.manoeuvred |= out.command.is_some_and(|c| c.started);
+            }
+            me.queue.push_back((t, out.command));
+        }
+        if let Some(p) = path.as_deref_mut() {
+            p.push((so.pos_m, si.pos_m));
+        }
+        o.record(t, &so, &si, th, nominal(&e.own, t));
+        own.fly(
+            t,
+            if cfg.ownship_equipped {
+                cfg.response_delay_s
+            } else {
+                0.0
+            },
+            &limits,
+        );
+        intr.fly(
+            t,
+            if cfg.intruder_equipped {
+                cfg.response_delay_s
+            } else {
+                0.0
+            },
+            &limits,
+        );
+    }
+    o
+}
+
+/// Re-planning period of the planner configuration, in evaluation steps (2 s).
+const REPLAN_STEPS: usize = 10;
+
+/// The point-mass aircraft of the planner configuration for an ownship flying `speed_m_s`.
+fn planner_aircraft(speed_m_s: f64) -> PointMassParams {
+    let mut p = PointMassParams::aerosonde();
+    p.speed_min_m_s = p.speed_min_m_s.min(0.6 * speed_m_s);
+    p.speed_max_m_s = p.speed_max_m_s.max(1.3 * speed_m_s);
+    p.thrust_max_n *= (p.speed_max_m_s / 35.0).powi(2).max(1.0);
+    p
+}
+
+/// `fly` for the planner configuration: the ownship is a point mass flown by the planner with
+/// the DMS (see [`Configuration::planner`]); the intruder flies its mission.
+fn fly_planner(
+    e: &Encounter,
+    cfg: &Configuration,
+    dms_cfg: &DmsConfig,
+    th: &Thresholds,
+    noise_seed: u64,
+    mut path: Option<&mut Vec<(Vec3, Vec3)>>,
+) -> Outcome {
+    let params = planner_aircraft(e.own.speed_m_s);
+    let limits = dms_cfg.ownship.limits.clone();
+    let v = e.own.speed_m_s.max(1.0);
+    let mut state = PmState {
+        pos_m: e.own.pos_m,
+        flight_path_rad: (e.own.vertical_speed_m_s / v).atan(),
+        heading_rad: e.own.heading_rad,
+        speed_m_s: e.own.speed_m_s,
+    };
+    let mission = Line {
+        start_m: e.own.pos_m,
+        vel_m_s: heading_unit(e.own.heading_rad) * e.own.speed_m_s
+            + Vec3::new(0.0, 0.0, e.own.vertical_speed_m_s),
+    };
+    let mut o = Outcome::start();
+    let Ok(mut pilot) = Pilot::new(
+        PlannerConfig::default(),
+        params.clone(),
+        Some(dms_cfg),
+        &state,
+    ) else {
+        return o;
+    };
+    let mut intr = Body::new(&e.intruder, None);
+    let mut rng = Rng::for_encounter(noise_seed, e.index);
+    let mut sensor = Sensor::new(cfg);
+    let steps = (e.duration_s / DT_S).round() as usize;
+    for k in 0..=steps {
+        let t = k as f64 * DT_S;
+        let so = AircraftState {
+            pos_m: state.pos_m,
+            vel_m_s: velocity(&state),
+        };
+        let si = intr.state();
+        sensor.record(si);
+        let seen = sensor.sensed(&mut rng);
+        let traffic = [Intruder {
+            id: "intruder".into(),
+            state: seen,
+            category: e.category,
+        }];
+        let before = pilot.advisories.len();
+        if pilot.dms_cycle(t, &state, &traffic).is_ok()
+            && pilot.advisories.len() > before
+            && pilot.last_ra() != Ra::None
+        {
+            o.advisories += 1;
+            o.first_alert_s.get_or_insert(t);
+        }
+        o.manoeuvred |= pilot.following_manoeuvre();
+        if k % REPLAN_STEPS == 0 {
+            let obstacles = [Obstacle {
+                center_m: seen.pos_m,
+                vel_m_s: seen.vel_m_s,
+                radius_m: cfg.protection_radius_m,
+            }];
+            // a state the planner refuses (a stall on the way) keeps the previous plan
+            let _ = pilot.replan(t, &state, &mission, &obstacles);
+        }
+        if let Some(p) = path.as_deref_mut() {
+            p.push((so.pos_m, si.pos_m));
+        }
+        o.record(t, &so, &si, th, mission.at(t).0);
+        let input = pilot.command(t, DT_S);
+        state = step_rk4(&params, &state, &input, DT_S);
+        intr.fly(t, 0.0, &limits);
+    }
+    o.compliant = pilot.compliant;
+    o
+}

@@ -1,0 +1,319 @@
+//! The evaluation's metrics on hand-made cases and on the five recorded encounters of
+//! `data/encounters/` (MIT Lincoln Laboratory pairing tool), whose miss distances and
+//! well-clear outcomes `data/README.md` gives.
+
+use vfrcas_core::dms::DmsConfig;
+use vfrcas_core::geometry::FT_M;
+use vfrcas_core::separation::WellClear;
+use vfrcas_eval::encounter::{generate, read_recorded, EncounterModel};
+use vfrcas_eval::engine::{fly, Configuration, Thresholds};
+use vfrcas_eval::{merge_reports, report_json, run, EvalConfig, Shard};
+
+fn thresholds() -> Thresholds {
+    Thresholds {
+        well_clear: WellClear::default(),
+        well_clear_small: EvalConfig::default().small_uas_well_clear,
+    }
+}
+
+fn unequipped() -> Configuration {
+    EvalConfig::default().configuration[0].clone()
+}
+
+fn data(file: &str) -> Option<String> {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data/encounters")
+        .join(file);
+    std::fs::read_to_string(p).ok()
+}
+
+/// X-Val: data/README.md — HMD/VMD about 150/211, 139/664, 1483/717, 421/245, 359/481 ft;
+/// none an NMAC; 1, 4 and 5 lose DO-365 well clear.
+#[test]
+fn the_five_recorded_encounters() {
+    let expected = [
+        (150.0, 211.0, true),
+        (139.0, 664.0, false),
+        (1483.0, 717.0, false),
+        (421.0, 245.0, true),
+        (359.0, 481.0, true),
+    ];
+    let Some(_) = data("1.txt") else {
+        panic!("data/encounters/1.txt is missing from the checkout");
+    };
+    for (k, (hmd_ft, vmd_ft, lowc)) in expected.iter().enumerate() {
+        let name = format!("{}.txt", k + 1);
+        let e =
+            read_recorded(&data(&name).unwrap(), &name, k as u64).unwrap_or_else(|e| panic!("{e}"));
+        assert!((e.duration_s - 179.9).abs() < 1e-6);
+        let o = fly(
+            &e,
+            &unequipped(),
+            &DmsConfig::default(),
+            &thresholds(),
+            0,
+            None,
+        );
+        let (h, v) = (o.min_horizontal_m / FT_M, o.vertical_at_min_m / FT_M);
+        assert!(
+            (h - hmd_ft).abs() < 2.0,
+            "{name}: HMD {h:.1} ft, README {hmd_ft}"
+        );
+        assert!(
+            (v - vmd_ft).abs() < 2.0,
+            "{name}: VMD {v:.1} ft, README {vmd_ft}"
+        );
+        assert!(
+            (o.t_min_s - 150.0).abs() < 3.0,
+            "{name}: CPA at {} s",
+            o.t_min_s
+        );
+        assert!(!o.nmac, "{name}: NMAC");
+        assert_eq!(o.loss_of_well_clear, *lowc, "{name}: loss of well clear");
+        assert!(o.max_deviation_m < 1e-9 && o.first_alert_s.is_none());
+    }
+}
+
+#[test]
+fn recorded_files_with_errors_say_file_and_line() {
+    let good = data("1.txt").expect("data/encounters/1.txt");
+    let lines: Vec<&str> = good.lines().collect();
+    let with = |k: usize, new: &str| {
+        let mut l = lines.clone();
+        l[k] = new;
+        l.join("\n")
+    };
+    let cases = [
+        (
+            with(0, "NAME, x, north, alt, trk, gs, vs, time"),
+            "e.txt:1:",
+        ),
+        (
+            with(1, "unitless, [m], [m], [m], [deg], [mps], [mps], [s]"),
+            "e.txt:2:",
+        ),
+        (
+            with(5, "OWNSHIP, 0.000, abc, 2759.320, 0.00, 156.23, 0.00, 0.3"),
+            "e.txt:6: north: 'abc'",
+        ),
+        (
+            with(5, "OWNSHIP, 0.000, 46.863, 2759.320, 0.00, 156.23, 0.00"),
+            "e.txt:6: expected 8",
+        ),
+        (
+            with(
+                5,
+                "OWNSHIP, 0.000, 46.863, 2759.320, 0.00, 156.23, 0.00, 0.1",
+            ),
+            "e.txt:6: time 0.1 s does not increase",
+        ),
+        (
+            with(5, "OWNSHIP, 0.000, 46.863, 2759.320, 0.00, -5, 0.00, 0.3"),
+            "e.txt:6: gs",
+        ),
+        (
+            with(5, "THIRD, 0.000, 46.863, 2759.320, 0.00, 156.23, 0.00, 0.3"),
+            "e.txt:1803: a third aircraft 'INTRUDER'",
+        ),
+        (
+            lines[..1000].join("\n"),
+            "e.txt:0: an encounter has two aircraft, found 1",
+        ),
+        (
+            [&lines[..1000], &lines[1802..1900]].concat().join("\n"),
+            "e.txt:0: the two aircraft need the same number of rows",
+        ),
+        (String::new(), "e.txt:0: empty file"),
+    ];
+    for (text, want) in cases {
+        let e = read_recorded(&text, "e.txt", 0)
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {want}"))
+            .to_string();
+        assert!(
+            e.starts_with(want) || e.contains(want),
+            "want '{want}' in: {e}"
+        );
+    }
+}
+
+/// A generated encounter has its closest approach where the model put it.
+#[test]
+fn generated_encounters_meet_their_cpa() {
+    let model = EncounterModel {
+        manoeuvre_probability: 0.0,
+        intruder_vertical_speed_m_s: vfrcas_eval::encounter::Dist::Constant { value: 0.0 },
+        ..Default::default()
+    };
+    for i in 0..40 {
+        let e = generate(&model, 11, i);
+        assert_eq!(e, generate(&model, 11, i), "deterministic");
+        let o = fly(
+            &e,
+            &unequipped(),
+            &DmsConfig::default(),
+            &thresholds(),
+            0,
+            None,
+        );
+        // the generator's own draw of HMD, time and VMD, drawn in its order
+        let mut r = vfrcas_eval::rng::Rng::for_encounter(11, i);
+        let t = model.t_cpa_s.sample(&mut r);
+        let hmd = model.hmd_m.sample(&mut r);
+        let vmd = model.vmd_m.sample(&mut r);
+        assert!(
+            (o.min_horizontal_m - hmd).abs() < 25.0,
+            "{i}: min {} vs hmd {hmd}",
+            o.min_horizontal_m
+        );
+        assert!(
+            (o.t_min_s - t).abs() < 2.0 || hmd < 30.0,
+            "{i}: at {} vs {t}",
+            o.t_min_s
+        );
+        assert!(
+            (o.vertical_at_min_m - vmd.abs()).abs() < 1.0,
+            "{i}: vmd {} vs {vmd}",
+            o.vertical_at_min_m
+        );
+        // NMAC: 500 ft and 100 ft at once (away from the thresholds, where the 0.2 s step decides)
+        if hmd < 140.0 && vmd.abs() < 28.0 {
+            assert!(o.nmac, "{i}: hmd {hmd} vmd {vmd} and no NMAC");
+        }
+        if hmd > 165.0 || vmd.abs() > 33.0 {
+            assert!(!o.nmac, "{i}: hmd {hmd} vmd {vmd} and an NMAC");
+        }
+    }
+}
+
+/// The same report whatever the thread count, and shards that merge into the whole exactly.
+#[test]
+fn deterministic_and_shards_merge_exactly() {
+    let cfg = EvalConfig {
+        encounters: 300,
+        ..Default::default()
+    };
+    let names: Vec<String> = cfg.configuration.iter().map(|c| c.name.clone()).collect();
+    let source = vfrcas_eval::generated(&cfg);
+    let all = Shard::all(cfg.encounters);
+    let one = run(&cfg, &source, all, 1, &mut |_, _| {});
+    let two = run(&cfg, &source, all, 2, &mut |_, _| {});
+    assert_eq!(one.tallies, two.tallies);
+    assert_eq!(one.worst, two.worst);
+    assert!(!one.partial && one.completed == 300);
+    let whole = report_json(&names, &one, cfg.seed, serde_json::json!({}));
+    let parts: Vec<serde_json::Value> = (1..=3)
+        .map(|k| {
+            report_json(
+                &names,
+                &run(
+                    &cfg,
+                    &source,
+                    Shard {
+                        total: cfg.encounters,
+                        k,
+                        n: 3,
+                    },
+                    2,
+                    &mut |_, _| {},
+                ),
+                cfg.seed,
+                serde_json::json!({}),
+            )
+        })
+        .collect();
+    let merged = merge_reports(&parts).unwrap();
+    assert_eq!(merged["configurations"], whole["configurations"]);
+    assert_eq!(merged["encounters"], 300);
+    // the DMS cuts the NMAC risk: autonomous against unequipped
+    let rr = &whole["configurations"][1]["risk_ratio_nmac"];
+    let unequipped_nmac = whole["configurations"][0]["nmac_count"].as_u64().unwrap();
+    assert!(
+        unequipped_nmac > 5,
+        "the test set needs NMACs to compare: {unequipped_nmac}"
+    );
+    assert!(rr["ratio"].as_f64().unwrap() < 0.5, "risk ratio {rr}");
+    assert!(merge_reports(&[whole.clone(), {
+        let mut w = whole.clone();
+        w["seed"] = 9.into();
+        w
+    }])
+    .unwrap_err()
+    .contains("seed"));
+}
+
+#[test]
+fn shards_cover_the_set_once() {
+    for (total, n) in [(10u64, 3u64), (7, 7), (5, 9), (1000, 64)] {
+        let mut seen: Vec<u64> = (1..=n)
+            .flat_map(|k| {
+                let s = Shard { total, k, n };
+                (0..s.len()).map(move |j| s.index(j))
+            })
+            .collect();
+        seen.sort();
+        assert_eq!(seen, (0..total).collect::<Vec<_>>(), "{total} in {n}");
+    }
+}
+
+/// The example file in `eval/` is the defaults, written out.
+#[test]
+fn the_example_configuration_is_the_default() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../eval/example.toml"
+    ))
+    .unwrap();
+    let cfg: EvalConfig = toml::from_str(&text).unwrap_or_else(|e| panic!("{e}"));
+    cfg.validate().unwrap();
+    assert_eq!(cfg, EvalConfig::default());
+}
+
+/// The planner-flown ownship (`planner = true`) avoids collision courses within the Aerosonde's
+/// speed range: the planner keeps it out of the intruder's protection sphere.
+#[test]
+fn the_planner_configuration_avoids_collision_courses() {
+    use vfrcas_eval::encounter::Dist;
+    let model = EncounterModel {
+        hmd_m: Dist::Constant { value: 0.0 },
+        vmd_m: Dist::Constant { value: 0.0 },
+        t_cpa_s: Dist::Constant { value: 50.0 },
+        own_speed_m_s: Dist::uniform(25.0, 32.0),
+        intruder_speed_m_s: Dist::uniform(15.0, 40.0),
+        intruder_vertical_speed_m_s: Dist::Constant { value: 0.0 },
+        manoeuvre_probability: 0.0,
+        after_cpa_s: 10.0,
+        ..Default::default()
+    };
+    let planner = Configuration {
+        name: "planner".into(),
+        ownship_equipped: true,
+        planner: true,
+        ..unequipped()
+    };
+    planner.validate().unwrap();
+    for i in 0..4 {
+        let e = generate(&model, 3, i);
+        let base = fly(
+            &e,
+            &unequipped(),
+            &DmsConfig::default(),
+            &thresholds(),
+            0,
+            None,
+        );
+        assert!(base.nmac, "{i}: the reference must collide");
+        let o = fly(&e, &planner, &DmsConfig::default(), &thresholds(), 0, None);
+        assert!(
+            !o.nmac && o.min_distance_m > 100.0,
+            "{i}: planner passed {} m away",
+            o.min_distance_m
+        );
+        assert!(o.first_alert_s.is_some() && o.max_deviation_m.is_finite());
+    }
+    let bad = Configuration {
+        response_delay_s: 5.0,
+        ..planner
+    };
+    assert!(bad.validate().unwrap_err().contains("planner"));
+}

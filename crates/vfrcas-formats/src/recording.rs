@@ -1,0 +1,512 @@
+//! Recorded ADS-B traffic in the JSON row format of the `traffic` Python package and of
+//! OpenSky exports (`data/adsb/quickstart.json.gz`): a JSON list of rows, or one row
+//! per line (JSON Lines), gzipped or not. A row:
+//!
+//! `{"timestamp": 1633608773000, "icao24": "0101de", "callsign": "MSR799",
+//!   "latitude": 48.48, "longitude": 3.83, "altitude": 13650.0, "groundspeed": 325.0,
+//!   "track": 311.1, "vertical_rate": -896.0, "onground": false, "squawk": "1000"}`
+//!
+//! with `timestamp` in ms since the epoch, `altitude` in ft (barometric), `groundspeed` in kt,
+//! `track` in degrees true and `vertical_rate` in ft/min. Any of the measured fields may be
+//! null; a row is kept with what it has. A row without a position, or with an impossible value,
+//! is dropped and counted by reason; a row that is not a row (a missing `icao24`, a string
+//! where a number belongs) is an error that names the row.
+
+use std::io::Read;
+
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::Deserialize;
+use vfrcas_core::geometry::{FT_M, KT_M_S};
+
+use crate::feed::{parse_icao, Update};
+use crate::feed::{MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
+
+/// One usable row: when, and what it says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Time, s: since the epoch (JSON rows, SBS-1 logs) or since the receiver started (the
+    /// Beast 12 MHz clock).
+    pub t_s: f64,
+    /// What the row says: a JSON row always has a position; an SBS-1 line or a Beast frame
+    /// carries what its message carries (a position, or a velocity, or a callsign).
+    pub update: Update,
+}
+
+/// Rows that were read but not used, by reason.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct RecordingStats {
+    /// Rows in the file.
+    pub rows: u64,
+    /// Rows kept.
+    pub used: u64,
+    /// Rows without a latitude or longitude.
+    pub no_position: u64,
+    /// Rows with a position off the earth, a negative or supersonic-plus ground speed, a track
+    /// outside [0, 360] or an impossible vertical rate.
+    pub impossible: u64,
+    /// SBS-1 lines or Beast frames that could not be decoded (a bad field, a bad CRC, a
+    /// message type that carries nothing used), or carried no time.
+    pub undecoded: u64,
+}
+
+/// A recording: its usable rows in time order (stable, so rows at one time keep file order).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Recording {
+    /// The rows.
+    pub rows: Vec<Row>,
+    /// What was dropped.
+    pub stats: RecordingStats,
+}
+
+/// A file that cannot be read as a recording.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {reason}")]
+pub struct RecordingError {
+    /// The file.
+    pub path: String,
+    /// What is wrong, and where.
+    pub reason: String,
+}
+
+#[derive(Deserialize)]
+struct RawRow {
+    timestamp: f64,
+    icao24: String,
+    #[serde(default)]
+    callsign: Option<String>,
+    #[serde(default)]
+    latitude: Option<f64>,
+    #[serde(default)]
+    longitude: Option<f64>,
+    #[serde(default)]
+    altitude: Option<f64>,
+    #[serde(default)]
+    groundspeed: Option<f64>,
+    #[serde(default)]
+    track: Option<f64>,
+    #[serde(default)]
+    vertical_rate: Option<f64>,
+    #[serde(default)]
+    onground: Option<bool>,
+}
+
+fn convert(r: RawRow, index: u64, stats: &mut RecordingStats) -> Result<Option<Row>, String> {
+    let icao = parse_icao(&r.icao24)
+        .ok_or_else(|| format!("row {index}: icao24 '{}' is not a hex address", r.icao24))?;
+    if !r.timestamp.is_finite() || r.timestamp < 0.0 {
+        return Err(format!(
+            "row {index}: timestamp {} is not a time in ms",
+            r.timestamp
+        ));
+    }
+    let (Some(lat), Some(lon)) = (r.latitude, r.longitude) else {
+        stats.no_position += 1;
+        return Ok(None);
+    };
+    let u = Update {
+        icao,
+        lat_lon_deg: Some((lat, lon)),
+        // OpenSky's `altitude` is barometric (`geoaltitude` would be GNSS).
+        altitude_m: r.altitude.map(|ft| ft * FT_M),
+        altitude_is_geometric: false,
+        ground_speed_m_s: r.groundspeed.map(|kt| kt * KT_M_S),
+        track_rad: r
+            .track
+            .map(|d| if d == 360.0 { 0.0 } else { d.to_radians() }),
+        vertical_rate_m_s: r.vertical_rate.map(|fpm| fpm * FT_M / 60.0),
+        callsign: r
+            .callsign
+            .map(|c| c.trim().to_string())
+            .filter(|c| !c.is_empty()),
+        on_ground: r.onground,
+        category: None,
+    };
+    let bad = |x: Option<f64>, lo: f64, hi: f64| x.is_some_and(|v| !(lo..=hi).contains(&v));
+    if !(-90.0..=90.0).contains(&lat)
+        || !(-180.0..=180.0).contains(&lon)
+        || bad(u.altitude_m, -1000.0, 30_000.0)
+        || bad(u.ground_speed_m_s, 0.0, MAX_GROUND_SPEED_M_S)
+        || bad(u.track_rad, 0.0, std::f64::consts::TAU)
+        || bad(
+            u.vertical_rate_m_s,
+            -MAX_VERTICAL_RATE_M_S,
+            MAX_VERTICAL_RATE_M_S,
+        )
+    {
+        stats.impossible += 1;
+        return Ok(None);
+    }
+    Ok(Some(Row {
+        t_s: r.timestamp / 1000.0,
+        update: u,
+    }))
+}
+
+struct Rows<'a>(&'a mut Recording);
+
+impl<'de> de::DeserializeSeed<'de> for Rows<'_> {
+    type Value = ();
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> Visitor<'de> for Rows<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a list of ADS-B rows")
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        let rec = self.0;
+        loop {
+            let index = rec.stats.rows;
+            let row = seq
+                .next_element::<RawRow>()
+                .map_err(|e| de::Error::custom(format!("row {index}: {e}")))?;
+            let Some(row) = row else { return Ok(()) };
+            rec.stats.rows += 1;
+            if let Some(r) = convert(row, index, &mut rec.stats).map_err(de::Error::custom)? {
+                rec.stats.used += 1;
+                rec.rows.push(r);
+            }
+        }
+    }
+}
+
+/// Reads a recording from its bytes (gzipped if they start with the gzip magic number).
+pub fn read(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
+    let err = |reason: String| RecordingError {
+        path: path.into(),
+        reason,
+    };
+    let inflated;
+    let text: &[u8] = if bytes.starts_with(&[0x1f, 0x8b]) {
+        let mut out = Vec::new();
+        flate2::read::MultiGzDecoder::new(bytes)
+            .read_to_end(&mut out)
+            .map_err(|e| err(format!("not a readable gzip file: {e}")))?;
+        inflated = out;
+        &inflated
+    } else {
+        bytes
+    };
+    let mut rec = Recording::default();
+    let first = text.iter().find(|b| !b.is_ascii_whitespace());
+    match first {
+        None => return Err(err("empty file".into())),
+        Some(b'[') => {
+            let mut d = serde_json::Deserializer::from_slice(text);
+            de::DeserializeSeed::deserialize(Rows(&mut rec), &mut d)
+                .and_then(|()| d.end())
+                .map_err(|e| err(e.to_string()))?;
+        }
+        Some(b'{') => {
+            for (n, line) in text.split(|&b| b == b'\n').enumerate() {
+                if line.iter().all(u8::is_ascii_whitespace) {
+                    continue;
+                }
+                let index = rec.stats.rows;
+                let raw: RawRow = serde_json::from_slice(line)
+                    .map_err(|e| err(format!("line {}: {e}", n + 1)))?;
+                rec.stats.rows += 1;
+                if let Some(r) = convert(raw, index, &mut rec.stats)
+                    .map_err(|m| err(format!("line {}: {m}", n + 1)))?
+                {
+                    rec.stats.used += 1;
+                    rec.rows.push(r);
+                }
+            }
+        }
+        Some(_) => {
+            return Err(err(
+                "expected a JSON list of rows or JSON Lines of rows".into()
+            ))
+        }
+    }
+    rec.rows.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    Ok(rec)
+}
+
+/// The recorded formats that [`read_any`] tells apart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// ADS-B JSON rows (a list or JSON Lines, gzipped or not).
+    AdsbJson,
+    /// An SBS-1 BaseStation log (`nc receiver 30003 > log.txt`).
+    Sbs,
+    /// A Beast binary capture (`nc receiver 30005 > capture.bin`).
+    Beast,
+}
+
+/// Tells the format of a recording from its first bytes: gzip or `[` / `{` is JSON, `0x1a` is
+/// Beast, a line starting with an SBS-1 record type is SBS-1; `None` for anything else (a
+/// DAIDALUS file, for one).
+pub fn sniff(bytes: &[u8]) -> Option<Format> {
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        return Some(Format::AdsbJson);
+    }
+    if bytes.first() == Some(&0x1a) {
+        return Some(Format::Beast);
+    }
+    let first = bytes.iter().position(|b| !b.is_ascii_whitespace())?;
+    let rest = &bytes[first..];
+    if rest[0] == b'[' || rest[0] == b'{' {
+        return Some(Format::AdsbJson);
+    }
+    ["MSG,", "SEL,", "ID,", "AIR,", "STA,", "CLK,"]
+        .iter()
+        .any(|p| rest.starts_with(p.as_bytes()))
+        .then_some(Format::Sbs)
+}
+
+/// Reads a recording of any of the [`Format`]s.
+pub fn read_any(bytes: &[u8], path: &str) -> Result<(Format, Recording), RecordingError> {
+    match sniff(bytes) {
+        Some(Format::AdsbJson) => Ok((Format::AdsbJson, read(bytes, path)?)),
+        Some(Format::Sbs) => Ok((Format::Sbs, read_sbs(bytes, path)?)),
+        Some(Format::Beast) => Ok((Format::Beast, read_beast(bytes, path)?)),
+        None => Err(RecordingError {
+            path: path.into(),
+            reason: "not ADS-B JSON, an SBS-1 log or a Beast capture".into(),
+        }),
+    }
+}
+
+/// Days from 1970-01-01 to a proleptic Gregorian date (Howard Hinnant's `days_from_civil`).
+fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let doy = (153 * (m + if m > 2 { -3 } else { 9 }) + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// An SBS-1 date and time (`2021/10/07`, `12:34:56.789`, UTC) as s since the epoch.
+pub fn sbs_time_s(date: &str, time: &str) -> Option<f64> {
+    let d: Vec<i64> = date
+        .trim()
+        .split('/')
+        .map(|x| x.parse().ok())
+        .collect::<Option<_>>()?;
+    let [y, mo, da] = d[..] else { return None };
+    if !(1970..=9999).contains(&y) || !(1..=12).contains(&mo) || !(1..=31).contains(&da) {
+        return None;
+    }
+    let t: Vec<&str> = time.trim().split(':').collect();
+    let [h, mi, sec] = t[..] else { return None };
+    let (h, mi): (i64, i64) = (h.parse().ok()?, mi.parse().ok()?);
+    let sec: f64 = sec.parse().ok()?;
+    if !(0..24).contains(&h) || !(0..60).contains(&mi) || !(0.0..61.0).contains(&sec) {
+        return None;
+    }
+    Some((days_from_civil(y, mo, da) * 86_400 + h * 3600 + mi * 60) as f64 + sec)
+}
+
+fn finish(mut rec: Recording, path: &str) -> Result<Recording, RecordingError> {
+    if rec.rows.is_empty() {
+        return Err(RecordingError {
+            path: path.into(),
+            reason: format!(
+                "no usable report in {} messages ({} could not be decoded)",
+                rec.stats.rows, rec.stats.undecoded
+            ),
+        });
+    }
+    rec.rows.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    Ok(rec)
+}
+
+/// Reads an SBS-1 log. Each MSG line is timed by its "generated" date and time (fields 7 and
+/// 8), or its "logged" ones when those are empty. A line that cannot be used is counted, not
+/// fatal: a log is what a receiver said, glitches included.
+pub fn read_sbs(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
+    let mut rec = Recording::default();
+    for line in bytes.split(|&b| b == b'\n') {
+        let text = String::from_utf8_lossy(line);
+        if text.trim().is_empty() {
+            continue;
+        }
+        rec.stats.rows += 1;
+        let f: Vec<&str> = text.split(',').collect();
+        let time = |d: usize| {
+            f.get(d)
+                .zip(f.get(d + 1))
+                .and_then(|(a, b)| sbs_time_s(a, b))
+        };
+        match (crate::sbs::parse_line(&text), time(6).or_else(|| time(8))) {
+            (Ok(Some(u)), Some(t_s)) => {
+                rec.stats.used += 1;
+                rec.rows.push(Row { t_s, update: u });
+            }
+            _ => rec.stats.undecoded += 1,
+        }
+    }
+    finish(rec, path)
+}
+
+/// Reads a Beast capture: frames timed by their 12 MHz clock (s since the receiver started),
+/// decoded as Mode S / ADS-B in file order. Frames with no clock (0) cannot be replayed and
+/// are counted as undecoded.
+pub fn read_beast(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
+    let mut rec = Recording::default();
+    let mut framer = crate::beast::BeastFramer::new();
+    let mut adsb = crate::modes::AdsbDecoder::new();
+    for chunk in bytes.chunks(4096) {
+        framer.push(chunk);
+        while let Some(f) = framer.next_frame() {
+            rec.stats.rows += 1;
+            let t_s = f.timestamp_s();
+            match adsb.decode(f.data(), t_s) {
+                Ok(Some(u)) if f.timestamp_12mhz > 0 => {
+                    rec.stats.used += 1;
+                    rec.rows.push(Row { t_s, update: u });
+                }
+                _ => rec.stats.undecoded += 1,
+            }
+        }
+    }
+    finish(rec, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ROWS: &str = r#"[
+      {"timestamp": 1000, "icao24": "4840d6", "callsign": "KLM1023 ", "latitude": 48.0,
+       "longitude": 2.0, "altitude": 1000.0, "groundspeed": 100.0, "track": 360.0,
+       "vertical_rate": -600.0, "onground": false, "squawk": null},
+      {"timestamp": 0, "icao24": "4840d6", "latitude": null, "longitude": null},
+      {"timestamp": 500, "icao24": "abcdef", "latitude": 48.1, "longitude": 2.1,
+       "altitude": null, "groundspeed": 5000.0, "track": 10.0}
+    ]"#;
+
+    #[test]
+    fn rows_convert_to_si_and_bad_ones_are_counted() {
+        let rec = read(ROWS.as_bytes(), "t.json").unwrap();
+        assert_eq!(
+            rec.stats,
+            RecordingStats {
+                rows: 3,
+                used: 1,
+                no_position: 1,
+                impossible: 1,
+                undecoded: 0
+            }
+        );
+        let r = &rec.rows[0];
+        assert_eq!(r.t_s, 1.0);
+        let u = &r.update;
+        assert_eq!(u.icao, 0x4840D6);
+        assert_eq!(u.callsign.as_deref(), Some("KLM1023"));
+        assert!((u.altitude_m.unwrap() - 304.8).abs() < 1e-9);
+        assert!((u.ground_speed_m_s.unwrap() - 51.444).abs() < 1e-3);
+        assert_eq!(u.track_rad, Some(0.0));
+        assert!((u.vertical_rate_m_s.unwrap() + 3.048).abs() < 1e-9);
+    }
+
+    #[test]
+    fn json_lines_and_gzip_read_the_same() {
+        let lines: String = serde_json::from_str::<Vec<serde_json::Value>>(ROWS)
+            .unwrap()
+            .iter()
+            .map(|v| v.to_string() + "\n")
+            .collect();
+        let a = read(ROWS.as_bytes(), "a").unwrap();
+        let b = read(lines.as_bytes(), "b").unwrap();
+        assert_eq!(a, b);
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut gz, ROWS.as_bytes()).unwrap();
+        let c = read(&gz.finish().unwrap(), "c.gz").unwrap();
+        assert_eq!(a, c);
+    }
+
+    #[test]
+    fn errors_name_the_row_and_the_field() {
+        let cases = [
+            (r#"[{"timestamp": 1}]"#, "row 0: missing field `icao24`"),
+            (
+                r#"[{"timestamp": 1, "icao24": "a"}, {"timestamp": "x", "icao24": "b"}]"#,
+                "row 1: invalid type: string \"x\", expected f64",
+            ),
+            (
+                r#"[{"timestamp": 1, "icao24": "nothex"}]"#,
+                "row 0: icao24 'nothex'",
+            ),
+            (
+                r#"{"timestamp": 1, "icao24": "a", "latitude": "n"}"#,
+                "line 1:",
+            ),
+            ("[1, 2", "row 0"),
+            ("", "empty file"),
+            ("hello", "expected a JSON list"),
+        ];
+        for (text, want) in cases {
+            let e = read(text.as_bytes(), "f.json").unwrap_err().to_string();
+            assert!(e.starts_with("f.json: ") && e.contains(want), "{text}: {e}");
+        }
+        let e = read(b"\x1f\x8bnot gzip", "f.gz").unwrap_err().to_string();
+        assert!(e.contains("not a readable gzip file"), "{e}");
+    }
+
+    #[test]
+    fn sbs_times_and_logs() {
+        // 2021-10-07 12:00:00 UTC is 1633608000 s after the epoch.
+        assert_eq!(
+            sbs_time_s("2021/10/07", "12:00:00.000"),
+            Some(1_633_608_000.0)
+        );
+        assert_eq!(sbs_time_s("1970/01/01", "00:00:01.5"), Some(1.5));
+        assert_eq!(sbs_time_s("2021/13/07", "12:00:00"), None);
+        assert_eq!(
+            sbs_time_s("1000000000000/01/01", "12:00:00"),
+            None,
+            "no overflow"
+        );
+        assert_eq!(sbs_time_s("2021/10/07", "25:00:00"), None);
+        let log = "MSG,3,1,1,4CA2D6,1,2021/10/07,12:00:01.000,2021/10/07,12:00:01.000,,38000,,,52.25720,3.91937,,,0,0,0,0\n\
+                   MSG,4,1,1,4CA2D6,1,2021/10/07,12:00:00.500,,,,,159,182.9,,,-832,,0,0,0,0\n\
+                   MSG,4,1,1,4CA2D6,1,,,,,,,159,182.9,,,-832,,0,0,0,0\n\
+                   garbage\n";
+        assert_eq!(sniff(log.as_bytes()), Some(Format::Sbs));
+        let rec = read_sbs(log.as_bytes(), "log.txt").unwrap();
+        assert_eq!(
+            (rec.stats.rows, rec.stats.used, rec.stats.undecoded),
+            (4, 2, 2)
+        );
+        // Sorted by time: the velocity first.
+        assert_eq!(rec.rows[0].t_s, 1_633_608_000.5);
+        assert!(rec.rows[0].update.ground_speed_m_s.is_some());
+        assert!(read_sbs(b"garbage\n", "g.txt")
+            .unwrap_err()
+            .to_string()
+            .contains("no usable report"));
+    }
+
+    #[test]
+    fn the_real_beast_capture_reads_as_a_recording() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/adsb/sample_dump1090.bin"
+        );
+        let bytes = std::fs::read(path).expect("data/adsb/sample_dump1090.bin");
+        assert_eq!(sniff(&bytes), Some(Format::Beast));
+        let (format, rec) = read_any(&bytes, path).unwrap();
+        assert_eq!(format, Format::Beast);
+        assert_eq!(rec.stats.rows, 239);
+        // 1 identification, 4 airborne positions (3 with a decoded position), 8 velocities
+        // of TRA89M (48520A); the rest is not ADS-B or a type code not used.
+        assert_eq!(rec.stats.used, 13);
+        assert!(rec.rows.iter().all(|r| r.update.icao == 0x48520A));
+        let span = rec.rows.last().unwrap().t_s - rec.rows[0].t_s;
+        assert!(span > 0.0 && span < 24.0, "{span}");
+        assert_eq!(
+            rec.rows
+                .iter()
+                .filter(|r| r.update.lat_lon_deg.is_some())
+                .count(),
+            3
+        );
+    }
+}
