@@ -1,10 +1,13 @@
 //! `vfrcas`: the command. Argument parsing and wiring only; the logic is in the libraries.
+#![forbid(unsafe_code)]
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use vfrcas_core::dms::DmsConfig;
 use vfrcas_formats::advise::{Session, CONTRACT_VERSION};
 
@@ -15,6 +18,23 @@ macro_rules! say {
         use std::io::Write as _;
         writeln!(std::io::stdout().lock(), $($t)*)?;
     }};
+}
+
+/// A flag that SIGINT (Ctrl-C) and SIGTERM (how systemd, containers and `kill` stop a
+/// service) set instead of ending the process, so that `serve` and `eval` stop at their next
+/// cycle or block and write what they have. A second signal while the first is being handled
+/// ends the process at once (exit code 1), so that a stuck run can still be stopped.
+fn stop_on_signals() -> Result<Arc<AtomicBool>> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        // Registered first, so it sees the flag as it was before this signal set it.
+        signal_hook::flag::register_conditional_shutdown(sig, 1, Arc::clone(&stop))
+            .context("installing the signal handlers")?;
+        signal_hook::flag::register(sig, Arc::clone(&stop))
+            .context("installing the signal handlers")?;
+    }
+    Ok(stop)
 }
 
 /// `print!` with the same behaviour as [`say!`].
@@ -311,19 +331,14 @@ fn serve(a: ServeArgs) -> Result<()> {
         qnh_hpa: a.qnh_hpa,
         ..ServeConfig::default()
     };
-    vfrcas_eval::install_interrupt_handler();
+    let stop = stop_on_signals()?;
     let mut out: Box<dyn Write> = match &a.out {
         Some(p) => Box::new(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("{}", p.display()))?,
         )),
         None => Box::new(std::io::stdout()),
     };
-    let summary = serve::run(
-        &cfg,
-        &mut out,
-        &mut std::io::stderr(),
-        &vfrcas_eval::STOP,
-    )?;
+    let summary = serve::run(&cfg, &mut out, &mut std::io::stderr(), &stop)?;
     out.flush()?;
     eprintln!(
         "vfrcas serve: stopped after {} cycles ({} without ownship), {} advisory changes, {} tracks at most, {} stale tracks removed",
@@ -351,7 +366,7 @@ enum EvalCommand {
 
 fn eval(a: EvalArgs) -> Result<()> {
     use vfrcas_eval as eval;
-    eval::install_interrupt_handler();
+    let stop = stop_on_signals()?;
     if let Some(EvalCommand::Merge { reports, out }) = a.merge {
         let mut parsed = Vec::new();
         for p in &reports {
@@ -459,7 +474,7 @@ fn eval(a: EvalArgs) -> Result<()> {
             ".".repeat(width - filled)
         );
     };
-    let results = eval::run(&cfg, &*source, shard, threads, &mut progress);
+    let results = eval::run(&cfg, &*source, shard, threads, &stop, &mut progress);
     if show {
         eprintln!();
     }

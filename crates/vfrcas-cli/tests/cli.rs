@@ -61,7 +61,6 @@ fn advise_answers_every_line_and_survives_bad_ones() {
 fn advise_with_a_config_file_and_a_bad_one() {
     let dir = tmp("cfg");
     let d = dir.path();
-    std::fs::create_dir_all(&d).unwrap();
     let good = d.join("good.toml");
     std::fs::write(&good, "[manoeuvre]\nenabled = false\n").unwrap();
     let line = r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": [{"id": "T1", "pos_m": [1800, 0, 500], "vel_m_s": [-40, 0, 0]}]}"#;
@@ -131,7 +130,6 @@ fn errors_are_clean_exits_not_panics() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/file.toml"));
     let dir = tmp("bad");
     let d = dir.path();
-    std::fs::create_dir_all(&d).unwrap();
     let f = d.join("s.toml");
     std::fs::write(&f, "name = \"x\"\nduration_s = 10\n[[aircraft]]\nid = \"a\"\nspeed_m_s = -3\npos_m = [0, 0, 0]\n").unwrap();
     let out = vfrcas(&["simulate", f.to_str().unwrap()], "");
@@ -148,7 +146,6 @@ fn shown_config_reads_back_and_demo_runs() {
     assert!(out.status.success());
     let dir = tmp("show");
     let d = dir.path();
-    std::fs::create_dir_all(&d).unwrap();
     let f = d.join("default.toml");
     std::fs::write(&f, &out.stdout).unwrap();
     let line =
@@ -276,7 +273,6 @@ fn eval_generated_recorded_sharded_and_merged() {
 fn eval_errors_name_file_line_and_flag() {
     let dir = tmp("evalbad");
     let d = dir.path();
-    std::fs::create_dir_all(&d).unwrap();
     let cfg = d.join("bad.toml");
     std::fs::write(
         &cfg,
@@ -336,47 +332,102 @@ fn eval_errors_name_file_line_and_flag() {
     assert!(e.contains("rec.txt:3: time: 'x'"), "{e}");
 }
 
-/// Ctrl-C stops the workers at their next block; what finished is written, marked partial.
-#[test]
-fn eval_interrupted_writes_a_partial_report() {
-    let dir = tmp("evalint");
-    let d = dir.path();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas"))
-        .args([
-            "eval",
-            "--encounters",
-            "100000000",
-            "--out",
-            d.to_str().unwrap(),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    let killed = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
+/// Waits up to 60 s for `child` to end after a signal, and returns its exit status.
+fn wait_after_signal(child: &mut std::process::Child, what: &str) -> std::process::ExitStatus {
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     loop {
         if let Some(status) = child.try_wait().unwrap() {
-            assert!(status.success(), "exit {status:?}");
-            break;
+            return status;
         }
         assert!(
             std::time::Instant::now() < deadline,
-            "eval did not stop after Ctrl-C"
+            "{what} did not stop after the signal"
         );
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap();
-    assert_eq!(r["partial"], true);
-    assert!(
-        r["encounters"].as_u64().unwrap() > 0 && r["encounters"].as_u64().unwrap() < 100_000_000
-    );
+}
+
+fn send(signal: &str, child: &std::process::Child) {
+    let killed = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+}
+
+/// Ctrl-C (SIGINT) and SIGTERM stop the workers at their next block; what finished is
+/// written, marked partial, and the run ends with exit code 0.
+#[test]
+fn eval_interrupted_writes_a_partial_report() {
+    for signal in ["-INT", "-TERM"] {
+        let dir = tmp("evalint");
+        let d = dir.path();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas"))
+            .args([
+                "eval",
+                "--encounters",
+                "100000000",
+                "--out",
+                d.to_str().unwrap(),
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        send(signal, &child);
+        let status = wait_after_signal(&mut child, "eval");
+        assert!(status.success(), "{signal}: exit {status:?}");
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap();
+        assert_eq!(r["partial"], true, "{signal}");
+        let n = r["encounters"].as_u64().unwrap();
+        assert!(n > 0 && n < 100_000_000, "{signal}: {n}");
+    }
+}
+
+/// `serve` stops cleanly on SIGTERM (systemd, containers) as on Ctrl-C: exit code 0, its
+/// advisory file flushed and its final status written.
+#[test]
+fn serve_ends_cleanly_on_sigterm_and_sigint() {
+    for signal in ["-TERM", "-INT"] {
+        let dir = tmp("serve-term");
+        let out = dir.path().join("advisories.jsonl");
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let addr = listener.local_addr().unwrap().to_string();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_vfrcas"))
+            .args(["serve", "--sbs", &addr, "--ownship-icao", "3C6444", "--out"])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let (mut feed, _) = listener.accept().unwrap();
+        // The ownship flying north at 100 kt for 1.5 s, then the signal.
+        for k in 0..15 {
+            let lat = 48.0 + 0.0000463 * k as f64;
+            let text = format!(
+                "MSG,3,1,1,3C6444,1,,,,,,3000,,,{lat:.7},2.0,,,0,0,0,0\r\n\
+                 MSG,4,1,1,3C6444,1,,,,,,,100,0,,,0,,0,0,0,0\r\n"
+            );
+            std::io::Write::write_all(&mut feed, text.as_bytes()).unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        send(signal, &child);
+        let status = wait_after_signal(&mut child, "serve");
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert_eq!(status.code(), Some(0), "{signal}: {err}");
+        assert!(
+            err.contains("vfrcas serve: stopped after"),
+            "{signal}: {err}"
+        );
+        let lines = std::fs::read_to_string(&out).unwrap();
+        assert!(lines.lines().count() > 0, "{signal}: no advisory lines");
+        for l in lines.lines() {
+            serde_json::from_str::<serde_json::Value>(l).unwrap();
+        }
+    }
 }
 
 /// `vfrcas demo | head -1`: the reader closes the pipe early; the command ends quietly, with no
@@ -528,7 +579,6 @@ fn a_simulated_scenario_goes_to_daidalus_and_back() {
 fn replay_and_serve_errors_say_what_and_where() {
     let dir = tmp("replay-bad");
     let d = dir.path();
-    std::fs::create_dir_all(&d).unwrap();
     let cases: [(&str, &str, &str); 4] = [
         ("rows.json", r#"[{"timestamp": 1, "icao24": "abc"}, {"timestamp": 2}]"#, "row 1: missing field `icao24`"),
         ("rows.jsonl", "{\"timestamp\": 1, \"icao24\": \"abc\"}\n{\"timestamp\": \"x\", \"icao24\": \"abc\"}\n", "line 2:"),
@@ -605,7 +655,6 @@ fn an_sbs_log_and_a_beast_capture_replay() {
     use vfrcas_live::geodesy::Geodetic;
     let dir = tmp("replay-sbs");
     let d = dir.path();
-    std::fs::create_dir_all(&d).unwrap();
     // A head-on encounter as dump1090 logs it: MSG,3 positions and MSG,4 velocities, 2 Hz.
     let reference = Geodetic::new(48.0, 2.0, 1000.0).unwrap();
     let mut log = String::new();

@@ -9,8 +9,8 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use vfrcas_formats::feed::Update;
-use vfrcas_live::geodesy::Geodetic;
 use vfrcas_formats::sbs::format_line;
+use vfrcas_live::geodesy::Geodetic;
 
 fn vfrcas() -> Command {
     Command::new(env!("CARGO_BIN_EXE_vfrcas"))

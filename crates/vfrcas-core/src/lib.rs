@@ -9,6 +9,7 @@
 //!
 //! Everything a sensor or a user can get wrong returns a `Result`; nothing panics on input.
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod aircraft;
 pub mod bezier;

@@ -5,7 +5,6 @@
 
 use super::encounter::{Encounter, Mission, Start};
 use super::rng::Rng;
-use vfrcas_sim::pilot::Pilot;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use vfrcas_core::aircraft::{bank_for_heading_rate_rad, AircraftLimits};
@@ -18,6 +17,7 @@ use vfrcas_core::separation::{is_nmac, WellClear};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 use vfrcas_planner::cost::Obstacle;
 use vfrcas_planner::planner::{velocity, Line, PlannerConfig, Reference};
+use vfrcas_sim::pilot::Pilot;
 
 /// Step of the evaluation loop and the DMS period, s.
 pub const DT_S: f64 = 0.2;

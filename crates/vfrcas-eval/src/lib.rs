@@ -4,6 +4,7 @@
 //! thread count and shards merge exactly.
 
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod encounter;
 pub mod engine;
@@ -22,28 +23,6 @@ use vfrcas_core::dms::DmsConfig;
 use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::separation::WellClear;
 use vfrcas_core::traffic::{AircraftState, Category, Relative};
-
-/// Set by Ctrl-C (see [`install_interrupt_handler`]); workers stop at the next block.
-pub static STOP: AtomicBool = AtomicBool::new(false);
-
-/// Makes Ctrl-C (SIGINT) set [`STOP`] instead of killing the process, so that a run writes what
-/// it finished as a partial report. Unix only; elsewhere Ctrl-C ends the process as usual.
-pub fn install_interrupt_handler() {
-    #[cfg(unix)]
-    {
-        extern "C" fn on_sigint(_: i32) {
-            STOP.store(true, Ordering::SeqCst);
-        }
-        extern "C" {
-            fn signal(sig: i32, handler: extern "C" fn(i32)) -> usize;
-        }
-        // SAFETY: `signal` is the C library's; the handler only stores to an atomic, which is
-        // async-signal-safe.
-        unsafe {
-            signal(2, on_sigint);
-        }
-    }
-}
 
 /// The settings of an evaluation (`vfrcas eval --config FILE`); every key is optional.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -331,12 +310,14 @@ impl Shard {
 
 /// Flies every encounter of `shard` under every configuration on `threads` threads. `source`
 /// gives encounter `i`. `progress` is called from the main thread about five times a second
-/// with (done, total).
+/// with (done, total). When `stop` becomes true (the binary sets it on SIGINT or SIGTERM) the
+/// workers stop at their next block of 64 encounters and the results are marked partial.
 pub fn run(
     cfg: &EvalConfig,
     source: &(dyn Fn(u64) -> Encounter + Sync),
     shard: Shard,
     threads: usize,
+    stop: &AtomicBool,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Results {
     let th = Thresholds {
@@ -354,7 +335,7 @@ pub fn run(
     std::thread::scope(|scope| {
         for _ in 0..threads.max(1) {
             scope.spawn(|| loop {
-                if STOP.load(Ordering::Relaxed) {
+                if stop.load(Ordering::Relaxed) {
                     break;
                 }
                 let b = next.fetch_add(1, Ordering::Relaxed);
@@ -399,7 +380,7 @@ pub fn run(
         loop {
             let d = done.load(Ordering::Relaxed);
             progress(d, count);
-            if d >= count || STOP.load(Ordering::Relaxed) {
+            if d >= count || stop.load(Ordering::Relaxed) {
                 break;
             }
             std::thread::sleep(std::time::Duration::from_millis(200));

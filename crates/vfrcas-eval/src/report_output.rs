@@ -4,11 +4,11 @@
 use crate::encounter::Encounter;
 use crate::engine::{fly, Thresholds};
 use crate::{EvalConfig, KINDS};
-use vfrcas_plot::{Chart, LineStyle, Marker, MarkerShape, Segment, Series};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
 use vfrcas_core::separation::WellClear;
+use vfrcas_plot::{Chart, LineStyle, Marker, MarkerShape, Segment, Series};
 
 fn f(v: &Value, digits: usize) -> String {
     v.as_f64().map_or("-".into(), |x| format!("{x:.digits$}"))

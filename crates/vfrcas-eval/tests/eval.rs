@@ -2,6 +2,7 @@
 //! `data/encounters/` (MIT Lincoln Laboratory pairing tool), whose miss distances and
 //! well-clear outcomes `data/README.md` gives.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use vfrcas_core::dms::DmsConfig;
 use vfrcas_core::geometry::FT_M;
 use vfrcas_core::separation::WellClear;
@@ -196,8 +197,22 @@ fn deterministic_and_shards_merge_exactly() {
     let names: Vec<String> = cfg.configuration.iter().map(|c| c.name.clone()).collect();
     let source = vfrcas_eval::generated(&cfg);
     let all = Shard::all(cfg.encounters);
-    let one = run(&cfg, &source, all, 1, &mut |_, _| {});
-    let two = run(&cfg, &source, all, 2, &mut |_, _| {});
+    let one = run(
+        &cfg,
+        &source,
+        all,
+        1,
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    );
+    let two = run(
+        &cfg,
+        &source,
+        all,
+        2,
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    );
     assert_eq!(one.tallies, two.tallies);
     assert_eq!(one.worst, two.worst);
     assert!(!one.partial && one.completed == 300);
@@ -215,6 +230,7 @@ fn deterministic_and_shards_merge_exactly() {
                         n: 3,
                     },
                     2,
+                    &AtomicBool::new(false),
                     &mut |_, _| {},
                 ),
                 cfg.seed,
@@ -316,4 +332,44 @@ fn the_planner_configuration_avoids_collision_courses() {
         ..planner
     };
     assert!(bad.validate().unwrap_err().contains("planner"));
+}
+
+/// The stop flag (set by the binary on SIGINT or SIGTERM) ends the run at the next block of 64
+/// encounters, and the results say they are partial.
+#[test]
+fn a_stop_flag_ends_the_run_partial_at_a_block_boundary() {
+    let cfg = EvalConfig {
+        encounters: 100_000,
+        ..EvalConfig::default()
+    };
+    let source = vfrcas_eval::generated(&cfg);
+    let stop = AtomicBool::new(false);
+    let mut calls = 0;
+    let r = run(
+        &cfg,
+        &source,
+        Shard::all(cfg.encounters),
+        1,
+        &stop,
+        &mut |done, _| {
+            calls += 1;
+            if done > 0 {
+                stop.store(true, Ordering::SeqCst);
+            }
+        },
+    );
+    assert!(r.partial, "{} of {}", r.completed, r.requested);
+    assert!(r.completed > 0 && r.completed < 100_000, "{}", r.completed);
+    assert_eq!(r.completed % 64, 0, "whole blocks only: {}", r.completed);
+    assert!(calls >= 2);
+    let stopped = AtomicBool::new(true);
+    let none = run(
+        &cfg,
+        &source,
+        Shard::all(cfg.encounters),
+        2,
+        &stopped,
+        &mut |_, _| {},
+    );
+    assert!(none.partial && none.completed == 0);
 }

@@ -7,7 +7,10 @@
 use vfrcas_formats::feed::Update;
 
 fn check_update(u: &Update) {
-    assert!(u.icao <= (vfrcas_formats::feed::NON_ICAO | 0xff_ffff), "{u:?}");
+    assert!(
+        u.icao <= (vfrcas_formats::feed::NON_ICAO | 0xff_ffff),
+        "{u:?}"
+    );
     if let Some((lat, lon)) = u.lat_lon_deg {
         assert!(
             (-90.0..=90.0).contains(&lat) && (-180.0..=180.0).contains(&lon),

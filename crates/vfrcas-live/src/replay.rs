@@ -11,14 +11,14 @@
 
 use std::collections::{BTreeMap, HashMap};
 
+use crate::geodesy::Geodetic;
+use crate::track::{TrackConfig, TrackStats, TrackTable};
 use serde::Serialize;
 use serde_json::Value;
 use vfrcas_core::dms::{validate_state, DmsConfig, DmsError};
 use vfrcas_formats::advise::{advised_report, intruder_report, CycleInput, Session};
-use crate::geodesy::Geodetic;
-use vfrcas_formats::recording::Row;
-use crate::track::{TrackConfig, TrackStats, TrackTable};
 use vfrcas_formats::feed::icao_id;
+use vfrcas_formats::recording::Row;
 
 /// Replay settings.
 #[derive(Clone, Debug)]

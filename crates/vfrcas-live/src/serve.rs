@@ -31,12 +31,12 @@ use vfrcas_core::dms::{validate_state, DmsConfig, DmsError};
 use vfrcas_core::geometry::heading_unit;
 use vfrcas_core::traffic::AircraftState;
 
+use crate::geodesy::Geodetic;
+use crate::track::{TrackConfig, TrackTable};
 use vfrcas_formats::advise::{advised_report, CycleInput, Session};
 use vfrcas_formats::feed::{icao_id, Update};
-use crate::geodesy::Geodetic;
 use vfrcas_formats::mavlink::{self, Encoder, GlobalPosition, Message, PositionTarget};
 use vfrcas_formats::sbs;
-use crate::track::{TrackConfig, TrackTable};
 
 /// What the service publishes on MAVLink.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -195,27 +195,33 @@ impl Problem<'_> {
     /// The inputs the inverse dynamics gives at every sample (no gradient), for the feasibility
     /// check and for reports.
     pub fn inputs(&self, x: &[f64; N_VARS]) -> Vec<SampleInputs> {
-        (0..self.horizon.len())
-            .map(|i| {
-                let pt = self.horizon.point(&self.start, x, i);
-                let (v, a) = (pt.vel_m_s.to_array(), pt.acc_m_s2.to_array());
-                let r = inverse(self.aircraft, v.map(Dual::c), a.map(Dual::c));
-                SampleInputs {
-                    speed_m_s: r[0].v,
-                    flight_path_rad: r[1].v,
-                    heading_rad: r[2].v,
-                    bank_rad: r[3].v,
-                    load_factor: r[4].v,
-                    thrust_n: r[5].v,
-                }
-            })
-            .collect()
+        self.sample_inputs(x).collect()
+    }
+
+    /// [`Problem::inputs`], one sample at a time (no allocation).
+    fn sample_inputs<'b>(
+        &'b self,
+        x: &'b [f64; N_VARS],
+    ) -> impl Iterator<Item = SampleInputs> + 'b {
+        (0..self.horizon.len()).map(move |i| {
+            let pt = self.horizon.point(&self.start, x, i);
+            let (v, a) = (pt.vel_m_s.to_array(), pt.acc_m_s2.to_array());
+            let r = inverse(self.aircraft, v.map(Dual::c), a.map(Dual::c));
+            SampleInputs {
+                speed_m_s: r[0].v,
+                flight_path_rad: r[1].v,
+                heading_rad: r[2].v,
+                bank_rad: r[3].v,
+                load_factor: r[4].v,
+                thrust_n: r[5].v,
+            }
+        })
     }
 
     /// True when every sample's inputs and states are inside the aircraft's hard limits.
     pub fn feasible(&self, x: &[f64; N_VARS]) -> bool {
         let p = self.aircraft;
-        self.inputs(x).iter().all(|s| {
+        self.sample_inputs(x).all(|s| {
             s.speed_m_s >= p.speed_min_m_s
                 && s.speed_m_s <= p.speed_max_m_s
                 && s.bank_rad.abs() <= p.bank_max_rad

@@ -4,6 +4,7 @@
 //! local minima, an L-BFGS solver with an exact gradient, and the flatness inverse (eq. 32-38)
 //! to turn the plan into bank, thrust and load-factor commands.
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod cost;
 pub mod dual;

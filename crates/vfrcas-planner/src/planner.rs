@@ -253,6 +253,43 @@ pub struct PlanStart {
     pub jerk_m_s3: Vec3,
 }
 
+/// Which start of a re-plan the solver began from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StartKind {
+    /// The previous plan, shifted to now.
+    Warm,
+    /// One of the 27 candidates of eq. 42 (0-26: bank, then thrust, then load factor, each
+    /// minimum, current, maximum).
+    Candidate(u8),
+}
+
+impl std::fmt::Display for StartKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StartKind::Warm => f.write_str("warm"),
+            StartKind::Candidate(k) => write!(f, "candidate {k}"),
+        }
+    }
+}
+
+/// Written as `warm` or `candidate N` (summary.json).
+impl Serialize for StartKind {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+/// A start ranked for the solver: its kind, design vector and coarse cost.
+type RankedStart = (StartKind, [f64; N_VARS], f64);
+
+/// The vectors of a re-plan's [`Problem`], reused from one re-plan to the next.
+#[derive(Clone, Debug, Default)]
+struct ProblemBuffers {
+    ref_pos: Vec<Vec3>,
+    ref_vel: Vec<Vec3>,
+    obstacles: Vec<Obstacle>,
+}
+
 /// What a re-planning cycle produced.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PlanReport {
@@ -261,7 +298,7 @@ pub struct PlanReport {
     /// The solver's report.
     pub solver: Report,
     /// Which start won: `warm` (the previous plan), `candidate N` (eq. 42, 0-26).
-    pub start: String,
+    pub start: StartKind,
     /// The plan kept is inside every hard limit.
     pub feasible: bool,
     /// The plan kept: `solved`, or `fallback` (a feasible start, the solution was not), or
@@ -292,6 +329,11 @@ pub struct Planner {
     horizon: Horizon,
     plan: Option<Plan>,
     vel_buf: Vec<Vec3>,
+    /// The ranked starts of a re-plan, kept between cycles so the real-time loop does not
+    /// allocate them again.
+    starts: Vec<RankedStart>,
+    /// The problem's vectors, kept between cycles likewise.
+    spare: ProblemBuffers,
     /// The solver's inverse Hessian, carried from one cycle to the next.
     hessian: InverseHessian,
 }
@@ -311,6 +353,12 @@ impl Planner {
             horizon,
             plan: None,
             vel_buf: Vec::with_capacity(n),
+            starts: Vec::with_capacity(28),
+            spare: ProblemBuffers {
+                ref_pos: Vec::with_capacity(n),
+                ref_vel: Vec::with_capacity(n),
+                obstacles: Vec::new(),
+            },
             hessian: [[0.0; N_VARS]; N_VARS],
         })
     }
@@ -335,25 +383,31 @@ impl Planner {
         &self.horizon
     }
 
+    /// The problem of a re-plan at `t0`, its vectors filled into the planner's spare buffers
+    /// (the planner takes them back after the solve), so that a re-plan does not allocate them.
     fn problem<'a>(
         &'a self,
         start: Start,
         t0: f64,
         reference: &dyn Reference,
         obstacles: &[Obstacle],
+        mut buffers: ProblemBuffers,
     ) -> Problem<'a> {
-        let (ref_pos, ref_vel) = self
-            .horizon
-            .t_s
-            .iter()
-            .map(|t| reference.at(t0 + t))
-            .unzip();
+        buffers.ref_pos.clear();
+        buffers.ref_vel.clear();
+        for t in &self.horizon.t_s {
+            let (p, v) = reference.at(t0 + t);
+            buffers.ref_pos.push(p);
+            buffers.ref_vel.push(v);
+        }
+        buffers.obstacles.clear();
+        buffers.obstacles.extend_from_slice(obstacles);
         Problem {
             horizon: &self.horizon,
             start,
-            ref_pos,
-            ref_vel,
-            obstacles: obstacles.to_vec(),
+            ref_pos: buffers.ref_pos,
+            ref_vel: buffers.ref_vel,
+            obstacles: buffers.obstacles,
             weights: self.cfg.weights,
             performance: self.cfg.performance_penalty,
             obstacle: self.cfg.obstacle_penalty,
@@ -402,9 +456,11 @@ impl Planner {
         let acc = acceleration(&st, &d);
         let start = Start::new(st.pos_m, vel, acc, s.jerk_m_s3, self.cfg.horizon_s);
         let mut buf = std::mem::take(&mut self.vel_buf);
-        let problem = self.problem(start, s.t_s, reference, obstacles);
+        let mut starts = std::mem::take(&mut self.starts);
+        starts.clear();
+        let spare = std::mem::take(&mut self.spare);
+        let problem = self.problem(start, s.t_s, reference, obstacles, spare);
         // starts: the previous plan shifted to now, and the 27 candidates of eq. 42
-        let mut starts: Vec<(String, [f64; N_VARS], f64)> = Vec::with_capacity(28);
         if let Some(prev) = self.plan {
             buf.clear();
             for &t in &self.horizon.t_s {
@@ -412,7 +468,7 @@ impl Planner {
                 buf.push(p.vel_m_s);
             }
             let x = self.horizon.fit(&start, &buf);
-            starts.push(("warm".into(), x, problem.coarse_cost(&x, RANK_STRIDE)));
+            starts.push((StartKind::Warm, x, problem.coarse_cost(&x, RANK_STRIDE)));
         }
         if self.cfg.candidates || starts.is_empty() {
             let p = &self.aircraft;
@@ -420,7 +476,7 @@ impl Planner {
             let phis = set(-p.bank_max_rad, s.input.bank_rad, p.bank_max_rad);
             let thrusts = set(p.thrust_min_n, s.input.thrust_n, p.thrust_max_n);
             let loads = set(p.load_factor_min, s.input.load_factor, p.load_factor_max);
-            let mut k = 0;
+            let mut k: u8 = 0;
             for &bank_rad in &phis {
                 for &thrust_n in &thrusts {
                     for &load_factor in &loads {
@@ -453,7 +509,7 @@ impl Planner {
                         }
                         let x = self.horizon.fit(&start, &buf);
                         starts.push((
-                            format!("candidate {k}"),
+                            StartKind::Candidate(k),
                             x,
                             problem.coarse_cost(&x, RANK_STRIDE),
                         ));
@@ -463,7 +519,7 @@ impl Planner {
             }
         }
         starts.sort_by(|a, b| a.2.total_cmp(&b.2));
-        let (start_name, mut x, _) = starts[0].clone();
+        let (start_name, mut x, _) = starts[0];
         let solver = Settings {
             max_iterations: self.cfg.max_iterations,
             time_budget: Duration::from_secs_f64(self.cfg.time_budget_ms / 1000.0),
@@ -492,8 +548,19 @@ impl Planner {
             }
         }
         let min_obstacle = problem.min_obstacle_distance_m(&x);
-        drop(problem);
+        let Problem {
+            ref_pos,
+            ref_vel,
+            obstacles: obstacle_buf,
+            ..
+        } = problem;
+        self.spare = ProblemBuffers {
+            ref_pos,
+            ref_vel,
+            obstacles: obstacle_buf,
+        };
         self.vel_buf = buf;
+        self.starts = starts;
         self.hessian = hessian;
         if feasible {
             self.plan = Some(Plan {
