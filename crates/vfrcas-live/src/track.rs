@@ -144,6 +144,17 @@ impl Track {
         ))
     }
 
+    /// Where the track is at `t_s` and its velocity (north, east, up, m/s): [`Track::state_at`]
+    /// about its last known position, back in WGS84. `None` as for [`Track::state_at`].
+    pub fn position_at(&self, t_s: f64, stale_after_s: f64) -> Option<(Geodetic, [f64; 3])> {
+        let last = self.geodetic()?;
+        let s = self.state_at(t_s, last, stale_after_s)?;
+        Some((
+            Geodetic::from_local(s.pos_m.to_array(), last),
+            s.vel_m_s.to_array(),
+        ))
+    }
+
     /// Its last known position, if it has one with an altitude.
     pub fn geodetic(&self) -> Option<Geodetic> {
         let (lat, lon, _) = self.position?;

@@ -1,0 +1,281 @@
+//! One DMS cycle over a track table, shared by `serve` and `replay`: the tracks at `t` become
+//! the DMS's input in its local frame ([`cycle_input`]), the DMS runs ([`Engine::run`]), and
+//! the cycle's typed result ([`Advice`]) and its `advise` output line (interface.md) come out
+//! of the same [`CycleOutput`] ([`Answer`]). Every output that is not the line itself (the
+//! MAVLink announcements and setpoints, the status lines, the replay's events and tables) is
+//! made from the typed result, never by reading the line back.
+
+use serde_json::{json, Value};
+use vfrcas_core::dms::advise::Ra;
+use vfrcas_core::dms::assess::Encounter;
+use vfrcas_core::dms::{
+    validate_state, Command, CycleOutput, Dms, DmsConfig, DmsError, Guidance, InputLimits,
+    IntruderReport,
+};
+use vfrcas_core::traffic::AircraftState;
+use vfrcas_formats::advise::{output_json, CycleInput};
+
+use crate::frame::{Anchored, Frame};
+use crate::geodesy::Geodetic;
+use crate::track::TrackTable;
+
+/// The DMS's input for a cycle at `t_s`: the ownship at `ownship` with velocity `vel_m_s`,
+/// and every intruder the table gives about the frame's origin (with `pressure_offset_m` on
+/// their barometric altitudes, see [`TrackTable::intruders_with`]) that the DMS's input limits
+/// accept, all in the DMS's frame. Also the number of intruders the limits rejected.
+pub fn cycle_input(
+    table: &TrackTable,
+    t_s: f64,
+    frame: Frame<Anchored>,
+    ownship: Geodetic,
+    vel_m_s: [f64; 3],
+    pressure_offset_m: f64,
+    limits: &InputLimits,
+) -> (CycleInput, u64) {
+    let own = AircraftState::new(frame.to_local(ownship).to_array(), vel_m_s);
+    let mut intruders = table.intruders_with(t_s, frame.origin(), pressure_offset_m);
+    let before = intruders.len();
+    intruders.retain(|x| validate_state(&x.id, &x.state, limits).is_ok());
+    let implausible = (before - intruders.len()) as u64;
+    (
+        CycleInput {
+            t_s,
+            ownship: own,
+            intruders,
+        },
+        implausible,
+    )
+}
+
+/// The output line of a cycle that could not run: `{"t_s": .., "error": ..}`.
+pub fn error_line(t_s: f64, message: &str) -> Value {
+    json!({"t_s": t_s, "error": message})
+}
+
+/// One intruder's report, with its id.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// The intruder's id, as in the cycle's input.
+    pub id: String,
+    /// Layers 1-3 for it.
+    pub report: IntruderReport,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl Report {
+    /// The encounter it was classified as.
+    pub fn encounter(&self) -> Encounter {
+        self.report.assessment.encounter
+    }
+
+    /// Slant range, m (`None` when not a finite number, as the line's `null`).
+    pub fn range_m(&self) -> Option<f64> {
+        finite(self.report.relative.range_m)
+    }
+
+    /// Closure rate, m/s.
+    pub fn closure_rate_m_s(&self) -> Option<f64> {
+        finite(self.report.relative.closure_rate_m_s)
+    }
+
+    /// Time to collision at the present closure rate, s (`None` while not closing).
+    pub fn time_to_collision_s(&self) -> Option<f64> {
+        self.report
+            .relative
+            .time_to_collision_s()
+            .and_then(finite)
+    }
+
+    /// Time to the horizontal closest point of approach, s.
+    pub fn time_to_cpa_s(&self) -> Option<f64> {
+        finite(self.report.relative.t_cpa_s)
+    }
+
+    /// Intruder altitude less the ownship's, m.
+    pub fn relative_altitude_m(&self) -> Option<f64> {
+        finite(self.report.relative.relative_altitude_m)
+    }
+
+    /// Horizontal miss distance at the closest point of approach, m.
+    pub fn horizontal_miss_m(&self) -> Option<f64> {
+        finite(self.report.relative.hmd_m)
+    }
+}
+
+/// What a cycle that ran advises, typed: the same values as its output line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Advice {
+    /// Cycle time, s.
+    pub t_s: f64,
+    /// The advisory.
+    pub ra: Ra,
+    /// The id of the intruder it serves (`None` with no advisory).
+    pub intruder: Option<String>,
+    /// Every intruder's report, in priority order.
+    pub reports: Vec<Report>,
+    /// The manoeuvre command of the cycle, when one is flown.
+    pub command: Option<Command>,
+    /// What is flown: the plan's kind, `parallel` or `capture` (the line's `manoeuvre.kind`).
+    pub manoeuvre: Option<&'static str>,
+}
+
+impl Advice {
+    /// From a cycle's input and the output the DMS gave for it.
+    pub fn new(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Self {
+        let reports = out
+            .intruders
+            .iter()
+            .map(|r| Report {
+                id: input.intruders[r.index].id.clone(),
+                report: *r,
+            })
+            .collect();
+        let manoeuvre = match (out.command, dms.plan()) {
+            (Some(_), Some(p)) => Some(p.kind.name()),
+            (Some(c), None) => Some(match c.guidance {
+                Guidance::Capture => "capture",
+                _ => "parallel",
+            }),
+            _ => None,
+        };
+        Self {
+            t_s: out.t_s,
+            ra: out.advisory.ra,
+            intruder: out
+                .advisory
+                .intruder
+                .map(|i| input.intruders[i].id.clone()),
+            reports,
+            command: out.command,
+            manoeuvre,
+        }
+    }
+
+    /// The report of intruder `id`, if it is in the cycle.
+    pub fn report(&self, id: &str) -> Option<&Report> {
+        self.reports.iter().find(|r| r.id == id)
+    }
+
+    /// The report of the intruder the advisory serves (`None` with no advisory).
+    pub fn advised(&self) -> Option<&Report> {
+        self.report(self.intruder.as_deref()?)
+    }
+
+    /// The advisory and its intruder: what an advisory change is a change of.
+    pub fn key(&self) -> (Ra, Option<String>) {
+        (self.ra, self.intruder.clone())
+    }
+}
+
+/// A cycle's answer: the typed result and the output line, made from the same DMS output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Answer {
+    /// Cycle time, s.
+    pub t_s: f64,
+    /// What the DMS advised, or why it refused the cycle.
+    pub result: Result<Advice, DmsError>,
+    /// The `advise` output line (interface.md).
+    pub line: Value,
+}
+
+/// One ownship's DMS across cycles, answering each cycle with its typed result and its
+/// output line (the same line as `vfrcas_formats::advise::Session` gives).
+pub struct Engine {
+    dms: Dms,
+    out: CycleOutput,
+}
+
+impl Engine {
+    /// An engine with the given configuration.
+    pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
+        Ok(Self {
+            dms: Dms::new(cfg)?,
+            out: CycleOutput::default(),
+        })
+    }
+
+    /// Runs one cycle.
+    pub fn run(&mut self, input: &CycleInput) -> Answer {
+        match self
+            .dms
+            .step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out)
+        {
+            Ok(()) => Answer {
+                t_s: input.t_s,
+                result: Ok(Advice::new(input, &self.out, &self.dms)),
+                line: output_json(input, &self.out, &self.dms),
+            },
+            Err(e) => Answer {
+                t_s: input.t_s,
+                line: error_line(input.t_s, &e.to_string()),
+                result: Err(e),
+            },
+        }
+    }
+
+    /// The last cycle's output (after an error, the output of the last good cycle).
+    pub fn output(&self) -> &CycleOutput {
+        &self.out
+    }
+
+    /// The decision-making system.
+    pub fn dms(&self) -> &Dms {
+        &self.dms
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vfrcas_core::traffic::{Category, Intruder};
+    use vfrcas_formats::advise::Session;
+
+    fn head_on(t_s: f64) -> CycleInput {
+        CycleInput {
+            t_s,
+            ownship: AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]),
+            intruders: vec![Intruder {
+                id: "4840D6".into(),
+                state: AircraftState::new([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]),
+                category: Category::Powered,
+            }],
+        }
+    }
+
+    /// The typed result says what the line says, field by field, and the line is the one
+    /// `advise` would write.
+    #[test]
+    fn the_typed_result_and_the_line_agree() {
+        let mut engine = Engine::new(DmsConfig::default()).unwrap();
+        let mut session = Session::new(DmsConfig::default()).unwrap();
+        for k in 0..40 {
+            let input = head_on(f64::from(k) * 0.2);
+            let a = engine.run(&input);
+            assert_eq!(a.line, session.answer_input(&input));
+            let advice = a.result.as_ref().unwrap();
+            let v = &a.line;
+            assert_eq!(v["advisory"]["ra"], advice.ra.name());
+            assert_eq!(v["advisory"]["intruder"].as_str(), advice.intruder.as_deref());
+            assert_eq!(v["manoeuvre"]["kind"].as_str(), advice.manoeuvre);
+            assert_eq!(v["intruders"].as_array().unwrap().len(), advice.reports.len());
+            let r = advice.report("4840D6").unwrap();
+            let j = vfrcas_formats::advise::intruder_report(v, "4840D6").unwrap();
+            assert_eq!(j["encounter"], r.encounter().name());
+            assert_eq!(j["range_m"].as_f64(), r.range_m());
+            assert_eq!(j["closure_rate_m_s"].as_f64(), r.closure_rate_m_s());
+            assert_eq!(j["time_to_collision_s"].as_f64(), r.time_to_collision_s());
+            assert_eq!(j["time_to_cpa_s"].as_f64(), r.time_to_cpa_s());
+            assert_eq!(j["relative_altitude_m"].as_f64(), r.relative_altitude_m());
+            assert_eq!(j["horizontal_miss_m"].as_f64(), r.horizontal_miss_m());
+        }
+        assert_eq!(engine.output(), session.output());
+        // A refused cycle: the same error line, and the last good output kept.
+        let refused = engine.run(&head_on(1.0));
+        assert_eq!(refused.line, session.answer_input(&head_on(1.0)));
+        assert!(refused.result.is_err());
+        assert_eq!(engine.output(), session.output());
+    }
+}

@@ -1,0 +1,143 @@
+//! The service's settings, their checks, and its errors.
+
+use std::net::SocketAddr;
+
+use vfrcas_core::dms::{DmsConfig, DmsError};
+
+use crate::track::TrackConfig;
+
+/// What the service publishes on MAVLink.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// STATUSTEXT for a pilot or remote pilot.
+    Advisory,
+    /// STATUSTEXT and SET_POSITION_TARGET_GLOBAL_INT for an autopilot in guided mode.
+    Guidance,
+}
+
+/// Service settings.
+#[derive(Clone, Debug)]
+pub struct ServeConfig {
+    /// UDP address to receive MAVLink on (and send from).
+    pub mavlink_listen: Option<SocketAddr>,
+    /// Extra MAVLink destinations.
+    pub mavlink_to: Vec<SocketAddr>,
+    /// SBS-1 feeds to connect to, `host:port`.
+    pub sbs: Vec<String>,
+    /// Beast feeds to connect to, `host:port`.
+    pub beast: Vec<String>,
+    /// DMS cycles per second.
+    pub rate_hz: f64,
+    /// What to publish on MAVLink.
+    pub mode: Mode,
+    /// Track table settings (stale timeout, size, the ownship's ICAO address).
+    pub tracks: TrackConfig,
+    /// The DMS.
+    pub dms: DmsConfig,
+    /// Stop after this long, s (none: run until stopped).
+    pub duration_s: Option<f64>,
+    /// A status summary this often, s.
+    pub status_every_s: f64,
+    /// Guidance mode: the position target is this far ahead along the commanded heading, s.
+    pub guidance_lead_s: f64,
+    /// Our MAVLink system id.
+    pub system_id: u8,
+    /// Our MAVLink component id (MAV_COMP_ID_ONBOARD_COMPUTER by default).
+    pub component_id: u8,
+    /// The autopilot's system: its GLOBAL_POSITION_INT is the ownship (others are ignored),
+    /// and guidance is addressed to it.
+    pub target_system: u8,
+    /// The autopilot's component.
+    pub target_component: u8,
+    /// The QNH, hPa: with an autopilot's GNSS altitude and no transponder of the ownship's
+    /// to calibrate against, it puts the traffic's pressure altitudes on MSL.
+    pub qnh_hpa: Option<f64>,
+}
+
+impl Default for ServeConfig {
+    fn default() -> Self {
+        Self {
+            mavlink_listen: None,
+            mavlink_to: Vec::new(),
+            sbs: Vec::new(),
+            beast: Vec::new(),
+            rate_hz: 5.0,
+            mode: Mode::Advisory,
+            tracks: TrackConfig::default(),
+            dms: DmsConfig::default(),
+            duration_s: None,
+            status_every_s: 10.0,
+            guidance_lead_s: 10.0,
+            system_id: 1,
+            component_id: 191,
+            target_system: 1,
+            target_component: 1,
+            qnh_hpa: None,
+        }
+    }
+}
+
+/// Why the service could not start or go on.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    /// The settings are wrong.
+    #[error("{0}")]
+    Config(String),
+    /// The DMS configuration is wrong.
+    #[error(transparent)]
+    Dms(#[from] DmsError),
+    /// A socket could not be opened.
+    #[error("{what}: {source}")]
+    Io {
+        /// Which socket, and what was done.
+        what: String,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+impl ServeConfig {
+    /// Settings that cannot work are refused before anything is opened.
+    pub fn validate(&self) -> Result<(), ServeError> {
+        let cfg = self;
+    if !(cfg.rate_hz.is_finite() && cfg.rate_hz > 0.0 && cfg.rate_hz <= 100.0) {
+        return Err(ServeError::Config(format!(
+            "rate: {} Hz is not within (0, 100]",
+            cfg.rate_hz
+        )));
+    }
+    if !(cfg.tracks.stale_after_s.is_finite() && cfg.tracks.stale_after_s > 0.0) {
+        return Err(ServeError::Config(format!(
+            "stale timeout: {} s is not a positive number",
+            cfg.tracks.stale_after_s
+        )));
+    }
+    if let Some(q) = cfg.qnh_hpa.filter(|q| !(850.0..=1100.0).contains(q)) {
+        return Err(ServeError::Config(format!(
+            "QNH: {q} hPa is not within [850, 1100]"
+        )));
+    }
+    if cfg.mavlink_listen.is_none() && cfg.sbs.is_empty() && cfg.beast.is_empty() {
+        return Err(ServeError::Config(
+            "no feed: give --mavlink, --sbs or --beast".into(),
+        ));
+    }
+    if cfg.mavlink_listen.is_none() && cfg.tracks.ownship_icao.is_none() {
+        return Err(ServeError::Config(
+            "no ownship: without --mavlink the ownship must be a feed track (--ownship-icao)"
+                .into(),
+        ));
+    }
+    if !cfg.mavlink_to.is_empty() && cfg.mavlink_listen.is_none() {
+        return Err(ServeError::Config(
+            "--mavlink-to sends from the --mavlink socket: give --mavlink too".into(),
+        ));
+    }
+    if cfg.mode == Mode::Guidance && cfg.mavlink_listen.is_none() {
+        return Err(ServeError::Config(
+            "guidance mode sends MAVLink setpoints: give --mavlink".into(),
+        ));
+    }
+        Ok(())
+    }
+}
