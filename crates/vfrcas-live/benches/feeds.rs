@@ -11,8 +11,9 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use vfrcas_core::dms::{validate_state, DmsConfig};
 use vfrcas_core::traffic::AircraftState;
-use vfrcas_formats::advise::{CycleInput, Session};
+use vfrcas_formats::advise::CycleInput;
 use vfrcas_formats::feed::Update;
+use vfrcas_live::cycle::Engine;
 use vfrcas_live::geodesy::Geodetic;
 use vfrcas_formats::mavlink::{Encoder, Parser};
 use vfrcas_live::track::{TrackConfig, TrackTable};
@@ -113,7 +114,7 @@ fn serve_cycle(c: &mut Criterion) {
         table.update(&u, 0.0).unwrap();
     }
     let cfg = DmsConfig::default();
-    let mut session = Session::new(cfg.clone()).unwrap();
+    let mut engine = Engine::new(cfg.clone()).unwrap();
     let ownship = AircraftState::new([0.0, 0.0, OWN.alt_m], [50.0, 0.0, 0.0]);
     let mut t = 0.0;
     c.bench_function("serve_cycle/1000_tracks", |b| {
@@ -126,7 +127,7 @@ fn serve_cycle(c: &mut Criterion) {
                 ownship,
                 intruders,
             };
-            black_box(session.answer_input(&input).to_string().len())
+            black_box(engine.run(&input).line.to_string().len())
         })
     });
     // Its parts: the track table alone, and the DMS cycle alone (no JSON).

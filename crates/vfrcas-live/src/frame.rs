@@ -113,6 +113,22 @@ impl<F> Local<F> {
     pub fn north_east_m(self) -> (f64, f64) {
         (self.m[0], self.m[1])
     }
+
+    /// The horizontal distance to `other`, a position in the same frame, m.
+    pub fn horizontal_distance_m(self, other: Local<F>) -> f64 {
+        (self.m[0] - other.m[0]).hypot(self.m[1] - other.m[1])
+    }
+}
+
+impl Frame<Plot> {
+    /// `p`, a position in the DMS's frame `dms`, placed in this one for drawing: the DMS
+    /// frame's origin in this frame plus `p`'s north and east offsets, the two tangent planes'
+    /// axes taken as parallel (they turn apart by about 0.01 degree per km between the
+    /// origins). The altitude is `p`'s.
+    pub fn place(&self, dms: Frame<Anchored>, p: Local<Anchored>) -> Local<Plot> {
+        let o = self.to_local(dms.origin());
+        Local::new([o.m[0] + p.m[0], o.m[1] + p.m[1], p.m[2]])
+    }
 }
 
 /// The origin of the DMS's frame from one cycle to the next.

@@ -1,0 +1,25 @@
+//! `vfrcas replay`: the DMS run over recorded traffic, as if it had been on board one of the
+//! aircraft, and the search for close pairs in a recording (`--pairs`).
+//!
+//! A recording is a list of timed reports ([`vfrcas_formats::recording::Row`]): ADS-B JSON rows,
+//! or a DAIDALUS `.daa` file turned into rows. The rows go through the same track table as the
+//! live service (`vfrcas serve`), so that the same rules hold: out-of-order and duplicated
+//! reports are dropped and counted, a track is used only while it is fresh, and the ownship's
+//! own address is never an intruder. A DMS cycle runs at each time the ownship reports, with
+//! the local frame centred on the ownship (interface.md) while the DMS holds no manoeuvre, and
+//! fixed while it does, as in `serve`.
+//!
+//! The parts: [`timeline`] (the replay itself, and `.daa` files as rows), [`pairs`] (the
+//! close-pair search) and [`output`] (the files a replay writes). The cycle itself is
+//! [`crate::cycle`], in the frame of [`crate::frame`], as in `serve`.
+
+pub mod output;
+pub mod pairs;
+pub mod timeline;
+
+pub use output::{timeline_csv, timeline_summary, traffic_svg, write_timeline};
+pub use pairs::{advise_pairs, find_pairs, pairs_table, Pair, PairConfig, SideReport};
+pub use timeline::{
+    daa_rows, find_aircraft, replay, AdvisoryEvent, CycleRecord, ReplayConfig, ReplayError,
+    Skipped, Timeline,
+};
