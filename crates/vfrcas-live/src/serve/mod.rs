@@ -711,6 +711,78 @@ mod tests {
         assert!(relative_altitude(&qnh, false).abs() < 1e-6);
     }
 
+    /// Through the service's own publishing, on a loopback socket: the STATUSTEXT and the
+    /// COLLISION of a head-on advisory name the action and the intruder, and agree with the
+    /// output line of the same cycle and with the operator's log.
+    #[test]
+    fn the_mavlink_announcement_and_the_line_of_a_cycle_agree() {
+        use vfrcas_formats::mavlink::{Message, Parser};
+        let ground = UdpSocket::bind("127.0.0.1:0").unwrap();
+        ground
+            .set_read_timeout(Some(Duration::from_millis(500)))
+            .unwrap();
+        let cfg = ServeConfig {
+            mavlink_to: vec![ground.local_addr().unwrap()],
+            ..ServeConfig::default()
+        };
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let mut l = Loop::new(&cfg, Some(sock));
+        let mut engine = Engine::new(cfg.dms.clone()).unwrap();
+        let r0 = Geodetic::new(48.0, 2.0, 1000.0).unwrap();
+        let from: SocketAddr = "127.0.0.1:9".parse().unwrap();
+        let mut log = Vec::new();
+        l.event(0.0, Event::Own(own(1), from, 1), &mut [], &mut log);
+        let gi = Geodetic::from_local([3000.0, 0.0, 1000.0], r0);
+        let traffic = Update {
+            icao: 0x4840D6,
+            lat_lon_deg: Some((gi.lat_deg, gi.lon_deg)),
+            altitude_m: Some(1000.0),
+            ground_speed_m_s: Some(50.0),
+            track_rad: Some(std::f64::consts::PI),
+            vertical_rate_m_s: Some(0.0),
+            ..Update::default()
+        };
+        l.event(0.0, Event::Traffic(vec![(traffic, 0.0)]), &mut [], &mut log);
+        let v = l.cycle(0.0, &mut engine, &mut log).unwrap();
+        assert_eq!(v["advisory"]["ra"], "right_right", "{v}");
+        assert_eq!(v["advisory"]["intruder"], "4840D6", "{v}");
+        let r = vfrcas_formats::advise::advised_report(&v).unwrap();
+        let mut parser = Parser::new();
+        let (mut text, mut collision) = (None, None);
+        let mut buf = [0u8; 2048];
+        while text.is_none() || collision.is_none() {
+            let (n, _) = ground.recv_from(&mut buf).expect("the announcements came");
+            for f in parser.push_datagram(&buf[..n]) {
+                match f.message {
+                    Message::StatusText(s) => text = Some(s),
+                    Message::Collision(c) => collision = Some(c),
+                    _ => {}
+                }
+            }
+        }
+        let text = text.unwrap();
+        let expected = format!(
+            "VFRCAS RA RIGHT RIGHT 4840D6 {} {:.0}S",
+            r["encounter"].as_str().unwrap().replace('_', " ").to_uppercase(),
+            r["time_to_collision_s"].as_f64().unwrap()
+        );
+        assert_eq!(text.text, expected);
+        assert!(text.text.starts_with("VFRCAS RA RIGHT RIGHT 4840D6 HEAD ON"));
+        assert_eq!(text.severity, 4);
+        let log = String::from_utf8(log).unwrap();
+        assert!(log.contains(&format!("advisory: {expected}")), "{log}");
+        let c = collision.unwrap();
+        assert_eq!((c.id, c.action, c.threat_level), (0x4840D6, 3, 2));
+        assert_eq!(
+            c.time_to_minimum_delta_s,
+            r["time_to_cpa_s"].as_f64().unwrap() as f32
+        );
+        assert_eq!(
+            c.horizontal_minimum_delta_m,
+            r["horizontal_miss_m"].as_f64().unwrap() as f32
+        );
+    }
+
     #[test]
     fn settings_that_cannot_work_are_refused() {
         let stop = AtomicBool::new(false);
