@@ -13,9 +13,9 @@ use vfrcas_core::dms::{validate_state, DmsConfig};
 use vfrcas_core::traffic::AircraftState;
 use vfrcas_formats::advise::CycleInput;
 use vfrcas_formats::feed::Update;
+use vfrcas_formats::mavlink::{Encoder, Parser};
 use vfrcas_live::cycle::Engine;
 use vfrcas_live::geodesy::Geodetic;
-use vfrcas_formats::mavlink::{Encoder, Parser};
 use vfrcas_live::track::{TrackConfig, TrackTable};
 
 const OWN: Geodetic = Geodetic {

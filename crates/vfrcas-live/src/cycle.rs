@@ -83,10 +83,7 @@ impl Report {
 
     /// Time to collision at the present closure rate, s (`None` while not closing).
     pub fn time_to_collision_s(&self) -> Option<f64> {
-        self.report
-            .relative
-            .time_to_collision_s()
-            .and_then(finite)
+        self.report.relative.time_to_collision_s().and_then(finite)
     }
 
     /// Time to the horizontal closest point of approach, s.
@@ -144,10 +141,7 @@ impl Advice {
         Self {
             t_s: out.t_s,
             ra: out.advisory.ra,
-            intruder: out
-                .advisory
-                .intruder
-                .map(|i| input.intruders[i].id.clone()),
+            intruder: out.advisory.intruder.map(|i| input.intruders[i].id.clone()),
             reports,
             command: out.command,
             manoeuvre,
@@ -258,9 +252,15 @@ mod tests {
             let advice = a.result.as_ref().unwrap();
             let v = &a.line;
             assert_eq!(v["advisory"]["ra"], advice.ra.name());
-            assert_eq!(v["advisory"]["intruder"].as_str(), advice.intruder.as_deref());
+            assert_eq!(
+                v["advisory"]["intruder"].as_str(),
+                advice.intruder.as_deref()
+            );
             assert_eq!(v["manoeuvre"]["kind"].as_str(), advice.manoeuvre);
-            assert_eq!(v["intruders"].as_array().unwrap().len(), advice.reports.len());
+            assert_eq!(
+                v["intruders"].as_array().unwrap().len(),
+                advice.reports.len()
+            );
             let r = advice.report("4840D6").unwrap();
             let j = vfrcas_formats::advise::intruder_report(v, "4840D6").unwrap();
             assert_eq!(j["encounter"], r.encounter().name());

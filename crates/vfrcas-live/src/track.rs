@@ -23,9 +23,9 @@
 
 use std::collections::HashMap;
 
-use vfrcas_formats::feed::{icao_id, Update, MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
 use crate::geodesy::Geodetic;
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
+use vfrcas_formats::feed::{icao_id, Update, MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
 
 /// Track-table settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -419,7 +419,6 @@ fn horizontal_m(a: (f64, f64), b: (f64, f64)) -> f64 {
     let de = vfrcas_core::geometry::wrap_pi((b.1 - a.1).to_radians()) * r * mid.cos();
     dn.hypot(de)
 }
-
 
 fn check(u: &Update, t_s: f64) -> Result<(), Refused> {
     if !t_s.is_finite() {

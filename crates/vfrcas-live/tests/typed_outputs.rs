@@ -50,7 +50,10 @@ fn changes_from_lines(tl: &Timeline) -> Vec<Change> {
     let mut last = None;
     let mut out = Vec::new();
     for v in tl.lines.iter().filter(|v| v.get("error").is_none()) {
-        let ra = v["advisory"]["ra"].as_str().expect("advisory.ra").to_string();
+        let ra = v["advisory"]["ra"]
+            .as_str()
+            .expect("advisory.ra")
+            .to_string();
         let who = v["advisory"]["intruder"].as_str().map(str::to_string);
         let now = (ra.clone(), who.clone());
         if last.as_ref() != Some(&now) && (last.is_some() || ra != "none") {
@@ -88,7 +91,9 @@ fn check(tl: &Timeline) {
         .collect();
     assert_eq!(typed, changes_from_lines(tl));
     assert!(
-        tl.events.iter().any(|e| e.ra != "none" && e.encounter.is_some()),
+        tl.events
+            .iter()
+            .any(|e| e.ra != "none" && e.encounter.is_some()),
         "{:?}",
         tl.events
     );

@@ -100,44 +100,44 @@ impl ServeConfig {
     /// Settings that cannot work are refused before anything is opened.
     pub fn validate(&self) -> Result<(), ServeError> {
         let cfg = self;
-    if !(cfg.rate_hz.is_finite() && cfg.rate_hz > 0.0 && cfg.rate_hz <= 100.0) {
-        return Err(ServeError::Config(format!(
-            "rate: {} Hz is not within (0, 100]",
-            cfg.rate_hz
-        )));
-    }
-    if !(cfg.tracks.stale_after_s.is_finite() && cfg.tracks.stale_after_s > 0.0) {
-        return Err(ServeError::Config(format!(
-            "stale timeout: {} s is not a positive number",
-            cfg.tracks.stale_after_s
-        )));
-    }
-    if let Some(q) = cfg.qnh_hpa.filter(|q| !(850.0..=1100.0).contains(q)) {
-        return Err(ServeError::Config(format!(
-            "QNH: {q} hPa is not within [850, 1100]"
-        )));
-    }
-    if cfg.mavlink_listen.is_none() && cfg.sbs.is_empty() && cfg.beast.is_empty() {
-        return Err(ServeError::Config(
-            "no feed: give --mavlink, --sbs or --beast".into(),
-        ));
-    }
-    if cfg.mavlink_listen.is_none() && cfg.tracks.ownship_icao.is_none() {
-        return Err(ServeError::Config(
-            "no ownship: without --mavlink the ownship must be a feed track (--ownship-icao)"
-                .into(),
-        ));
-    }
-    if !cfg.mavlink_to.is_empty() && cfg.mavlink_listen.is_none() {
-        return Err(ServeError::Config(
-            "--mavlink-to sends from the --mavlink socket: give --mavlink too".into(),
-        ));
-    }
-    if cfg.mode == Mode::Guidance && cfg.mavlink_listen.is_none() {
-        return Err(ServeError::Config(
-            "guidance mode sends MAVLink setpoints: give --mavlink".into(),
-        ));
-    }
+        if !(cfg.rate_hz.is_finite() && cfg.rate_hz > 0.0 && cfg.rate_hz <= 100.0) {
+            return Err(ServeError::Config(format!(
+                "rate: {} Hz is not within (0, 100]",
+                cfg.rate_hz
+            )));
+        }
+        if !(cfg.tracks.stale_after_s.is_finite() && cfg.tracks.stale_after_s > 0.0) {
+            return Err(ServeError::Config(format!(
+                "stale timeout: {} s is not a positive number",
+                cfg.tracks.stale_after_s
+            )));
+        }
+        if let Some(q) = cfg.qnh_hpa.filter(|q| !(850.0..=1100.0).contains(q)) {
+            return Err(ServeError::Config(format!(
+                "QNH: {q} hPa is not within [850, 1100]"
+            )));
+        }
+        if cfg.mavlink_listen.is_none() && cfg.sbs.is_empty() && cfg.beast.is_empty() {
+            return Err(ServeError::Config(
+                "no feed: give --mavlink, --sbs or --beast".into(),
+            ));
+        }
+        if cfg.mavlink_listen.is_none() && cfg.tracks.ownship_icao.is_none() {
+            return Err(ServeError::Config(
+                "no ownship: without --mavlink the ownship must be a feed track (--ownship-icao)"
+                    .into(),
+            ));
+        }
+        if !cfg.mavlink_to.is_empty() && cfg.mavlink_listen.is_none() {
+            return Err(ServeError::Config(
+                "--mavlink-to sends from the --mavlink socket: give --mavlink too".into(),
+            ));
+        }
+        if cfg.mode == Mode::Guidance && cfg.mavlink_listen.is_none() {
+            return Err(ServeError::Config(
+                "guidance mode sends MAVLink setpoints: give --mavlink".into(),
+            ));
+        }
         Ok(())
     }
 }

@@ -276,6 +276,9 @@ mod tests {
         let c = a.command.expect("a head-on advisory starts a manoeuvre");
         let t = guidance(&a, here, &own, 10.0, 5, (1, 1)).unwrap();
         assert_eq!(t.yaw_rate_rad_s, c.guidance_rate_rad_s);
-        assert_eq!(guidance(&advice(Ra::None, None), here, &own, 10.0, 5, (1, 1)), None);
+        assert_eq!(
+            guidance(&advice(Ra::None, None), here, &own, 10.0, 5, (1, 1)),
+            None
+        );
     }
 }

@@ -48,7 +48,6 @@ use crate::geodesy::Geodetic;
 use crate::track::TrackTable;
 use feeds::{Event, Feeds};
 
-
 /// What a run did, returned when it stops.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Summary {
@@ -448,11 +447,7 @@ impl Loop<'_> {
         if changed || (advising && t >= self.next_collision_s) {
             self.next_collision_s = t + 1.0;
             // The advisory moved to another intruder: the first one's threat is over.
-            if let Some(old) = self
-                .last_cleared
-                .clone()
-                .filter(|o| advising && o != who)
-            {
+            if let Some(old) = self.last_cleared.clone().filter(|o| advising && o != who) {
                 let frame = self.encoder.collision(&collision_end(&old));
                 self.send(&frame);
             }
@@ -763,11 +758,17 @@ mod tests {
         let text = text.unwrap();
         let expected = format!(
             "VFRCAS RA RIGHT RIGHT 4840D6 {} {:.0}S",
-            r["encounter"].as_str().unwrap().replace('_', " ").to_uppercase(),
+            r["encounter"]
+                .as_str()
+                .unwrap()
+                .replace('_', " ")
+                .to_uppercase(),
             r["time_to_collision_s"].as_f64().unwrap()
         );
         assert_eq!(text.text, expected);
-        assert!(text.text.starts_with("VFRCAS RA RIGHT RIGHT 4840D6 HEAD ON"));
+        assert!(text
+            .text
+            .starts_with("VFRCAS RA RIGHT RIGHT 4840D6 HEAD ON"));
         assert_eq!(text.severity, 4);
         let log = String::from_utf8(log).unwrap();
         assert!(log.contains(&format!("advisory: {expected}")), "{log}");
@@ -827,4 +828,3 @@ mod tests {
         assert!(run_with(bad_rate).contains("rate"));
     }
 }
-
