@@ -1,5 +1,5 @@
 //! Feed decoding throughput and the live service's cycle with 1000 tracks.
-//! `cargo bench -p vfrcas-io --bench feeds`
+//! `cargo bench -p vfrcas-live --bench feeds`
 //!
 //! - `decode/*`: messages per second through each parser (MAVLink ADSB_VEHICLE frames, SBS-1
 //!   lines, and the real Beast capture `data/adsb/sample_dump1090.bin`, framed and
