@@ -262,13 +262,17 @@ impl Session {
     /// Runs one cycle on an input that is already parsed (a live feed's traffic picture) and
     /// answers it as [`Session::answer`] would answer the same line.
     pub fn answer_input(&mut self, input: &CycleInput) -> Value {
-        match self
-            .dms
-            .step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out)
-        {
+        match self.step(input) {
             Ok(()) => output_json(input, &self.out, &self.dms),
             Err(e) => json!({"t_s": input.t_s, "error": e.to_string()}),
         }
+    }
+
+    /// Runs one cycle on a parsed input; its output is then [`Session::output`]. After an
+    /// error the output and the DMS state are those of the last good cycle.
+    pub fn step(&mut self, input: &CycleInput) -> Result<(), DmsError> {
+        self.dms
+            .step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out)
     }
 
     /// The last cycle's output (after an error, the output of the last good cycle).

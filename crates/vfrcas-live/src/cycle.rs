@@ -13,7 +13,7 @@ use vfrcas_core::dms::{
     IntruderReport,
 };
 use vfrcas_core::traffic::AircraftState;
-use vfrcas_formats::advise::{output_json, CycleInput};
+use vfrcas_formats::advise::{output_json, CycleInput, Session};
 
 use crate::frame::{Anchored, Frame};
 use crate::geodesy::Geodetic;
@@ -178,30 +178,28 @@ pub struct Answer {
 /// One ownship's DMS across cycles, answering each cycle with its typed result and its
 /// output line (the same line as `vfrcas_formats::advise::Session` gives).
 pub struct Engine {
-    dms: Dms,
-    out: CycleOutput,
+    session: Session,
 }
 
 impl Engine {
     /// An engine with the given configuration.
     pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
         Ok(Self {
-            dms: Dms::new(cfg)?,
-            out: CycleOutput::default(),
+            session: Session::new(cfg)?,
         })
     }
 
     /// Runs one cycle.
     pub fn run(&mut self, input: &CycleInput) -> Answer {
-        match self
-            .dms
-            .step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out)
-        {
-            Ok(()) => Answer {
-                t_s: input.t_s,
-                result: Ok(Advice::new(input, &self.out, &self.dms)),
-                line: output_json(input, &self.out, &self.dms),
-            },
+        match self.session.step(input) {
+            Ok(()) => {
+                let (out, dms) = (self.session.output(), self.session.dms());
+                Answer {
+                    t_s: input.t_s,
+                    result: Ok(Advice::new(input, out, dms)),
+                    line: output_json(input, out, dms),
+                }
+            }
             Err(e) => Answer {
                 t_s: input.t_s,
                 line: error_line(input.t_s, &e.to_string()),
@@ -212,12 +210,12 @@ impl Engine {
 
     /// The last cycle's output (after an error, the output of the last good cycle).
     pub fn output(&self) -> &CycleOutput {
-        &self.out
+        self.session.output()
     }
 
     /// The decision-making system.
     pub fn dms(&self) -> &Dms {
-        &self.dms
+        self.session.dms()
     }
 }
 
@@ -225,7 +223,6 @@ impl Engine {
 mod tests {
     use super::*;
     use vfrcas_core::traffic::{Category, Intruder};
-    use vfrcas_formats::advise::Session;
 
     fn head_on(t_s: f64) -> CycleInput {
         CycleInput {
