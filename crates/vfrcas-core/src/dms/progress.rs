@@ -1,0 +1,43 @@
+//! Flying a plan: moving from one segment to the next by time or by the beam events.
+
+use super::manoeuvre::Event;
+use super::{Active, IntruderReport};
+use crate::geometry::wrap_pi;
+use std::f64::consts::FRAC_PI_2;
+
+/// True when the beam event on `side` (-1 left / 9 o'clock, +1 right / 3 o'clock) has been
+/// reached or passed: the relative bearing is at or behind the beam, within the NF tolerance.
+pub(super) fn beam_reached(r: &IntruderReport, side: i8, tol: f64) -> bool {
+    let beta = r.relative.relative_bearing_rad * f64::from(side);
+    beta >= FRAC_PI_2 - tol
+}
+
+/// Moves the plan on to time `t_s`; true when it has ended. `tol` is the NF tolerance: a beam
+/// event fires once the target is within it of the beam or behind it.
+pub(super) fn advance(a: &mut Active, t_s: f64, target: Option<&IntruderReport>, tol: f64) -> bool {
+    loop {
+        let Some(seg) = a.plan.segments.get(a.segment).copied() else {
+            return true;
+        };
+        let dt = t_s - a.segment_start_t_s;
+        let event = match (seg.until, target) {
+            // NF (or 3 o'clock) itself lies inside: within `tol` of the beam
+            (Some(Event::Beam(side)), Some(r)) => beam_reached(r, side, tol),
+            (Some(Event::Resolved), Some(r)) => r.assessment.rf,
+            (Some(Event::Resolved), None) => true,
+            _ => false,
+        };
+        let end_t = if dt >= seg.cap_s {
+            a.segment_start_t_s + seg.cap_s
+        } else if event {
+            t_s
+        } else {
+            return false;
+        };
+        a.segment_start_heading_rad = wrap_pi(
+            a.segment_start_heading_rad + seg.heading_rate_rad_s * (end_t - a.segment_start_t_s),
+        );
+        a.segment_start_t_s = end_t;
+        a.segment += 1;
+    }
+}
