@@ -1,7 +1,7 @@
 //! The scenario's expectations, checked against a run: the paper's numbers for the paper's
 //! scenarios, the rules of the air and the separations for the others.
 
-use crate::run::{Check, RunResult};
+use crate::results::{Check, RunResult};
 use crate::scenario::Scenario;
 use vfrcas_core::dms::manoeuvre::ManoeuvreKind;
 use vfrcas_core::geometry::{heading_unit, right_unit};

@@ -8,5 +8,6 @@ pub mod checks;
 pub mod output;
 pub mod pilot;
 pub mod planner_run;
+pub mod results;
 pub mod run;
 pub mod scenario;

@@ -2,15 +2,15 @@
 //! profiles, and SVG plots like the paper's Figures 20-24.
 
 use crate::planner_run::{PlannerRun, PlannerScenario};
-use crate::run::{RunResult, Sample};
+use crate::results::{RunResult, Sample};
 use crate::scenario::Scenario;
-use vfrcas_plot::{grid, Chart, LineStyle, Marker, MarkerShape, Segment, Series};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::path::Path;
 use vfrcas_core::dms::profile::ProfileGenerator;
 use vfrcas_core::geometry::Vec3;
 use vfrcas_core::pointmass::PmState;
+use vfrcas_plot::{grid, Chart, LineStyle, Marker, MarkerShape, Segment, Series};
 
 /// `summary.json` of a run (interface.md), with the checks of the scenario's expectations.
 pub fn summary_json(s: &Scenario, r: &RunResult) -> Value {

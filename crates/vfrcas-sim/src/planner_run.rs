@@ -343,7 +343,7 @@ pub struct PlannerRun {
     /// Vertical distance from the global track at the end, m.
     pub final_vertical_offset_m: f64,
     /// The expectations, checked.
-    pub checks: Vec<crate::run::Check>,
+    pub checks: Vec<crate::results::Check>,
     /// DMS manoeuvres started: (time, kind, intruder).
     pub dms_manoeuvres: Vec<(f64, String, String)>,
     /// DMS advisory changes: (time, intruder, encounter, advisory).
@@ -486,8 +486,8 @@ pub fn run(s: &PlannerScenario) -> Result<PlannerRun, PlannerScenarioError> {
     Ok(run)
 }
 
-fn checks(s: &PlannerScenario, r: &PlannerRun) -> Vec<crate::run::Check> {
-    use crate::run::Check;
+fn checks(s: &PlannerScenario, r: &PlannerRun) -> Vec<crate::results::Check> {
+    use crate::results::Check;
     let mut c = Vec::new();
     let e = &s.expect;
     if e.no_zone_entered {
