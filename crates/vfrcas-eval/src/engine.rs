@@ -1,23 +1,25 @@
 //! One encounter flown under one configuration, with its metrics accumulated on the fly (no
-//! histories): coordinated turns with a first-order, rate-limited bank (as in `vfrcas
-//! simulate`), the DMS at 5 Hz, a pilot response delay, and sensor noise and latency on the
+//! histories): coordinated turns with a first-order, rate-limited bank (the
+//! [`vfrcas_sim::flight`] model, the aircraft of `vfrcas simulate` and `vfrcas demo` too), the
+//! DMS at 5 Hz, a pilot response delay, and sensor noise and latency on the
 //! intruder's state.
 
 use super::encounter::{Encounter, Mission, Start};
 use super::rng::Rng;
-use vfrcas_sim::pilot::Pilot;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
-use vfrcas_core::aircraft::{bank_for_heading_rate_rad, AircraftLimits};
+use vfrcas_core::aircraft::AircraftLimits;
 use vfrcas_core::dms::advise::{side_allowed, Ra};
 use vfrcas_core::dms::assess::Encounter as Kind;
 use vfrcas_core::dms::{Command, CycleOutput, Dms, DmsConfig};
-use vfrcas_core::geometry::{heading_unit, wrap_pi, Vec3, G_M_S2};
+use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::pointmass::{step_rk4, PmState, PointMassParams};
 use vfrcas_core::separation::{is_nmac, WellClear};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 use vfrcas_planner::cost::Obstacle;
 use vfrcas_planner::planner::{velocity, Line, PlannerConfig, Reference};
+use vfrcas_sim::flight::Aircraft;
+use vfrcas_sim::pilot::Pilot;
 
 /// Step of the evaluation loop and the DMS period, s.
 pub const DT_S: f64 = 0.2;
@@ -126,12 +128,8 @@ pub struct Outcome {
 }
 
 struct Body {
-    pos: Vec3,
-    psi: f64,
-    v: f64,
-    vz: f64,
+    ac: Aircraft,
     vz_target: f64,
-    phi: f64,
     mission_heading: f64,
     mission_ref: f64,
     mission: Mission,
@@ -145,12 +143,8 @@ struct Body {
 impl Body {
     fn new(s: &Start, dms: Option<Dms>) -> Self {
         Self {
-            pos: s.pos_m,
-            psi: s.heading_rad,
-            v: s.speed_m_s,
-            vz: s.vertical_speed_m_s,
+            ac: Aircraft::new(s.pos_m, s.heading_rad, s.speed_m_s, s.vertical_speed_m_s),
             vz_target: s.vertical_speed_m_s,
-            phi: 0.0,
             mission_heading: s.heading_rad,
             mission_ref: s.heading_rad,
             mission: s.mission.clone(),
@@ -163,10 +157,10 @@ impl Body {
     }
 
     fn state(&self) -> AircraftState {
-        let h = heading_unit(self.psi) * self.v;
+        let h = heading_unit(self.ac.psi) * self.ac.v;
         AircraftState {
-            pos_m: self.pos,
-            vel_m_s: Vec3::new(h.x, h.y, self.vz),
+            pos_m: self.ac.pos,
+            vel_m_s: Vec3::new(h.x, h.y, self.ac.vz),
         }
     }
 
@@ -214,43 +208,21 @@ impl Body {
                 } => {
                     let i = ((t / dt_s).round() as usize).min(trk_gs_vs.len() - 1);
                     let (trk, gs, vs) = trk_gs_vs[i];
-                    self.v = gs;
+                    self.ac.v = gs;
                     self.vz_target = vs;
                     if !self.displaced {
                         // never commanded: the recording itself
                         let j = (((t + DT_S) / dt_s).round() as usize).min(pos_m.len() - 1);
-                        self.pos = pos_m[j];
-                        self.psi = trk;
-                        self.vz = vs;
+                        self.ac.pos = pos_m[j];
+                        self.ac.psi = trk;
+                        self.ac.vz = vs;
                         return;
                     }
                     trk
                 }
             },
         };
-        let v = self.v.max(0.1);
-        let usable = limits.usable_bank_rad(v);
-        let max_rate = G_M_S2 * usable.tan() / v;
-        let rate_des = (rate_ff + vfrcas_sim::run::HEADING_GAIN_1_S * wrap_pi(psi_ref - self.psi))
-            .clamp(-max_rate, max_rate);
-        let phi_cmd = bank_for_heading_rate_rad(v, rate_des).clamp(-usable, usable);
-        // exact first-order response over the step, within the roll-rate limit
-        let target =
-            self.phi + (phi_cmd - self.phi) * (1.0 - (-DT_S / limits.bank_time_constant_s).exp());
-        let max_step = limits.max_bank_rate_rad_s * DT_S;
-        self.phi += (target - self.phi).clamp(-max_step, max_step);
-        let psi_dot = if self.v > 0.1 {
-            G_M_S2 * self.phi.tan() / self.v
-        } else {
-            0.0
-        };
-        let mid = self.psi + 0.5 * psi_dot * DT_S;
-        let dvz = (self.vz_target - self.vz).clamp(-2.0 * DT_S, 2.0 * DT_S);
-        let vz_mid = self.vz + 0.5 * dvz;
-        self.vz += dvz;
-        self.pos =
-            self.pos + heading_unit(mid) * (self.v * DT_S) + Vec3::new(0.0, 0.0, vz_mid * DT_S);
-        self.psi += psi_dot * DT_S;
+        self.ac.step(limits, psi_ref, rate_ff, self.vz_target, DT_S);
     }
 }
 
@@ -541,4 +513,105 @@ fn fly_planner(
     }
     o.compliant = pilot.compliant;
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scenarios (`vfrcas_sim::run`) and the evaluation fly one aircraft: the same two
+    /// scripted turns with climbs and descents, flown by both at the evaluation's step, give the
+    /// same paths. This fails if either loop gets a bank, turn or climb model of its own again
+    /// (with the former Euler bank of the scenarios the paths part by 0.38 m here; they now agree
+    /// to 1.3e-12 m).
+    #[test]
+    fn scenarios_and_evaluation_fly_the_same_aircraft() {
+        let toml = format!(
+            r#"
+name = "same-aircraft"
+duration_s = 60
+dt_s = {DT_S}
+dms_period_s = {DT_S}
+
+[[aircraft]]
+id = "a"
+pos_m = [0, 0, 1000]
+speed_m_s = 50
+heading_deg = 350
+script = [{{ t_s = 10, turn_deg = 90, vertical_speed_m_s = 3 }}]
+
+[[aircraft]]
+id = "b"
+pos_m = [-6000, 6000, 1200]
+speed_m_s = 30
+heading_deg = 200
+script = [{{ t_s = 5, turn_deg = -120, vertical_speed_m_s = -2 }}]
+"#
+        );
+        let s = vfrcas_sim::scenario::parse(&toml, "same-aircraft.toml").expect("valid");
+        let r = vfrcas_sim::run::run(&s).expect("flies");
+        let start = |i: usize, t_s: f64, turn_deg: f64, vz: f64| Start {
+            pos_m: s.aircraft[i].pos_m,
+            heading_rad: s.aircraft[i].heading_rad,
+            speed_m_s: s.aircraft[i].spec.speed_m_s,
+            vertical_speed_m_s: 0.0,
+            mission: Mission::Straight {
+                t_s,
+                turn_rad: turn_deg.to_radians(),
+                vertical_speed_m_s: Some(vz),
+            },
+        };
+        let e = Encounter {
+            index: 0,
+            own: start(0, 10.0, 90.0, 3.0),
+            intruder: start(1, 5.0, -120.0, -2.0),
+            category: Category::Powered,
+            duration_s: 60.0,
+        };
+        let cfg = Configuration {
+            name: "unequipped".into(),
+            ownship_equipped: false,
+            intruder_equipped: false,
+            response_delay_s: 0.0,
+            noise_position_m: 0.0,
+            noise_velocity_m_s: 0.0,
+            latency_s: 0.0,
+            planner: false,
+            protection_radius_m: default_protection(),
+        };
+        let th = Thresholds {
+            well_clear: WellClear::default(),
+            well_clear_small: WellClear::default(),
+        };
+        let mut path = Vec::new();
+        fly(&e, &cfg, &DmsConfig::default(), &th, 1, Some(&mut path));
+        let (a, b) = (&r.tracks[0].1, &r.tracks[1].1);
+        assert_eq!((path.len(), a.len(), b.len()), (301, 301, 301));
+        // the standard-rate turns did happen: banks of 0.26 and -0.16 rad
+        assert!(a.iter().any(|x| x.bank_rad > 0.25) && b.iter().any(|x| x.bank_rad < -0.15));
+        let worst = path
+            .iter()
+            .zip(a.iter().zip(b))
+            .map(|((po, pi), (sa, sb))| (*po - sa.pos_m).norm().max((*pi - sb.pos_m).norm()))
+            .fold(0.0, f64::max);
+        // only the scenarios' heading wrap into [0, 2 pi) differs, in the last bits
+        assert!(worst < 1e-6, "the paths part by {worst} m");
+    }
+
+    /// The evaluation flies [`vfrcas_sim::flight`] and has no aircraft dynamics of its own (the
+    /// planner configuration's point mass aside, a different aircraft).
+    #[test]
+    fn the_evaluation_has_no_flight_model_of_its_own() {
+        let src = include_str!("engine.rs");
+        let code = &src[..src.find("#[cfg(test)]").expect("has tests")];
+        assert!(code.contains("self.ac.step("));
+        for own in [
+            "bank_time_constant_s",
+            "max_bank_rate_rad_s",
+            "G_M_S2",
+            ".tan()",
+        ] {
+            assert!(!code.contains(own), "engine.rs uses {own}");
+        }
+    }
 }

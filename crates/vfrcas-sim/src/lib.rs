@@ -5,6 +5,7 @@
 #![forbid(unsafe_code)]
 
 pub mod checks;
+pub mod flight;
 pub mod output;
 pub mod pilot;
 pub mod planner_run;

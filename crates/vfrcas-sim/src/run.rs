@@ -1,29 +1,28 @@
 //! The closed loop: every aircraft flies coordinated turns with a first-order, rate-limited
-//! bank response; equipped aircraft run their own DMS every `dms_period_s` on the others' true
+//! bank response (the [`crate::flight`] model, the one the Monte Carlo evaluation flies too);
+//! equipped aircraft run their own DMS every `dms_period_s` on the others' true
 //! states and follow its heading command through a heading-hold loop, so they lag the plan as a
 //! real aircraft would instead of teleporting onto it.
 
+use crate::flight::Aircraft;
 /// The records of a run, defined in [`crate::results`] (kept here for the paths that name them).
 pub use crate::results::{
     AdvisoryEvent, AircraftResult, Check, ManoeuvreEvent, PairResult, RunResult, Sample,
 };
 use crate::scenario::{AircraftInit, Scenario};
 use thiserror::Error;
-use vfrcas_core::aircraft::{bank_for_heading_rate_rad, load_factor};
+use vfrcas_core::aircraft::load_factor;
 use vfrcas_core::dms::advise::Ra;
 use vfrcas_core::dms::manoeuvre::ManoeuvreKind;
 use vfrcas_core::dms::{Command, CycleOutput, Dms, DmsError};
-use vfrcas_core::geometry::{heading_unit, right_unit, wrap_pi, wrap_two_pi, Vec3, G_M_S2};
+use vfrcas_core::geometry::{heading_unit, right_unit, wrap_two_pi, Vec3};
 use vfrcas_core::separation::{is_nmac, WellClear};
 use vfrcas_core::traffic::{AircraftState, Intruder};
 
-/// Gain of the heading-hold loop, 1/s: with the default bank time constant of 0.3 s the loop
-/// is critically damped (`tau s^2 + s + K`, `zeta = 1 / (2 sqrt(K tau))`).
-pub const HEADING_GAIN_1_S: f64 = 0.8;
+/// The aircraft model's constants, defined in [`crate::flight`].
+pub use crate::flight::{HEADING_GAIN_1_S, VERTICAL_ACCEL_M_S2};
 /// Look-ahead time of the mission's line following (`psi = track - atan(e / (V t_L))`), s.
 pub const LINE_LOOKAHEAD_S: f64 = 8.0;
-/// Vertical acceleration used to change vertical speed (level-off, scripts), m/s^2.
-pub const VERTICAL_ACCEL_M_S2: f64 = 2.0;
 
 /// A run that cannot go on.
 #[derive(Debug, Error)]
@@ -43,12 +42,8 @@ pub enum SimError {
 
 struct Body {
     init: AircraftInit,
-    pos: Vec3,
-    psi: f64,
-    v: f64,
-    vz: f64,
+    ac: Aircraft,
     vz_target: f64,
-    phi: f64,
     /// Heading the mission asks for, and the slewing reference towards it (scripted turns).
     mission_heading: f64,
     mission_ref: f64,
@@ -65,10 +60,10 @@ struct Body {
 
 impl Body {
     fn state(&self) -> AircraftState {
-        let h = heading_unit(self.psi) * self.v;
+        let h = heading_unit(self.ac.psi) * self.ac.v;
         AircraftState {
-            pos_m: self.pos,
-            vel_m_s: Vec3::new(h.x, h.y, self.vz),
+            pos_m: self.ac.pos,
+            vel_m_s: Vec3::new(h.x, h.y, self.ac.vz),
         }
     }
 }
@@ -87,12 +82,13 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
             });
             Ok(Body {
                 init: a.clone(),
-                pos: a.pos_m,
-                psi: wrap_two_pi(a.heading_rad),
-                v: a.spec.speed_m_s,
-                vz: a.spec.vertical_speed_m_s,
+                ac: Aircraft::new(
+                    a.pos_m,
+                    wrap_two_pi(a.heading_rad),
+                    a.spec.speed_m_s,
+                    a.spec.vertical_speed_m_s,
+                ),
                 vz_target: a.spec.vertical_speed_m_s,
-                phi: 0.0,
                 mission_heading: a.heading_rad,
                 mission_ref: a.heading_rad,
                 mission_rate: 0.0,
@@ -184,8 +180,8 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
                             aircraft: b.init.spec.id.clone(),
                             intruder: target,
                             plan: p.clone(),
-                            start_pos_m: b.pos,
-                            start_heading_rad: b.psi,
+                            start_pos_m: b.ac.pos,
+                            start_heading_rad: b.ac.psi,
                         });
                     }
                 }
@@ -247,20 +243,21 @@ fn apply_script(b: &mut Body, t: f64) {
         }
         if let Some(turn) = step.turn_deg {
             b.mission_heading += turn.to_radians();
-            b.line_origin = b.pos;
+            b.line_origin = b.ac.pos;
             b.mission_rate = step.turn_rate_deg_s.unwrap_or(3.0).to_radians();
         }
         if let Some(vz) = step.vertical_speed_m_s {
             b.vz_target = vz;
         }
         if let Some(v) = step.speed_m_s {
-            b.v = v;
+            b.ac.v = v;
         }
         b.script_next += 1;
     }
 }
 
-/// One integration step: guidance, bank dynamics, coordinated-turn kinematics (eq. 4, 12).
+/// One integration step: guidance, then the [`crate::flight`] model (bank dynamics,
+/// coordinated-turn kinematics, eq. 4, 12).
 fn fly(b: &mut Body, t: f64, dt: f64) {
     let lim = &b.init.spec.limits;
     // the mission reference slews towards the mission heading at the scripted turn rate
@@ -275,46 +272,31 @@ fn fly(b: &mut Body, t: f64, dt: f64) {
         // an equipped aircraft's autopilot follows its mission line once the DMS hands back;
         // a scripted turn in progress is flown as a heading slew
         None if b.dms.is_some() && gap.abs() < 1e-9 => {
-            let e = (b.pos - b.line_origin).dot(right_unit(b.mission_heading));
+            let e = (b.ac.pos - b.line_origin).dot(right_unit(b.mission_heading));
             (
-                b.mission_heading - (e / (b.v.max(1.0) * LINE_LOOKAHEAD_S)).atan(),
+                b.mission_heading - (e / (b.ac.v.max(1.0) * LINE_LOOKAHEAD_S)).atan(),
                 0.0,
             )
         }
         None => (b.mission_ref, slew / dt),
     };
-    let v = b.v.max(0.1);
-    let usable = lim.usable_bank_rad(v);
-    let max_rate = G_M_S2 * usable.tan() / v;
-    let rate_des =
-        (rate_ff + HEADING_GAIN_1_S * wrap_pi(psi_ref - b.psi)).clamp(-max_rate, max_rate);
-    let phi_cmd = bank_for_heading_rate_rad(v, rate_des).clamp(-usable, usable);
-    let phi_dot = ((phi_cmd - b.phi) / lim.bank_time_constant_s)
-        .clamp(-lim.max_bank_rate_rad_s, lim.max_bank_rate_rad_s);
-    b.phi += phi_dot * dt;
-    let psi_dot = if b.v > 0.1 {
-        G_M_S2 * b.phi.tan() / b.v
-    } else {
-        0.0
-    };
+    // the sample is the state at the step's start with the bank and heading rate it flies
+    let (pos, psi, vz) = (b.ac.pos, b.ac.psi, b.ac.vz);
+    let step = b.ac.step(lim, psi_ref, rate_ff, b.vz_target, dt);
     b.samples.push(Sample {
         t_s: t,
-        pos_m: b.pos,
-        heading_rad: wrap_two_pi(b.psi),
+        pos_m: pos,
+        heading_rad: wrap_two_pi(psi),
         heading_ref_rad: wrap_two_pi(psi_ref),
-        speed_m_s: b.v,
-        vertical_speed_m_s: b.vz,
-        bank_rad: b.phi,
-        bank_cmd_rad: phi_cmd,
-        heading_rate_rad_s: psi_dot,
+        speed_m_s: b.ac.v,
+        vertical_speed_m_s: vz,
+        bank_rad: b.ac.phi,
+        bank_cmd_rad: step.phi_cmd,
+        heading_rate_rad_s: step.psi_dot,
         heading_rate_cmd_rad_s: rate_ff,
         ra: b.ra,
         manoeuvre: b.manoeuvre,
     });
-    let mid = b.psi + 0.5 * psi_dot * dt;
-    let dvz = (b.vz_target - b.vz).clamp(-VERTICAL_ACCEL_M_S2 * dt, VERTICAL_ACCEL_M_S2 * dt);
-    let vz_mid = b.vz + 0.5 * dvz;
-    b.vz += dvz;
-    b.pos = b.pos + heading_unit(mid) * (b.v * dt) + Vec3::new(0.0, 0.0, vz_mid * dt);
-    b.psi = wrap_two_pi(b.psi + psi_dot * dt);
+    // the scenarios record headings in [0, 2 pi)
+    b.ac.psi = wrap_two_pi(b.ac.psi);
 }
