@@ -5,8 +5,10 @@
 #![forbid(unsafe_code)]
 
 pub mod checks;
+pub mod flight;
 pub mod output;
 pub mod pilot;
 pub mod planner_run;
+pub mod results;
 pub mod run;
 pub mod scenario;

@@ -2,7 +2,7 @@
 //! profiles, and SVG plots like the paper's Figures 20-24.
 
 use crate::planner_run::{PlannerRun, PlannerScenario};
-use crate::run::{RunResult, Sample};
+use crate::results::{RunResult, Sample};
 use crate::scenario::Scenario;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
