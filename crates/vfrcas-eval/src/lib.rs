@@ -9,6 +9,7 @@
 pub mod encounter;
 pub mod engine;
 pub mod report_output;
+pub mod rules;
 pub mod rng;
 pub mod stats;
 
