@@ -66,6 +66,8 @@ pub struct DmsConfig {
     pub ownship: OwnshipConfig,
     /// Input plausibility.
     pub input: InputLimits,
+    /// Intruders missing from the input (dms/tracking.rs).
+    pub tracking: super::tracking::TrackingConfig,
 }
 
 /// What can go wrong in a decision cycle or in the configuration.

@@ -3,6 +3,7 @@
 //! (the manoeuvre in progress and the original track to return to).
 
 pub mod advise;
+mod arbitrate;
 pub mod assess;
 mod config;
 pub mod detect;
@@ -12,10 +13,10 @@ mod prediction;
 pub mod prioritise;
 pub mod profile;
 mod progress;
+pub mod tracking;
 
 use config::input_err;
 pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig};
-use planning::{plan, same_side_alternative};
 use prediction::{min_sep_along, own_path};
 use progress::advance;
 
@@ -25,6 +26,7 @@ use advise::{advise, Ra, Rule};
 use assess::{assess, Assessment, Encounter};
 use detect::{detect, Detection};
 use manoeuvre::{choose_turn, return_plan, Event, ManoeuvreKind, Plan, PlanError};
+use tracking::Memory;
 use prioritise::prioritise;
 use serde::{Deserialize, Serialize};
 
@@ -178,12 +180,19 @@ pub struct Dms {
     path_b: Vec<Vec3>,
     /// Intruders that count in the multi-intruder check, with their straight-ahead separation.
     near: Vec<(usize, f64)>,
+    /// The intruders seen within the coast time.
+    memory: Memory,
+    /// The cycle's picture: the input, then the intruders missing from it, dead-reckoned.
+    picture: Vec<Intruder>,
+    /// Layers 1-3 for the whole picture, in priority order.
+    reports: Vec<IntruderReport>,
 }
 
 impl Dms {
     /// A new system; the configuration is validated.
     pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
         cfg.validate()?;
+        cfg.tracking.validate()?;
         Ok(Self {
             cfg,
             last_t_s: None,
@@ -197,6 +206,9 @@ impl Dms {
             path_a: Vec::new(),
             path_b: Vec::new(),
             near: Vec::new(),
+            memory: Memory::default(),
+            picture: Vec::new(),
+            reports: Vec::new(),
         })
     }
 
@@ -213,9 +225,13 @@ impl Dms {
     /// Nothing is held between cycles that is tied to the local frame: no manoeuvre in
     /// progress, no return waiting, no track being captured. Only then may a caller move the
     /// origin of the local frame (a live service re-centring it on the ownship) without
-    /// moving the original track the DMS would return to.
+    /// moving the original track the DMS would return to, nor an intruder being dead-reckoned.
     pub fn is_idle(&self) -> bool {
-        self.active.is_none() && self.track.is_none() && !self.pending_return && !self.capturing
+        self.active.is_none()
+            && self.track.is_none()
+            && !self.pending_return
+            && !self.capturing
+            && !self.memory.coasting(self.last_t_s)
     }
 
     /// The id of the intruder the plan in progress avoids.
@@ -245,10 +261,14 @@ impl Dms {
         out: &mut CycleOutput,
     ) -> Result<(), DmsError> {
         self.validate(t_s, own, intruders)?;
+        let mut picture = std::mem::take(&mut self.picture);
+        let mut reports = std::mem::take(&mut self.reports);
+        self.memory
+            .picture(t_s, intruders, &self.cfg.tracking, &mut picture);
         let cfg = &self.cfg;
         self.det.clear();
         self.rel.clear();
-        for intr in intruders {
+        for intr in &picture {
             let rel = Relative::new(own, &intr.state);
             self.det.push(detect(&rel, &cfg.detection));
             self.rel.push(rel);
@@ -261,11 +281,11 @@ impl Dms {
             &mut self.order,
         );
         out.t_s = t_s;
-        out.intruders.clear();
         out.finished = None;
         out.plan_error = None;
+        reports.clear();
         for (rank, &i) in self.order.iter().enumerate() {
-            let intr = &intruders[i];
+            let intr = &picture[i];
             let a = assess(
                 own,
                 cfg.ownship.category,
@@ -275,7 +295,7 @@ impl Dms {
                 &cfg.assessment,
             );
             let (ra, rule) = advise(&self.det[i], &a, &self.rel[i], own, &cfg.advisory);
-            out.intruders.push(IntruderReport {
+            reports.push(IntruderReport {
                 index: i,
                 priority: rank + 1,
                 relative: self.rel[i],
@@ -285,8 +305,22 @@ impl Dms {
                 rule,
             });
         }
+        // the output reports the input's intruders only (their indices are the input's)
+        out.intruders.clear();
+        let seen = intruders.len();
+        out.intruders.extend(
+            reports
+                .iter()
+                .filter(|r| r.index < seen)
+                .enumerate()
+                .map(|(k, r)| IntruderReport {
+                    priority: k + 1,
+                    ..*r
+                }),
+        );
         self.last_t_s = Some(t_s);
-        self.run_manoeuvre(t_s, own, intruders, out);
+        self.run_manoeuvre(t_s, own, &picture, seen, &reports, out);
+        (self.picture, self.reports) = (picture, reports);
         Ok(())
     }
 
@@ -328,20 +362,23 @@ impl Dms {
         Ok(())
     }
 
-    /// Chooses the cycle's advisory and flies the manoeuvre state machine.
+    /// Chooses the cycle's advisory and flies the manoeuvre state machine. `intruders` is the
+    /// cycle's picture (its first `seen` are the input) and `reports` its layers 1-3.
     fn run_manoeuvre(
         &mut self,
         t_s: f64,
         own: &AircraftState,
         intruders: &[Intruder],
+        seen: usize,
+        reports: &[IntruderReport],
         out: &mut CycleOutput,
     ) {
         // Advance the manoeuvre in progress.
         if let Some(active) = &mut self.active {
-            let target = out
-                .intruders
+            let target = reports
                 .iter()
-                .find(|r| intruders[r.index].id == active.target_id);
+                .find(|r| intruders[r.index].id == active.target_id)
+                .map(|r| (r, r.index < seen));
             if advance(
                 active,
                 t_s,
@@ -370,19 +407,20 @@ impl Dms {
         let renewed = self.active.as_ref().is_some_and(|a| {
             a.segment + 1 == a.plan.segments.len()
                 && a.plan.segments[a.segment].until == Some(Event::Resolved)
-        }) && out.intruders.iter().any(|r| {
+        }) && reports.iter().any(|r| {
             r.detection.cf
                 && r.relative.hmd_m < 0.5 * m.clearance_m
                 && r.relative
                     .time_to_collision_s()
                     .is_some_and(|tc| tc <= m.trigger_time_s)
         });
+        let mut choice = None;
         if returning || renewed {
-            let (adv, plan) = match self.choose(own, intruders, out) {
-                Ok(x) => x,
+            let c = match self.choose(own, intruders, reports, None) {
+                Ok(c) => c,
                 // the advisory stands even when its manoeuvre cannot be flown (too slow to turn)
                 Err(e) => {
-                    let adv = out.intruders.iter().find(|r| r.ra != Ra::None).map_or(
+                    let advisory = reports.iter().find(|r| r.ra != Ra::None).map_or(
                         Advisory::default(),
                         |r| Advisory {
                             intruder: Some(r.index),
@@ -392,11 +430,31 @@ impl Dms {
                         },
                     );
                     out.plan_error = Some(e);
-                    (adv, None)
+                    arbitrate::Choice {
+                        advisory,
+                        plan: None,
+                        worst_m: f64::INFINITY,
+                    }
                 }
             };
-            out.advisory = adv;
-            if let (Some(plan), Some(i)) = (plan, adv.intruder) {
+            out.advisory = c.advisory;
+            choice = Some(c);
+        }
+        // Every cycle the plan in progress is checked against every intruder over at least
+        // 60 s, in any segment: a new threat along it gets a new plan from now.
+        if choice.as_ref().is_none_or(|c| c.plan.is_none()) {
+            if let Some(c) = self.revision(t_s, own, intruders, reports) {
+                choice = Some(c);
+            }
+        }
+        match choice {
+            Some(arbitrate::Choice {
+                plan: Some(plan),
+                advisory: adv @ Advisory {
+                    intruder: Some(i), ..
+                },
+                ..
+            }) => {
                 let psi = own.heading_rad();
                 self.track.get_or_insert((own.pos_m, psi));
                 self.capturing = false;
@@ -412,9 +470,11 @@ impl Dms {
                     segment_start_heading_rad: psi,
                 });
                 started = true;
-            } else if self.pending_return && self.active.is_none() {
-                started = self.start_return(t_s, own, intruders, out);
             }
+            Some(_) if self.pending_return && self.active.is_none() => {
+                started = self.start_return(t_s, own, intruders, reports);
+            }
+            _ => {}
         }
         let max_rate = {
             let v = own.ground_speed_m_s();
@@ -426,7 +486,7 @@ impl Dms {
         };
         if let Some(a) = &self.active {
             if a.plan.kind != ManoeuvreKind::Return {
-                let idx = intruders.iter().position(|x| x.id == a.target_id);
+                let idx = intruders[..seen].iter().position(|x| x.id == a.target_id);
                 out.advisory = Advisory {
                     intruder: idx,
                     ra: a.ra,
@@ -488,6 +548,10 @@ impl Dms {
         } else {
             out.command = None;
         }
+        // an advisory serves an intruder of the input (a dead-reckoned one is not indexed)
+        if out.advisory.intruder.is_some_and(|i| i >= seen) {
+            out.advisory.intruder = None;
+        }
     }
 
     /// Starts the return onto the original track (true when it starts). The return waits,
@@ -499,7 +563,7 @@ impl Dms {
         t_s: f64,
         own: &AircraftState,
         intruders: &[Intruder],
-        out: &CycleOutput,
+        reports: &[IntruderReport],
     ) -> bool {
         let Some((origin, psi0)) = self.track else {
             self.pending_return = false;
@@ -528,7 +592,7 @@ impl Dms {
         );
         own_path(Some(&plan), own.pos_m, psi0, v, horizon, &mut path);
         own_path(None, own.pos_m, psi0, v, horizon, &mut straight);
-        let unsafe_return = out.intruders.iter().filter(|r| r.detection.af1).any(|r| {
+        let unsafe_return = reports.iter().filter(|r| r.detection.af1).any(|r| {
             let st = &intruders[r.index].state;
             let back = min_sep_along(&path, st);
             back < m.clearance_m && back < min_sep_along(&straight, st) - 1.0
@@ -551,123 +615,6 @@ impl Dms {
             segment_start_heading_rad: psi0,
         });
         true
-    }
-
-    /// The advisory of the cycle and, when a manoeuvre should start, its plan.
-    ///
-    /// The advisory serves the highest-priority intruder that has one. Before a turn is given,
-    /// it is checked against every other alerted intruder (any flag, closing): the planned path
-    /// (1 s steps over the plan) and the intruder's straight-line projection. The turn "turns
-    /// into" an intruder when it brings the ownship within the clearance `d_c` of it and closer
-    /// than holding straight would. Then the mirrored turn is tried, and if it too fails, the
-    /// candidate (rule's turn, mirrored turn, hold) with the largest worst-case predicted
-    /// separation wins; either change is reported as [`Rule::AvoidOther`].
-    fn choose(
-        &mut self,
-        own: &AircraftState,
-        intruders: &[Intruder],
-        out: &CycleOutput,
-    ) -> Result<(Advisory, Option<Plan>), PlanError> {
-        let Some(top) = out.intruders.iter().find(|r| r.ra != Ra::None) else {
-            return Ok((Advisory::default(), None));
-        };
-        let mut adv = Advisory {
-            intruder: Some(top.index),
-            ra: top.ra,
-            rule: top.rule,
-            encounter: top.assessment.encounter,
-        };
-        let m = &self.cfg.manoeuvre;
-        let wants_plan = m.enabled
-            && top.ra.turn_sign() != 0
-            && top.detection.cf
-            && top
-                .relative
-                .time_to_collision_s()
-                .is_some_and(|tc| tc <= m.trigger_time_s);
-        if top.ra.turn_sign() == 0 {
-            return Ok((adv, None));
-        }
-        let target = &intruders[top.index];
-        let plan_for = |ra: Ra, rule: Rule| plan(ra, rule, top, own, &target.state, &self.cfg);
-        let mut plan_now = if top.ra.turn_sign() != 0 {
-            Some(plan_for(top.ra, top.rule)?)
-        } else {
-            None
-        };
-        {
-            let horizon = m.manoeuvre_time_s.min(90.0);
-            let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
-            // the intruders that count, and their separation if the ownship holds straight
-            let mut straight = std::mem::take(&mut self.path_b);
-            own_path(None, pos, psi, v, horizon, &mut straight);
-            self.near.clear();
-            for r in out
-                .intruders
-                .iter()
-                .filter(|r| alerted(r) || r.index == top.index)
-            {
-                let st = &intruders[r.index].state;
-                // an intruder that cannot come within the clearance in the horizon is left out
-                let reach = (v + st.ground_speed_m_s()) * horizon + m.clearance_m;
-                if r.relative.horizontal_range_m <= reach {
-                    self.near.push((r.index, min_sep_along(&straight, st)));
-                }
-            }
-            self.path_b = straight;
-            let mut path = std::mem::take(&mut self.path_a);
-            let near = &self.near;
-            let mut worst = |p: &Plan| -> (f64, bool, bool) {
-                own_path(Some(p), pos, psi, v, horizon, &mut path);
-                let mut worst = f64::INFINITY;
-                let (mut into, mut fails) = (false, false);
-                for &(i, d_straight) in near {
-                    let d = min_sep_along(&path, &intruders[i].state);
-                    if i == top.index {
-                        // the manoeuvre fails its own target (a knife-edge geometry): within d_c / 2
-                        fails |= d < 0.5 * m.clearance_m && d < d_straight - 1.0;
-                    } else {
-                        // it turns into another alerted intruder: within d_c
-                        into |= d < m.clearance_m && d < d_straight - 1.0;
-                    }
-                    worst = worst.min(d);
-                }
-                (worst, into, fails)
-            };
-            let preferred = plan_now.clone().expect("turning advisory has a plan");
-            let (w_pref, into_pref, fails_pref) = worst(&preferred);
-            if fails_pref && !into_pref {
-                // For the target alone the rules' side is kept; only the other manoeuvre on
-                // that side may replace it (circle <-> RSL / RS-LS) when it does better.
-                if let Some(alt) = same_side_alternative(&preferred, own, &target.state, m) {
-                    let (w_alt, into_alt, _) = worst(&alt);
-                    if !into_alt && w_alt > w_pref {
-                        plan_now = Some(alt);
-                    }
-                }
-            } else if into_pref {
-                let mirrored_ra = top.ra.mirrored();
-                let mirrored = plan_for(mirrored_ra, Rule::AvoidOther)?;
-                let (w_mir, into_mir, _) = worst(&mirrored);
-                let w_hold = near.iter().map(|&(_, d)| d).fold(f64::INFINITY, f64::min);
-                if !into_mir && w_mir >= m.clearance_m.min(w_pref) {
-                    adv.ra = mirrored_ra;
-                    plan_now = Some(mirrored);
-                } else if w_hold >= w_pref.max(w_mir) {
-                    adv.ra = Ra::Hold;
-                    plan_now = None;
-                } else if w_mir > w_pref {
-                    adv.ra = mirrored_ra;
-                    plan_now = Some(mirrored);
-                }
-                // the rule's own turn kept (nothing better) keeps the rule's name
-                if adv.ra != top.ra {
-                    adv.rule = Rule::AvoidOther;
-                }
-            }
-            self.path_a = path;
-        }
-        Ok((adv, if wants_plan { plan_now } else { None }))
     }
 }
 

@@ -13,8 +13,16 @@ pub(super) fn beam_reached(r: &IntruderReport, side: i8, tol: f64) -> bool {
 }
 
 /// Moves the plan on to time `t_s`; true when it has ended. `tol` is the NF tolerance: a beam
-/// event fires once the target is within it of the beam or behind it.
-pub(super) fn advance(a: &mut Active, t_s: f64, target: Option<&IntruderReport>, tol: f64) -> bool {
+/// event fires once the target is within it of the beam or behind it. `target` is the target's
+/// report and whether it was seen this cycle (false: dead-reckoned). RF needs positive
+/// evidence: the target seen and resolved; a target missing from the picture (or only
+/// dead-reckoned) never ends the final leg early, its cap does.
+pub(super) fn advance(
+    a: &mut Active,
+    t_s: f64,
+    target: Option<(&IntruderReport, bool)>,
+    tol: f64,
+) -> bool {
     loop {
         let Some(seg) = a.plan.segments.get(a.segment).copied() else {
             return true;
@@ -22,9 +30,8 @@ pub(super) fn advance(a: &mut Active, t_s: f64, target: Option<&IntruderReport>,
         let dt = t_s - a.segment_start_t_s;
         let event = match (seg.until, target) {
             // NF (or 3 o'clock) itself lies inside: within `tol` of the beam
-            (Some(Event::Beam(side)), Some(r)) => beam_reached(r, side, tol),
-            (Some(Event::Resolved), Some(r)) => r.assessment.rf,
-            (Some(Event::Resolved), None) => true,
+            (Some(Event::Beam(side)), Some((r, _))) => beam_reached(r, side, tol),
+            (Some(Event::Resolved), Some((r, seen))) => seen && r.assessment.rf,
             _ => false,
         };
         let end_t = if dt >= seg.cap_s {
