@@ -1168,8 +1168,18 @@ fn multi_property(own: Own, params: Vec<IntruderParams>) -> Result<(), TestCaseE
             prop_assert_eq!(adv.intruder, intr.iter().position(|i| i.id == target));
         }
         if !active_before {
-            // the highest-priority intruder that has an advisory
-            let top = out.intruders.iter().find(|r| r.ra != Ra::None);
+            // the highest-priority intruder that has an advisory, except that a hold (or
+            // level-off) for it does not mask a give-way duty that is due (a turn, CF, within
+            // the trigger time) to another intruder: the first such one is served
+            let trigger = DmsConfig::default().manoeuvre.trigger_time_s;
+            let due = |r: &&IntruderReport| {
+                r.ra.turn_sign() != 0 && r.detection.cf && tc_or_inf(r) <= trigger
+            };
+            let first = out.intruders.iter().find(|r| r.ra != Ra::None);
+            let top = match first {
+                Some(f) if f.ra.turn_sign() == 0 => out.intruders.iter().find(due).or(first),
+                _ => first,
+            };
             prop_assert_eq!(adv.intruder, top.map(|r| r.index));
             match top {
                 None => prop_assert_eq!(adv.ra, Ra::None),
