@@ -105,7 +105,10 @@ fn fly(cfg: DmsConfig, heading: f64, speed: f64, traffic: &[Traffic], t_end_s: f
             out.advisory.intruder.map(|i| input[i].id.clone()),
             format!("{:?}", out.advisory.ra),
         );
-        if f.advisories.last().is_none_or(|a| (&a.1, &a.2) != (&adv.0, &adv.1)) {
+        if f.advisories
+            .last()
+            .is_none_or(|a| (&a.1, &a.2) != (&adv.0, &adv.1))
+        {
             f.advisories.push((t, adv.0, adv.1));
         }
         if let Some(p) = dms.plan() {
@@ -117,7 +120,10 @@ fn fly(cfg: DmsConfig, heading: f64, speed: f64, traffic: &[Traffic], t_end_s: f
         let rate = out.command.map_or(0.0, |c| c.guidance_rate_rad_s);
         let next = pos + heading_unit(psi) * (speed * DT_S);
         for (j, x) in traffic.iter().enumerate() {
-            let d = segment_min(x.state0.projected_m(t) - pos, x.state0.projected_m(t + DT_S) - next);
+            let d = segment_min(
+                x.state0.projected_m(t) - pos,
+                x.state0.projected_m(t + DT_S) - next,
+            );
             f.min_sep_m[j] = f.min_sep_m[j].min(d);
         }
         pos = next;
@@ -142,7 +148,13 @@ fn clearance_m() -> f64 {
 fn hold_for_one_intruder_does_not_mask_give_way_to_another() {
     let a = Traffic::through("A", [15.0 * 50.0 + 800.0, 0.0], 15.0, EAST, 30.0);
     let b = Traffic::through("B", [35.0 * 50.0, 0.0], 35.0, WEST, 50.0);
-    let alone = fly(DmsConfig::default(), 0.0, 50.0, std::slice::from_ref(&b), 150.0);
+    let alone = fly(
+        DmsConfig::default(),
+        0.0,
+        50.0,
+        std::slice::from_ref(&b),
+        150.0,
+    );
     let both = fly(DmsConfig::default(), 0.0, 50.0, &[a, b], 150.0);
     // the first turn given for B is to the right (behind it), not the mirrored left
     let first_b = both
@@ -170,8 +182,17 @@ fn hold_for_one_intruder_does_not_mask_give_way_to_another() {
 #[test]
 fn new_threat_during_the_turns_is_planned_for() {
     let b = Traffic::through("B", [1250.0, 0.0], 25.0, SOUTH, 50.0);
-    let first = fly(DmsConfig::default(), 0.0, 50.0, std::slice::from_ref(&b), 150.0);
-    assert_eq!(first.kinds.first().map(|k| k.1), Some(ManoeuvreKind::HeadOn));
+    let first = fly(
+        DmsConfig::default(),
+        0.0,
+        50.0,
+        std::slice::from_ref(&b),
+        150.0,
+    );
+    assert_eq!(
+        first.kinds.first().map(|k| k.1),
+        Some(ManoeuvreKind::HeadOn)
+    );
     // the first moment the heading is on the 45-degree leg (within 0.01 rad), plus 1 s
     let &(t_leg, _, _) = first
         .track
@@ -185,7 +206,13 @@ fn new_threat_during_the_turns_is_planned_for() {
         .find(|(t, _, _)| *t >= t_app - 1e-9)
         .unwrap();
     let meet = pos + heading_unit(psi) * (50.0 * 9.0);
-    let mut c = Traffic::through("C", [meet.x, meet.y], t_app + 9.0, psi + std::f64::consts::PI, 50.0);
+    let mut c = Traffic::through(
+        "C",
+        [meet.x, meet.y],
+        t_app + 9.0,
+        psi + std::f64::consts::PI,
+        50.0,
+    );
     c.appear_s = t_app;
     let f = fly(DmsConfig::default(), 0.0, 50.0, &[b, c], 150.0);
     assert!(
@@ -202,7 +229,13 @@ fn new_threat_during_the_turns_is_planned_for() {
 #[test]
 fn target_missing_for_a_while_is_not_resolved() {
     let b = Traffic::through("B", [1250.0, 0.0], 25.0, SOUTH, 50.0);
-    let full = fly(DmsConfig::default(), 0.0, 50.0, std::slice::from_ref(&b), 150.0);
+    let full = fly(
+        DmsConfig::default(),
+        0.0,
+        50.0,
+        std::slice::from_ref(&b),
+        150.0,
+    );
     for gap in [0.2, 6.0, 10.0] {
         for g0 in [15.0, 20.0, 25.0, 30.0] {
             let mut t = b.clone();
@@ -233,5 +266,8 @@ fn vanished_target_still_ends_in_a_return() {
         f.kinds
     );
     let &(_, pos, psi) = f.track.last().unwrap();
-    assert!(pos.y.abs() < 50.0 && psi.abs() < 0.05, "ends at {pos:?}, heading {psi}");
+    assert!(
+        pos.y.abs() < 50.0 && psi.abs() < 0.05,
+        "ends at {pos:?}, heading {psi}"
+    );
 }

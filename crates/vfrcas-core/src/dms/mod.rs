@@ -26,9 +26,9 @@ use advise::{advise, Ra, Rule};
 use assess::{assess, Assessment, Encounter};
 use detect::{detect, Detection};
 use manoeuvre::{choose_turn, return_plan, Event, ManoeuvreKind, Plan, PlanError};
-use tracking::Memory;
 use prioritise::prioritise;
 use serde::{Deserialize, Serialize};
+use tracking::Memory;
 
 /// Layers 1-3 for one intruder.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -308,16 +308,17 @@ impl Dms {
         // the output reports the input's intruders only (their indices are the input's)
         out.intruders.clear();
         let seen = intruders.len();
-        out.intruders.extend(
-            reports
-                .iter()
-                .filter(|r| r.index < seen)
-                .enumerate()
-                .map(|(k, r)| IntruderReport {
-                    priority: k + 1,
-                    ..*r
-                }),
-        );
+        out.intruders
+            .extend(
+                reports
+                    .iter()
+                    .filter(|r| r.index < seen)
+                    .enumerate()
+                    .map(|(k, r)| IntruderReport {
+                        priority: k + 1,
+                        ..*r
+                    }),
+            );
         self.last_t_s = Some(t_s);
         self.run_manoeuvre(t_s, own, &picture, seen, &reports, out);
         (self.picture, self.reports) = (picture, reports);
@@ -450,9 +451,10 @@ impl Dms {
         match choice {
             Some(arbitrate::Choice {
                 plan: Some(plan),
-                advisory: adv @ Advisory {
-                    intruder: Some(i), ..
-                },
+                advisory:
+                    adv @ Advisory {
+                        intruder: Some(i), ..
+                    },
                 ..
             }) => {
                 let psi = own.heading_rad();
