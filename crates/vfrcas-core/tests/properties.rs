@@ -342,11 +342,17 @@ fn plans_mirror(p: &Plan, m: &Plan) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// The same manoeuvre shape: kind, direction and turns (the straight legs may differ).
 fn plans_equal(p: &Plan, m: &Plan) -> Result<(), TestCaseError> {
     prop_assert_eq!(p.kind, m.kind);
     prop_assert_eq!(p.direction, m.direction);
     prop_assert_eq!(p.segments.len(), m.segments.len());
-    for (a, b) in p.segments.iter().zip(&m.segments) {
+    for (a, b) in p
+        .segments
+        .iter()
+        .zip(&m.segments)
+        .filter(|(a, _)| a.heading_rate_rad_s != 0.0)
+    {
         prop_assert!(
             close(a.heading_rate_rad_s, b.heading_rate_rad_s, 1e-9)
                 && close(a.duration_s, b.duration_s, 1e-6),
@@ -609,7 +615,21 @@ fn mirror_property(
                 plans_mirror(p, pm)?;
             }
         } else if m.ra == r.ra && p.approach.is_none() && pm.approach.is_none() {
+            // the same head-on shape to the same side; eq. 7 measures the clearance from where
+            // the intruder will be, so the straight leg is longer in the geometry that has the
+            // intruder further towards the turn side
             plans_equal(p, pm)?;
+            let toward =
+                |x: &IntruderReport| f64::from(r.ra.turn_sign()) * x.relative.lateral_cpa_m;
+            let (t2, t2m) = (p.periods_s[1], pm.periods_s[1]);
+            prop_assert!(
+                (t2 - t2m).abs() <= 1e-6 * t2.max(1.0) || (t2 > t2m) == (toward(r) > toward(m)),
+                "T2 {} / {} for lateral {} / {}",
+                t2,
+                t2m,
+                r.relative.lateral_cpa_m,
+                m.relative.lateral_cpa_m
+            );
         }
     }
     Ok(())
@@ -692,18 +712,11 @@ fn check_sides(
         Encounter::Overtaken => {
             prop_assert!(matches!(rule, Rule::StandOn | Rule::LastResort));
             if rule == Rule::LastResort {
-                // the last resort turns away from the side the overtaker is passing on
-                let away = if r.relative.lateral_cpa_m < 0.0 {
-                    1
-                } else {
-                    -1
-                };
-                prop_assert_eq!(
-                    s,
-                    away,
-                    "overtaken last resort turns towards the overtaker: {:?}",
-                    ra
-                );
+                // a turn; its side (the one that grows the miss) is checked in closed loop
+                // (`overtaken_last_resort_separates` here and tests/rules.rs): the sign of the
+                // predicted lateral miss, which this used to recompute, is rounding noise on a
+                // collision course
+                prop_assert!(s != 0);
             } else {
                 prop_assert_eq!(s, 0);
             }
@@ -1868,13 +1881,10 @@ fn kept_turn_keeps_its_rule() {
         (top.index, top.assessment.encounter),
         (0, Encounter::Overtaken)
     );
-    // the last resort turns away from the side the overtaker passes on
-    let away = if top.relative.lateral_cpa_m < 0.0 {
-        Ra::RightRight
-    } else {
-        Ra::LeftLeft
-    };
-    assert_eq!((top.ra, top.rule), (away, Rule::LastResort));
+    assert!(
+        top.ra.is_double() && top.rule == Rule::LastResort,
+        "{top:?}"
+    );
     let a = out.advisory;
     assert!(side_allowed(a.encounter, a.rule, a.ra), "advisory {a:?}");
     assert_eq!(
@@ -1882,6 +1892,43 @@ fn kept_turn_keeps_its_rule() {
         Rule::LastResort,
         "the rule's own turn keeps the rule's name"
     );
+}
+
+/// The overtaken last resort used to take its side from the sign of the predicted lateral miss,
+/// about 1e-13 m on a collision course: an 80 m/s overtaker from 120 deg relative bearing
+/// (ownship 50 m/s, meeting in 30 s) was turned into from one side and passed 11.8 m away. Both
+/// it and its mirror image, flown in closed loop, now pass at least 150 m away (and further than
+/// holding on would).
+#[test]
+fn overtaken_last_resort_separates() {
+    let (v, vi, tc) = (50.0, 80.0, 30.0);
+    // the intruder's start on the 120 deg bearing line, meeting the ownship at (v tc, 0)
+    let (bx, by) = (120f64.to_radians().cos(), 120f64.to_radians().sin());
+    let (mx, d) = (v * tc, vi * tc);
+    let r = mx * bx + ((mx * bx).powi(2) - (mx * mx - d * d)).sqrt();
+    let dpsi = (-r * by).atan2(mx - r * bx);
+    for dpsi in [dpsi, -dpsi] {
+        let case = LoopCase {
+            psi0: 0.4,
+            v,
+            vi,
+            head_on: false,
+            dpsi,
+            tc,
+            miss: 0.0,
+            category: Category::Powered,
+        };
+        let f = fly(&case, Follow::Guidance, 120.0);
+        let straight = fly(&case, Follow::Straight, 120.0);
+        assert!(
+            f.kinds.first() == Some(&ManoeuvreKind::LastResort)
+                && f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M
+                && f.min_separation_m > straight.min_separation_m,
+            "track difference {dpsi}: {} m (straight {} m), {f:?}",
+            f.min_separation_m,
+            straight.min_separation_m
+        );
+    }
 }
 
 /// After a manoeuvre the DMS waits for the heading to be within 0.035 rad of the track's before

@@ -3,6 +3,7 @@
 
 use super::assess::{Assessment, Encounter, RightOfWay};
 use super::detect::Detection;
+use crate::geometry::heading_unit;
 use crate::traffic::{AircraftState, Relative};
 use serde::{Deserialize, Serialize};
 
@@ -137,8 +138,8 @@ pub struct AdvisoryConfig {
     /// at or below this, the give-way aircraft has not acted and the stand-on aircraft turns
     /// right for an intruder converging from either side (as a stand-on vessel must not turn
     /// to port for one on its port side): a right orbit for traffic from the left, the
-    /// pass-behind manoeuvre for traffic from the right; left when overtaken, away from the
-    /// side the overtaker must pass on, s.
+    /// pass-behind manoeuvre for traffic from the right; when overtaken, to the side that grows
+    /// the miss (see [`overtaken_last_resort_side`]), s.
     pub last_resort_time_s: f64,
 }
 
@@ -198,17 +199,62 @@ pub fn advise(
                 (_, false) => (Ra::Hold, Rule::StandOn),
             }
         }
-        // away from the side the overtaker is passing on (it should pass on the right, so left
-        // when it comes straight up behind); an unequipped overtaker may pass either side
         Encounter::Overtaken if last_resort => (
-            if rel.lateral_cpa_m < 0.0 {
-                Ra::RightRight
-            } else {
-                Ra::LeftLeft
-            },
+            Ra::turn(overtaken_last_resort_side(rel, own), true),
             Rule::LastResort,
         ),
         Encounter::Overtaken => (Ra::Hold, Rule::StandOn),
+    }
+}
+
+/// The heading change of the probe turns of [`overtaken_last_resort_side`], rad.
+pub const LAST_RESORT_PROBE_RAD: f64 = std::f64::consts::FRAC_PI_4;
+/// Below this difference of the two probes' predicted miss distances the sides count as equal, m.
+pub const LAST_RESORT_SIDE_DEADBAND_M: f64 = 1.0;
+/// Within this angle of dead astern an overtaker counts as coming straight up behind, rad.
+pub const DEAD_ASTERN_RAD: f64 = 0.174_532_925_199_432_95; // 10 deg
+
+/// The side (+1 right, -1 left) of the overtaken aircraft's last-resort turn: the side that grows
+/// the miss. The sign of the predicted lateral miss cannot tell: the last resort comes when CF is
+/// set, that is when the miss is near zero (about 1e-13 m on an exact collision course), and then
+/// both signs are rounding noise. So both turns are probed: the ownship's velocity turned by
+/// [`LAST_RESORT_PROBE_RAD`] to each side at once, both aircraft straight after, and the side with
+/// the larger horizontal miss wins. A turn towards an overtaker that comes from one side shortens
+/// the time to the CPA and cuts across its path, so the probe picks the turn away from it, by
+/// hundreds of metres when it converges from abaft the beam. When the two misses are within
+/// [`LAST_RESORT_SIDE_DEADBAND_M`], the turn is away from the side the overtaker is on (its
+/// relative bearing), and left when it comes from within [`DEAD_ASTERN_RAD`] of dead astern (an
+/// overtaker passes on the right, SERA.3210(c)(3)).
+pub fn overtaken_last_resort_side(rel: &Relative, own: &AircraftState) -> i8 {
+    let speed = own.ground_speed_m_s();
+    let psi = own.heading_rad();
+    let miss = |side: f64| {
+        let v = heading_unit(psi + side * LAST_RESORT_PROBE_RAD) * speed;
+        let (dx, dy) = (rel.dp_m.x, rel.dp_m.y);
+        let (vx, vy) = (
+            rel.dv_m_s.x + own.vel_m_s.x - v.x,
+            rel.dv_m_s.y + own.vel_m_s.y - v.y,
+        );
+        let vv = vx * vx + vy * vy;
+        let t = if vv > 1e-12 {
+            (-(dx * vx + dy * vy) / vv).max(0.0)
+        } else {
+            0.0
+        };
+        (dx + vx * t).hypot(dy + vy * t)
+    };
+    let (right, left) = (miss(1.0), miss(-1.0));
+    let beta = rel.relative_bearing_rad;
+    if (right - left).abs() > LAST_RESORT_SIDE_DEADBAND_M {
+        if right > left {
+            1
+        } else {
+            -1
+        }
+    } else if beta.abs() >= std::f64::consts::PI - DEAD_ASTERN_RAD || beta > 0.0 {
+        -1
+    } else {
+        1
     }
 }
 

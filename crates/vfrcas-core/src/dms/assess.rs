@@ -10,7 +10,12 @@ use std::f64::consts::{FRAC_PI_2, PI};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Encounter {
-    /// No conflict: the intruder is not closing.
+    /// No encounter by the rules of the air: the intruder is not closing, or it is closing on a
+    /// path that does not cross the ownship's ahead of both within
+    /// [`AssessmentConfig::converging_horizon_s`] and it is neither head-on nor overtaking
+    /// (reciprocal traffic passing well abeam, traffic passing behind). Such traffic is traffic
+    /// information only: its flags stand in the report, but no rule of the air gives way to it,
+    /// so no turn (towards it or otherwise) is advised.
     #[default]
     None,
     /// Approaching from the opposite direction, within the head-on sector of the nose.
@@ -64,6 +69,10 @@ pub struct AssessmentConfig {
     /// Below this ground speed an aircraft has no usable track, m/s. A near-stationary intruder
     /// ahead (a balloon) counts as being overtaken by the ownship.
     pub min_track_speed_m_s: f64,
+    /// Converging: the two straight paths must cross ahead of both aircraft, each reaching the
+    /// crossing point within this time, s (default 120 s, the CF horizon). Traffic whose path
+    /// does not cross the ownship's is not converging, whatever its bearing.
+    pub converging_horizon_s: f64,
     /// NF is set while the intruder's relative bearing is within this angle of -90 deg, rad.
     pub nine_oclock_tolerance_rad: f64,
     /// RF: the encounter is resolved once the range exceeds this while opening, m.
@@ -80,6 +89,7 @@ impl Default for AssessmentConfig {
             head_on_heading_tolerance_rad: PI / 4.0,
             overtaking_sector_rad: 70f64.to_radians(),
             min_track_speed_m_s: 1.0,
+            converging_horizon_s: 120.0,
             nine_oclock_tolerance_rad: 10f64.to_radians(),
             resolved_range_m: 1000.0,
             resolved_vertical_m: 500.0 * FT_M,
@@ -125,7 +135,11 @@ pub struct Assessment {
 /// 2. overtaking: the same seen from the intruder (or the intruder is near-stationary and
 ///    ahead);
 /// 3. head-on: `|beta| <= head_on_bearing` and `|dpsi| >= pi - head_on_heading_tolerance`;
-/// 4. otherwise converging, right for `beta > 0` and left for `beta < 0`.
+/// 4. converging, right for `beta > 0` and left for `beta < 0`, only when the two straight
+///    paths cross ahead of both aircraft, each reaching the crossing point within
+///    `converging_horizon_s` (see [`paths_cross`]);
+/// 5. otherwise none: closing traffic on a path that does not cross the ownship's (reciprocal
+///    traffic abeam, traffic passing behind) has no encounter by the rules of the air.
 ///
 /// Right of way: head-on, neither; overtaking, the intruder; overtaken, the ownship;
 /// converging, the higher category rank (`Category::right_of_way_rank`), and between equal
@@ -216,6 +230,9 @@ fn classify(
     {
         return Encounter::HeadOn;
     }
+    if !paths_cross(own, intruder, cfg.converging_horizon_s) {
+        return Encounter::None;
+    }
     if beta > 0.0 {
         Encounter::ConvergingRight
     } else if beta < 0.0 {
@@ -228,6 +245,21 @@ fn classify(
             Encounter::ConvergingLeft
         }
     }
+}
+
+/// True when the two straight horizontal paths cross ahead of both aircraft: the ownship reaches
+/// the crossing point after `s` seconds and the intruder after `u`, with `0 <= s, u <=
+/// horizon_s`. Parallel paths (and NaN) never cross. Exactly mirror-symmetric: mirroring negates
+/// both cross products of each ratio.
+pub fn paths_cross(own: &AircraftState, intruder: &AircraftState, horizon_s: f64) -> bool {
+    let cross = |a: Vec3, b: Vec3| a.x * b.y - a.y * b.x;
+    let dp = intruder.pos_m - own.pos_m;
+    let (vo, vi) = (own.vel_m_s, intruder.vel_m_s);
+    let den = cross(vo, vi);
+    let s = cross(dp, vi) / den;
+    let u = cross(dp, vo) / den;
+    let within = |t: f64| (0.0..=horizon_s).contains(&t);
+    den != 0.0 && within(s) && within(u)
 }
 
 #[cfg(test)]

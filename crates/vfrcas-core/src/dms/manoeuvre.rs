@@ -397,7 +397,8 @@ pub fn choose_turn(
 /// The head-on / overtaking manoeuvre (Figure 9, eq. 7):
 /// `T_1 = T_3 = dpsi / psi_dot_1`, `R = V / psi_dot_1`,
 /// `T_2 = (d_c - 2 R (1 - cos dpsi)) / (V sin dpsi)` (0 when the turns alone give `d_c`),
-/// `T_4 = T_m - (T_1 + T_2 + T_3)`, ended by RF.
+/// `T_4 = T_m - (T_1 + T_2 + T_3)`, ended by RF. `clearance_m` is the lateral displacement from
+/// the ownship's track; for a clearance from the intruder pass [`eq7_displacement_m`].
 pub fn head_on_plan(
     kind: ManoeuvreKind,
     direction: i8,
@@ -439,6 +440,19 @@ pub fn head_on_plan(
         ],
         approach: None,
     })
+}
+
+/// The lateral displacement `D_1 + D_2 + D_3` that eq. 7 must give for a clearance `d_c` from
+/// the intruder, m. The paper measures `d_c` from the expected collision point; for an intruder
+/// that will pass `intruder_lateral_m` to the right of the ownship's present track (negative:
+/// left; the CPA's [`crate::traffic::Relative::lateral_cpa_m`]), the expected point is where the
+/// intruder will be, so a turn to `direction` (+1 right) must move the ownship
+/// `d_c + direction * intruder_lateral_m` off its track: more when it turns to the intruder's
+/// side, less when it turns away. The clearance achieved is then `d_c` whatever the offset, and
+/// continuous across the head-on offset case, where the side changes. At least 0 (an intruder
+/// already more than `d_c` off on the other side needs no straight leg; eq. 7's `T_2` is then 0).
+pub fn eq7_displacement_m(clearance_m: f64, direction: i8, intruder_lateral_m: f64) -> f64 {
+    (clearance_m + f64::from(direction.signum()) * intruder_lateral_m).max(0.0)
 }
 
 /// The intruder in the ownship's track frame for a turn to `direction`: the inputs of eq. 8-10.

@@ -675,5 +675,7 @@ impl Dms {
 const RETURN_HEADING_TOLERANCE_RAD: f64 = 0.035;
 
 fn alerted(r: &IntruderReport) -> bool {
-    r.detection.any() && r.assessment.encounter != Encounter::None
+    // closing, whatever its encounter: traffic on a path that does not cross the ownship's has no
+    // encounter by the rules (`Encounter::None`) but must not be turned into
+    r.detection.any() && r.relative.closure_rate_m_s > 0.0
 }

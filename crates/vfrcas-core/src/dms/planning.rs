@@ -73,7 +73,7 @@ pub(super) fn plan(
         dir,
         own.ground_speed_m_s(),
         turn,
-        m.clearance_m,
+        manoeuvre::eq7_displacement_m(m.clearance_m, dir, top.relative.lateral_cpa_m),
         m.manoeuvre_time_s,
         m.max_resolve_wait_s,
     )
