@@ -1640,7 +1640,7 @@ proptest! {
 
     /// 5c. Closed loop, near-parallel traffic converging from the right (excluded from 5).
     #[test]
-    #[ignore = "bug: see bug_circle_passes_close_to_near_parallel_traffic (about 1 case in 20 passes within 150 m)"]
+    #[ignore = "rules vs safety conflict, not fixed: see bug_circle_passes_close_to_near_parallel_traffic (about 1 case in 20 passes within 150 m)"]
     fn closed_loop_separates_near_parallel_traffic(case in loop_strategy(), dpsi in -0.7..-0.3f64) {
         let case = LoopCase { head_on: false, dpsi, ..case };
         prop_assume!(case.valid());
@@ -1961,8 +1961,21 @@ fn awaiting_return_rolls_out_on_the_guidance_rate() {
 /// Traffic converging from the right rear on a near-parallel track (track difference -0.3 to
 /// -0.5 rad): eq. 10 picks the circle, and the circle turns into the intruder's way. The
 /// same-side check of 3336c5a does not catch it.
+///
+/// Not fixed (branch `rules`): the rules and safety conflict here. The intruder is at 109.3 deg
+/// relative bearing, 0.7 deg short of the overtaking sector (its line of approach 71 deg, 1 deg
+/// outside), faster and on a collision course, so it is converging from the right and the
+/// ownship gives way. Every give-way manoeuvre (RSL, RS-LS, the circle) starts with the quarter
+/// turn right, which ends (T1 = 5.5 s, R = 205 m) about 30 m from where the intruder is then:
+/// 50 m separation. Holding is a collision. Turning left passes behind it at 380 m (measured
+/// by letting the assessment call it overtaken, 72 deg sector: the left last resort). The fix is
+/// a safety override that says so (a left give-way flagged as breaking the turn-right custom),
+/// chosen in dms/mod.rs `choose`, whose check of the target (`d < d_straight - 1`) cannot fire
+/// on a collision course (there `d_straight` is 0); and the properties must allow it:
+/// `mirror_property` wants a single intruder's cycle advisory to be its report's, and
+/// `check_sides` forbids a left turn for traffic converging from the right.
 #[test]
-#[ignore = "bug: the circle chosen for near-parallel traffic converging from the right passes within 150 m (50 m here) (dms/mod.rs plan / choose, dms/manoeuvre.rs circle_required)"]
+#[ignore = "rules vs safety conflict, not fixed: every right give-way turn for this near-parallel traffic from 109 deg passes within 50 m; a left turn (380 m) needs a flagged override in dms/mod.rs choose and property changes (see the comment)"]
 fn bug_circle_passes_close_to_near_parallel_traffic() {
     let case = LoopCase {
         psi0: 0.0,

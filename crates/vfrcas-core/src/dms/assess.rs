@@ -163,7 +163,23 @@ pub fn assess(
     } else {
         classify(own, intruder, rel, cfg)
     };
-    let right_of_way = match encounter {
+    let right_of_way = right_of_way(encounter, own_category, intruder_category);
+    Assessment {
+        encounter,
+        right_of_way,
+        nf,
+        three_oclock,
+        rf,
+    }
+}
+
+/// The right of way in an encounter (see [`assess`]).
+pub fn right_of_way(
+    encounter: Encounter,
+    own_category: Category,
+    intruder_category: Category,
+) -> RightOfWay {
+    match encounter {
         Encounter::None | Encounter::HeadOn => RightOfWay::Neither,
         Encounter::Overtaking => RightOfWay::Intruder,
         Encounter::Overtaken => RightOfWay::Ownship,
@@ -178,13 +194,29 @@ pub fn assess(
                 RightOfWay::Ownship
             }
         }
-    };
+    }
+}
+
+/// Re-judges an encounter latched when the first advisory was given (encounter memory, kept by
+/// the state machine): the manoeuvre itself changes the geometry (a give-way turn can make the
+/// paths stop crossing, a head-on turn brings the intruder abeam), but the obligations of the
+/// rules last until the aircraft are clear (SERA.3210: an overtaking aircraft stays so "until it
+/// is entirely past and clear"). So the latched type, with its right of way, stands until the
+/// fresh assessment says the encounter is resolved (RF); then, or with nothing latched, the fresh
+/// assessment is returned. The flags (NF, 3 o'clock, RF) are always the fresh ones.
+pub fn rejudge(
+    latched: Encounter,
+    fresh: Assessment,
+    own_category: Category,
+    intruder_category: Category,
+) -> Assessment {
+    if latched == Encounter::None || fresh.rf || fresh.encounter == latched {
+        return fresh;
+    }
     Assessment {
-        encounter,
-        right_of_way,
-        nf,
-        three_oclock,
-        rf,
+        encounter: latched,
+        right_of_way: right_of_way(latched, own_category, intruder_category),
+        ..fresh
     }
 }
 
@@ -305,6 +337,61 @@ mod tests {
         assert_eq!(
             run([-1000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter,
             Encounter::None
+        );
+    }
+
+    #[test]
+    fn latched_encounter_stands_until_resolved() {
+        // converging from the right, latched; later the fresh geometry says something else
+        // (here: overtaken, from the rear sector), but the obligation stands until RF
+        let fresh = run([-300.0, 800.0, 1000.0], [0.0, -50.0, 0.0]);
+        assert_ne!(fresh.encounter, Encounter::ConvergingRight);
+        let k = rejudge(
+            Encounter::ConvergingRight,
+            fresh,
+            Category::Powered,
+            Category::Powered,
+        );
+        assert_eq!(
+            (k.encounter, k.right_of_way),
+            (Encounter::ConvergingRight, RightOfWay::Intruder)
+        );
+        // resolved: released
+        let gone = run([-1200.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]);
+        assert!(gone.rf);
+        let k = rejudge(
+            Encounter::HeadOn,
+            gone,
+            Category::Powered,
+            Category::Powered,
+        );
+        assert_eq!(k, gone);
+        // nothing latched: the fresh assessment
+        assert_eq!(
+            rejudge(Encounter::None, fresh, Category::Powered, Category::Powered),
+            fresh
+        );
+    }
+
+    #[test]
+    fn paths_must_cross_ahead_to_converge() {
+        // reciprocal traffic 50 deg off the nose passing 1149 m to the right: no encounter
+        let b = 50f64.to_radians();
+        let abeam = run(
+            [1500.0 * b.cos(), 1500.0 * b.sin(), 1000.0],
+            [-50.0, 0.0, 0.0],
+        );
+        assert_eq!(abeam.encounter, Encounter::None);
+        assert_eq!(abeam.right_of_way, RightOfWay::Neither);
+        // crossing 40 s ahead of both, and beyond the 120 s horizon
+        let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
+        let near = AircraftState::new([2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0]);
+        let far = AircraftState::new([7000.0, 7000.0, 1000.0], [0.0, -50.0, 0.0]);
+        assert!(paths_cross(&own, &near, 120.0));
+        assert!(!paths_cross(&own, &far, 120.0));
+        assert!(
+            !paths_cross(&own, &own, 120.0),
+            "parallel paths never cross"
         );
     }
 
