@@ -3,6 +3,7 @@
 //! of the project's safety issue and failed on the code before its fix (the figures in each
 //! test's comment).
 
+use proptest::prelude::*;
 use std::f64::consts::PI;
 use vfrcas_core::dms::advise::{Ra, Rule};
 use vfrcas_core::dms::assess::{assess, AssessmentConfig, Encounter};
@@ -253,4 +254,76 @@ fn head_on_clearance_is_measured_from_the_intruder() {
         (at(149.0) - at(151.0)).abs() < 25.0,
         "a jump across the offset case: {seps:?}"
     );
+}
+
+/// An intruder from `bearing` (relative to the ownship's track, rad) at speed `vi`, on a
+/// course that meets the straight ownship after `tc` s with a miss of `miss` m (perpendicular to
+/// the relative velocity); `None` when no such course exists.
+fn from_bearing(
+    own: &AircraftState,
+    vi: f64,
+    bearing: f64,
+    tc: f64,
+    miss: f64,
+) -> Option<AircraftState> {
+    let psi = own.heading_rad();
+    let meet = own.projected_m(tc);
+    let (u, d) = (heading_unit(psi + bearing), vi * tc);
+    // |meet - r u| = d, the far root (the intruder behind on the bearing line)
+    let m = Vec3::new(meet.x - own.pos_m.x, meet.y - own.pos_m.y, 0.0);
+    let b = m.dot(u);
+    let disc = b * b - (m.dot(m) - d * d);
+    if disc < 0.0 {
+        return None;
+    }
+    let r = b + disc.sqrt();
+    if r <= 50.0 {
+        return None;
+    }
+    let start = own.pos_m + u * r;
+    let track = (meet.y - start.y).atan2(meet.x - start.x);
+    let vel = heading_unit(track) * vi;
+    let dv = vel - own.vel_m_s;
+    let n = Vec3::new(-dv.y, dv.x, 0.0) * (1.0 / dv.horizontal_norm());
+    let p = start + n * miss;
+    Some(AircraftState::new([p.x, p.y, 1000.0], [vel.x, vel.y, 0.0]))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// Bug 2 over many geometries: a faster overtaker from anywhere in the rear sector (110-180
+    /// deg either side), on a near-collision course: the ownship holds, then its last resort
+    /// keeps at least 150 m and does better than holding on.
+    #[test]
+    fn overtaken_last_resort_separates_in_closed_loop(
+        psi0 in -PI..PI,
+        v in 30.0..80.0f64,
+        dv in 15.0..100.0f64,
+        bearing in prop_oneof![110f64.to_radians()..PI, -PI..-110f64.to_radians()],
+        tc in 22.0..40.0f64,
+        miss in -20.0..20.0f64,
+    ) {
+        let own = level([0.0, 0.0], v, psi0);
+        let Some(int) = from_bearing(&own, v + dv, bearing, tc, miss) else {
+            return Err(TestCaseError::reject("no such course"));
+        };
+        prop_assume!(assessed(&own, &int) == Encounter::Overtaken);
+        let f = fly(own, &[(int, Category::Powered)], 120.0);
+        let mut straight = f64::INFINITY;
+        for k in 0..600 {
+            let t = f64::from(k) * DT_S;
+            straight = straight.min(segment_min(
+                int.projected_m(t) - own.projected_m(t),
+                int.projected_m(t + DT_S) - own.projected_m(t + DT_S),
+            ));
+        }
+        prop_assert!(
+            f.min_separation_m[0] >= 150.0 && f.min_separation_m[0] > straight,
+            "separation {} m (straight {} m): {:?}",
+            f.min_separation_m[0],
+            straight,
+            f
+        );
+    }
 }

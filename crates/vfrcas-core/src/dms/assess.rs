@@ -70,8 +70,10 @@ pub struct AssessmentConfig {
     /// ahead (a balloon) counts as being overtaken by the ownship.
     pub min_track_speed_m_s: f64,
     /// Converging: the two straight paths must cross ahead of both aircraft, each reaching the
-    /// crossing point within this time, s (default 120 s, the CF horizon). Traffic whose path
-    /// does not cross the ownship's is not converging, whatever its bearing.
+    /// crossing point within this time, s. Traffic whose path does not cross the ownship's is not
+    /// converging, whatever its bearing. Default 180 s: longer than the CF horizon (120 s), so
+    /// that traffic with CF set, whose crossing point can be reached a little after its CPA, is
+    /// not dropped at the horizon's edge.
     pub converging_horizon_s: f64,
     /// NF is set while the intruder's relative bearing is within this angle of -90 deg, rad.
     pub nine_oclock_tolerance_rad: f64,
@@ -89,7 +91,7 @@ impl Default for AssessmentConfig {
             head_on_heading_tolerance_rad: PI / 4.0,
             overtaking_sector_rad: 70f64.to_radians(),
             min_track_speed_m_s: 1.0,
-            converging_horizon_s: 120.0,
+            converging_horizon_s: 180.0,
             nine_oclock_tolerance_rad: 10f64.to_radians(),
             resolved_range_m: 1000.0,
             resolved_vertical_m: 500.0 * FT_M,
