@@ -10,7 +10,12 @@ use std::f64::consts::{FRAC_PI_2, PI};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Encounter {
-    /// No conflict: the intruder is not closing.
+    /// No encounter by the rules of the air: the intruder is not closing, or it is closing on a
+    /// path that does not cross the ownship's ahead of both within
+    /// [`AssessmentConfig::converging_horizon_s`] and it is neither head-on nor overtaking
+    /// (reciprocal traffic passing well abeam, traffic passing behind). Such traffic is traffic
+    /// information only: its flags stand in the report, but no rule of the air gives way to it,
+    /// so no turn (towards it or otherwise) is advised.
     #[default]
     None,
     /// Approaching from the opposite direction, within the head-on sector of the nose.
@@ -64,6 +69,12 @@ pub struct AssessmentConfig {
     /// Below this ground speed an aircraft has no usable track, m/s. A near-stationary intruder
     /// ahead (a balloon) counts as being overtaken by the ownship.
     pub min_track_speed_m_s: f64,
+    /// Converging: the two straight paths must cross ahead of both aircraft, each reaching the
+    /// crossing point within this time, s. Traffic whose path does not cross the ownship's is not
+    /// converging, whatever its bearing. Default 180 s: longer than the CF horizon (120 s), so
+    /// that traffic with CF set, whose crossing point can be reached a little after its CPA, is
+    /// not dropped at the horizon's edge.
+    pub converging_horizon_s: f64,
     /// NF is set while the intruder's relative bearing is within this angle of -90 deg, rad.
     pub nine_oclock_tolerance_rad: f64,
     /// RF: the encounter is resolved once the range exceeds this while opening, m.
@@ -80,6 +91,7 @@ impl Default for AssessmentConfig {
             head_on_heading_tolerance_rad: PI / 4.0,
             overtaking_sector_rad: 70f64.to_radians(),
             min_track_speed_m_s: 1.0,
+            converging_horizon_s: 180.0,
             nine_oclock_tolerance_rad: 10f64.to_radians(),
             resolved_range_m: 1000.0,
             resolved_vertical_m: 500.0 * FT_M,
@@ -125,7 +137,11 @@ pub struct Assessment {
 /// 2. overtaking: the same seen from the intruder (or the intruder is near-stationary and
 ///    ahead);
 /// 3. head-on: `|beta| <= head_on_bearing` and `|dpsi| >= pi - head_on_heading_tolerance`;
-/// 4. otherwise converging, right for `beta > 0` and left for `beta < 0`.
+/// 4. converging, right for `beta > 0` and left for `beta < 0`, only when the two straight
+///    paths cross ahead of both aircraft, each reaching the crossing point within
+///    `converging_horizon_s` (see [`paths_cross`]);
+/// 5. otherwise none: closing traffic on a path that does not cross the ownship's (reciprocal
+///    traffic abeam, traffic passing behind) has no encounter by the rules of the air.
 ///
 /// Right of way: head-on, neither; overtaking, the intruder; overtaken, the ownship;
 /// converging, the higher category rank (`Category::right_of_way_rank`), and between equal
@@ -149,7 +165,23 @@ pub fn assess(
     } else {
         classify(own, intruder, rel, cfg)
     };
-    let right_of_way = match encounter {
+    let right_of_way = right_of_way(encounter, own_category, intruder_category);
+    Assessment {
+        encounter,
+        right_of_way,
+        nf,
+        three_oclock,
+        rf,
+    }
+}
+
+/// The right of way in an encounter (see [`assess`]).
+pub fn right_of_way(
+    encounter: Encounter,
+    own_category: Category,
+    intruder_category: Category,
+) -> RightOfWay {
+    match encounter {
         Encounter::None | Encounter::HeadOn => RightOfWay::Neither,
         Encounter::Overtaking => RightOfWay::Intruder,
         Encounter::Overtaken => RightOfWay::Ownship,
@@ -164,13 +196,29 @@ pub fn assess(
                 RightOfWay::Ownship
             }
         }
-    };
+    }
+}
+
+/// Re-judges an encounter latched when the first advisory was given (encounter memory, kept by
+/// the state machine): the manoeuvre itself changes the geometry (a give-way turn can make the
+/// paths stop crossing, a head-on turn brings the intruder abeam), but the obligations of the
+/// rules last until the aircraft are clear (SERA.3210: an overtaking aircraft stays so "until it
+/// is entirely past and clear"). So the latched type, with its right of way, stands until the
+/// fresh assessment says the encounter is resolved (RF); then, or with nothing latched, the fresh
+/// assessment is returned. The flags (NF, 3 o'clock, RF) are always the fresh ones.
+pub fn rejudge(
+    latched: Encounter,
+    fresh: Assessment,
+    own_category: Category,
+    intruder_category: Category,
+) -> Assessment {
+    if latched == Encounter::None || fresh.rf || fresh.encounter == latched {
+        return fresh;
+    }
     Assessment {
-        encounter,
-        right_of_way,
-        nf,
-        three_oclock,
-        rf,
+        encounter: latched,
+        right_of_way: right_of_way(latched, own_category, intruder_category),
+        ..fresh
     }
 }
 
@@ -216,6 +264,9 @@ fn classify(
     {
         return Encounter::HeadOn;
     }
+    if !paths_cross(own, intruder, cfg.converging_horizon_s) {
+        return Encounter::None;
+    }
     if beta > 0.0 {
         Encounter::ConvergingRight
     } else if beta < 0.0 {
@@ -228,6 +279,21 @@ fn classify(
             Encounter::ConvergingLeft
         }
     }
+}
+
+/// True when the two straight horizontal paths cross ahead of both aircraft: the ownship reaches
+/// the crossing point after `s` seconds and the intruder after `u`, with `0 <= s, u <=
+/// horizon_s`. Parallel paths (and NaN) never cross. Exactly mirror-symmetric: mirroring negates
+/// both cross products of each ratio.
+pub fn paths_cross(own: &AircraftState, intruder: &AircraftState, horizon_s: f64) -> bool {
+    let cross = |a: Vec3, b: Vec3| a.x * b.y - a.y * b.x;
+    let dp = intruder.pos_m - own.pos_m;
+    let (vo, vi) = (own.vel_m_s, intruder.vel_m_s);
+    let den = cross(vo, vi);
+    let s = cross(dp, vi) / den;
+    let u = cross(dp, vo) / den;
+    let within = |t: f64| (0.0..=horizon_s).contains(&t);
+    den != 0.0 && within(s) && within(u)
 }
 
 #[cfg(test)]
@@ -273,6 +339,61 @@ mod tests {
         assert_eq!(
             run([-1000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter,
             Encounter::None
+        );
+    }
+
+    #[test]
+    fn latched_encounter_stands_until_resolved() {
+        // converging from the right, latched; later the fresh geometry says something else
+        // (here: overtaken, from the rear sector), but the obligation stands until RF
+        let fresh = run([-300.0, 800.0, 1000.0], [0.0, -50.0, 0.0]);
+        assert_ne!(fresh.encounter, Encounter::ConvergingRight);
+        let k = rejudge(
+            Encounter::ConvergingRight,
+            fresh,
+            Category::Powered,
+            Category::Powered,
+        );
+        assert_eq!(
+            (k.encounter, k.right_of_way),
+            (Encounter::ConvergingRight, RightOfWay::Intruder)
+        );
+        // resolved: released
+        let gone = run([-1200.0, 0.0, 1000.0], [-10.0, 0.0, 0.0]);
+        assert!(gone.rf);
+        let k = rejudge(
+            Encounter::HeadOn,
+            gone,
+            Category::Powered,
+            Category::Powered,
+        );
+        assert_eq!(k, gone);
+        // nothing latched: the fresh assessment
+        assert_eq!(
+            rejudge(Encounter::None, fresh, Category::Powered, Category::Powered),
+            fresh
+        );
+    }
+
+    #[test]
+    fn paths_must_cross_ahead_to_converge() {
+        // reciprocal traffic 50 deg off the nose passing 1149 m to the right: no encounter
+        let b = 50f64.to_radians();
+        let abeam = run(
+            [1500.0 * b.cos(), 1500.0 * b.sin(), 1000.0],
+            [-50.0, 0.0, 0.0],
+        );
+        assert_eq!(abeam.encounter, Encounter::None);
+        assert_eq!(abeam.right_of_way, RightOfWay::Neither);
+        // crossing 40 s ahead of both, and beyond the 120 s horizon
+        let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
+        let near = AircraftState::new([2000.0, 2000.0, 1000.0], [0.0, -50.0, 0.0]);
+        let far = AircraftState::new([7000.0, 7000.0, 1000.0], [0.0, -50.0, 0.0]);
+        assert!(paths_cross(&own, &near, 120.0));
+        assert!(!paths_cross(&own, &far, 120.0));
+        assert!(
+            !paths_cross(&own, &own, 120.0),
+            "parallel paths never cross"
         );
     }
 
