@@ -83,6 +83,54 @@ fn advise_with_a_config_file_and_a_bad_one() {
     );
 }
 
+/// An implausible time (1e308) is refused with `t_s` named and does not become the
+/// "previous" time: the good line after it is answered as if the bad one had not been sent.
+#[test]
+fn advise_refuses_an_implausible_time_and_answers_the_next_line() {
+    let good = r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": [{"id": "T1", "pos_m": [1800, 0, 500], "vel_m_s": [-40, 0, 0]}]}"#;
+    let huge = good.replace("\"t_s\": 0", "\"t_s\": 1e308");
+    let later = good.replace("\"t_s\": 0", "\"t_s\": 1");
+    let out = vfrcas(&["advise"], &format!("{good}\n{huge}\n{later}\n"));
+    assert!(out.status.success());
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3);
+    let err = lines[1]["error"]
+        .as_str()
+        .expect("the 1e308 line is refused");
+    assert!(
+        err.starts_with("t_s: ") && err.contains("plausible"),
+        "{err}"
+    );
+    assert!(lines[2].get("error").is_none(), "{}", lines[2]);
+    assert_eq!(lines[2]["t_s"], 1.0);
+    assert_eq!(lines[2]["advisory"]["ra"], "right_right");
+    assert_eq!(lines[2]["manoeuvre"]["segment"], 1);
+    assert_eq!(lines[2]["manoeuvre"]["started"], false);
+}
+
+/// A configuration key that sizes an allocation (the manoeuvre time: predicted paths and
+/// sampled signals) is bounded: 1e9 s is a clean exit 2 naming the key and its range, not an
+/// abort on a 40 GB allocation.
+#[test]
+fn advise_refuses_a_manoeuvre_time_that_would_exhaust_memory() {
+    let dir = tmp("huge-tm");
+    let f = dir.path().join("huge.toml");
+    std::fs::write(&f, "[manoeuvre]\nmanoeuvre_time_s = 1e9\n").unwrap();
+    let line = r#"{"t_s": 0, "ownship": {"pos_m": [0, 0, 500], "vel_m_s": [40, 0, 0]}, "intruders": [{"id": "T1", "pos_m": [1800, 0, 500], "vel_m_s": [-40, 0, 0]}]}"#;
+    let out = vfrcas(&["advise", "--config", f.to_str().unwrap()], line);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("manoeuvre.manoeuvre_time_s") && err.contains("(0, 600]"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+}
+
 #[test]
 fn simulate_writes_plots_histories_and_summary() {
     let dir = tmp("sim");

@@ -271,6 +271,9 @@ impl Session {
     /// Runs one cycle on a parsed input; its output is then [`Session::output`]. After an
     /// error the output and the DMS state are those of the last good cycle.
     pub fn step(&mut self, input: &CycleInput) -> Result<(), DmsError> {
+        // an implausible time (1e308) is refused before the DMS would keep it as the previous
+        // cycle's time, which every later line would then go back from
+        self.dms.config().input.check_time(input.t_s)?;
         self.dms
             .step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out)
     }
@@ -382,6 +385,36 @@ mod tests {
         assert_eq!(again["advisory"], first["advisory"]);
         assert_eq!(again["manoeuvre"]["kind"], "head_on");
         assert_eq!(again["manoeuvre"]["started"], false);
+    }
+
+    #[test]
+    fn an_implausible_time_is_refused_and_leaves_the_session_usable() {
+        let mut s = session();
+        let first = s.answer(HEAD_ON).unwrap();
+        for t in ["1e308", "-1e308", "1.5e10", "-2e10"] {
+            let a = s.answer(&HEAD_ON.replace("12.0", t)).unwrap();
+            let msg = a["error"]
+                .as_str()
+                .unwrap_or_else(|| panic!("t_s {t} answered {a}"));
+            assert!(
+                msg.starts_with("t_s: ") && msg.contains("plausible"),
+                "{msg}"
+            );
+            assert!(a.get("advisory").is_none());
+        }
+        // the refused lines left no trace: the next good line (a later time) is answered as
+        // the second cycle after the first
+        let mut fresh = session();
+        fresh.answer(HEAD_ON).unwrap();
+        let next = HEAD_ON.replace("12.0", "12.2");
+        let want = fresh.answer(&next).unwrap();
+        let got = s.answer(&next).unwrap();
+        assert!(got.get("error").is_none(), "{got}");
+        assert_eq!(got, want);
+        assert_eq!(first["advisory"], got["advisory"]);
+        // a plausible large time still works (a Unix time)
+        let unix = session().answer(&HEAD_ON.replace("12.0", "1.7e9")).unwrap();
+        assert!(unix.get("error").is_none(), "{unix}");
     }
 
     #[test]

@@ -13,6 +13,15 @@ use crate::aircraft::AircraftLimits;
 use crate::traffic::{AircraftState, Category};
 use std::f64::consts::FRAC_PI_2;
 
+/// Largest manoeuvre time `T_m`, RS-LS part time and resolve wait, s (the paper's `T_m` is
+/// 50 s; ten minutes of avoidance is no longer an avoidance manoeuvre).
+pub const MAX_PLAN_TIME_S: f64 = 600.0;
+/// Smallest profile sample time `T_s`, s: with [`MAX_PLAN_TIME_S`] at most 60,000 samples a
+/// signal.
+pub const MIN_SAMPLE_TIME_S: f64 = 0.01;
+/// Largest ownship response delay, s.
+pub const MAX_RESPONSE_DELAY_S: f64 = 120.0;
+
 /// Limits that separate a plausible input from an impossible one.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -25,6 +34,11 @@ pub struct InputLimits {
     pub min_ownship_speed_m_s: f64,
     /// Largest plausible coordinate magnitude, m (a local frame, not the solar system).
     pub max_coordinate_m: f64,
+    /// Largest plausible cycle time magnitude `|t_s|`, s: 1e10 s (317 years) covers a Unix
+    /// time until 2286 and any mission clock. A time beyond it (a corrupt `1e308`) is refused,
+    /// so it cannot become "the previous cycle's time" that every later line would go back
+    /// from.
+    pub max_time_s: f64,
 }
 
 impl Default for InputLimits {
@@ -34,7 +48,28 @@ impl Default for InputLimits {
             max_vertical_speed_m_s: 150.0,
             min_ownship_speed_m_s: 1.0,
             max_coordinate_m: 1.0e7,
+            max_time_s: 1.0e10,
         }
+    }
+}
+
+impl InputLimits {
+    /// Checks a cycle time: finite and within [`InputLimits::max_time_s`]. The error names
+    /// `t_s`.
+    pub fn check_time(&self, t_s: f64) -> Result<(), DmsError> {
+        if !t_s.is_finite() {
+            return Err(input_err("t_s", format!("{t_s} is not a finite number")));
+        }
+        if t_s.abs() > self.max_time_s {
+            return Err(input_err(
+                "t_s",
+                format!(
+                    "{t_s} s is beyond the plausible +-{} s (input.max_time_s)",
+                    self.max_time_s
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -46,6 +81,11 @@ pub struct OwnshipConfig {
     pub category: Category,
     /// Its performance limits.
     pub limits: AircraftLimits,
+    /// Time from a published command to the aircraft flying it, s: 0 for an autonomous
+    /// autopilot on the DMS's own cycle, about 5 for a remote pilot or a lagging link, 12.5
+    /// for a pilot. The feedback gain of `commanded_heading_rate_rad_s` is lowered so that a
+    /// follower this far behind stays stable (`dms/guidance.rs`).
+    pub response_delay_s: f64,
 }
 
 /// Every setting of the decision-making system, with the paper's values as defaults.
@@ -234,19 +274,55 @@ impl DmsConfig {
                 );
             }
         }
-        pos("manoeuvre.clearance_m", m.clearance_m)?;
-        pos("manoeuvre.circle_min_clearance_m", m.circle_min_clearance_m)?;
-        pos("manoeuvre.manoeuvre_time_s", m.manoeuvre_time_s)?;
-        pos("manoeuvre.rs_ls_part_time_s", m.rs_ls_part_time_s)?;
-        pos("manoeuvre.trigger_time_s", m.trigger_time_s)?;
-        pos("manoeuvre.sample_time_s", m.sample_time_s)?;
-        pos("manoeuvre.return_tolerance_m", m.return_tolerance_m)?;
-        if !(m.max_resolve_wait_s >= 0.0 && m.max_resolve_wait_s.is_finite()) {
+        // keys that size the predicted paths and sampled signals (T_m / T_s samples): bounded
+        // so that a typo (1e9) is an error here, not a 40 GB allocation later
+        let within = |field: &str, v: f64, lo: f64, hi: f64, lo_open: bool| {
+            let above = if lo_open { v > lo } else { v >= lo };
+            if above && v <= hi {
+                Ok(())
+            } else {
+                let open = if lo_open { "(" } else { "[" };
+                bad(field, &format!("must be in {open}{lo}, {hi}] s, got {v}"))
+            }
+        };
+        within(
+            "manoeuvre.manoeuvre_time_s",
+            m.manoeuvre_time_s,
+            0.0,
+            MAX_PLAN_TIME_S,
+            true,
+        )?;
+        within(
+            "manoeuvre.rs_ls_part_time_s",
+            m.rs_ls_part_time_s,
+            0.0,
+            MAX_PLAN_TIME_S,
+            true,
+        )?;
+        within(
+            "manoeuvre.max_resolve_wait_s",
+            m.max_resolve_wait_s,
+            0.0,
+            MAX_PLAN_TIME_S,
+            false,
+        )?;
+        within(
+            "manoeuvre.sample_time_s",
+            m.sample_time_s,
+            MIN_SAMPLE_TIME_S,
+            MAX_PLAN_TIME_S,
+            false,
+        )?;
+        if !(m.heading_gain_1_s.is_finite() && (0.0..=10.0).contains(&m.heading_gain_1_s)) {
             return bad(
-                "manoeuvre.max_resolve_wait_s",
-                "must be a finite number >= 0",
+                "manoeuvre.heading_gain_1_s",
+                &format!("must be in [0, 10] 1/s, got {}", m.heading_gain_1_s),
             );
         }
+        pos("manoeuvre.clearance_m", m.clearance_m)?;
+        pos("manoeuvre.circle_min_clearance_m", m.circle_min_clearance_m)?;
+        pos("manoeuvre.trigger_time_s", m.trigger_time_s)?;
+        pos("manoeuvre.return_tolerance_m", m.return_tolerance_m)?;
         if m.sample_time_s > m.manoeuvre_time_s {
             return bad(
                 "manoeuvre.sample_time_s",
@@ -281,6 +357,14 @@ impl DmsConfig {
             self.input.min_ownship_speed_m_s,
         )?;
         pos("input.max_coordinate_m", self.input.max_coordinate_m)?;
+        pos("input.max_time_s", self.input.max_time_s)?;
+        let tau = self.ownship.response_delay_s;
+        if !(tau.is_finite() && (0.0..=MAX_RESPONSE_DELAY_S).contains(&tau)) {
+            return bad(
+                "ownship.response_delay_s",
+                &format!("must be in [0, {MAX_RESPONSE_DELAY_S}] s, got {tau}"),
+            );
+        }
         Ok(())
     }
 }
@@ -332,4 +416,63 @@ pub fn validate_state(name: &str, s: &AircraftState, lim: &InputLimits) -> Resul
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config_error(edit: impl FnOnce(&mut DmsConfig)) -> String {
+        let mut c = DmsConfig::default();
+        edit(&mut c);
+        match c.validate() {
+            Err(DmsError::Config { field, reason }) => format!("{field}: {reason}"),
+            other => panic!("expected a configuration error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn keys_that_size_allocations_are_bounded_and_named() {
+        assert_eq!(DmsConfig::default().validate(), Ok(()));
+        let m = config_error(|c| c.manoeuvre.manoeuvre_time_s = 1e9);
+        assert!(
+            m.starts_with("manoeuvre.manoeuvre_time_s: must be in (0, 600] s"),
+            "{m}"
+        );
+        let m = config_error(|c| c.manoeuvre.rs_ls_part_time_s = 1e9);
+        assert!(m.starts_with("manoeuvre.rs_ls_part_time_s:"), "{m}");
+        let m = config_error(|c| c.manoeuvre.max_resolve_wait_s = 1e12);
+        assert!(m.starts_with("manoeuvre.max_resolve_wait_s:"), "{m}");
+        let m = config_error(|c| c.manoeuvre.sample_time_s = 1e-9);
+        assert!(
+            m.starts_with("manoeuvre.sample_time_s: must be in [0.01"),
+            "{m}"
+        );
+        let m = config_error(|c| c.manoeuvre.heading_gain_1_s = -1.0);
+        assert!(m.starts_with("manoeuvre.heading_gain_1_s:"), "{m}");
+        let m = config_error(|c| c.ownship.response_delay_s = f64::NAN);
+        assert!(m.starts_with("ownship.response_delay_s:"), "{m}");
+        let m = config_error(|c| c.input.max_time_s = 0.0);
+        assert!(m.starts_with("input.max_time_s:"), "{m}");
+        // the bounds themselves are allowed
+        let mut c = DmsConfig::default();
+        c.manoeuvre.manoeuvre_time_s = MAX_PLAN_TIME_S;
+        c.manoeuvre.sample_time_s = MIN_SAMPLE_TIME_S;
+        c.ownship.response_delay_s = 12.5;
+        assert_eq!(c.validate(), Ok(()));
+    }
+
+    #[test]
+    fn implausible_times_are_refused_with_the_field_named() {
+        let lim = InputLimits::default();
+        for t in [0.0, -3.0, 1.7e9, 1e10, -1e10] {
+            assert_eq!(lim.check_time(t), Ok(()), "{t}");
+        }
+        for t in [1e308, -1e308, 1.0000001e10, f64::INFINITY, f64::NAN] {
+            match lim.check_time(t) {
+                Err(DmsError::Input { field, .. }) => assert_eq!(field, "t_s"),
+                other => panic!("{t}: {other:?}"),
+            }
+        }
+    }
 }

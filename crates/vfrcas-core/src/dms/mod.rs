@@ -6,6 +6,7 @@ pub mod advise;
 pub mod assess;
 mod config;
 pub mod detect;
+mod guidance;
 pub mod manoeuvre;
 mod planning;
 mod prediction;
@@ -420,7 +421,10 @@ impl Dms {
             let v = own.ground_speed_m_s();
             crate::aircraft::max_heading_rate_rad_s(v, self.cfg.ownship.limits.usable_bank_rad(v))
         };
-        let gain = self.cfg.manoeuvre.heading_gain_1_s;
+        let gain = guidance::heading_gain_1_s(
+            self.cfg.manoeuvre.heading_gain_1_s,
+            self.cfg.ownship.response_delay_s,
+        );
         let guidance = |rate: f64, heading: f64| {
             (rate + gain * wrap_pi(heading - own.heading_rad())).clamp(-max_rate, max_rate)
         };

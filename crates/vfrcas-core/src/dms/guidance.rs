@@ -1,0 +1,95 @@
+//! The feedback gain of the guidance rate `commanded_heading_rate_rad_s` for an ownship that
+//! flies the published commands after a known response delay.
+//!
+//! The guidance rate is `r = psi_dot_plan + K wrap_pi(psi_plan - psi)`. A follower that flies
+//! `r` after a delay `tau` (a remote pilot, an autopilot behind a lagging link) closes the
+//! heading loop through that delay: the open loop from the heading error to the heading is
+//!
+//! ```text
+//! L(s) = K e^(-tau s) / s
+//! ```
+//!
+//! Its gain crosses 1 at `omega_c = K`, where the phase is `-pi/2 - K tau`: the phase margin is
+//! `PM = pi/2 - K tau`, and the loop is unstable for `K tau > pi/2`. The default `K = 0.5 1/s`
+//! behind 5 s gives `K tau = 2.5 > pi/2`: the heading swings with a growing amplitude. So the
+//! gain is capped at
+//!
+//! ```text
+//! K = min(K_0, 1 / (4 tau))
+//! ```
+//!
+//! (`K_0` = `manoeuvre.heading_gain_1_s`), which keeps `K tau <= 1/4`: a phase margin of at
+//! least `pi/2 - 1/4` = 75.7 deg and a gain margin of `(pi/2) / (1/4) = 2 pi` (16 dB). With
+//! no delay (`tau = 0`, the autonomous default) the gain is `K_0`. The plan's own rate and
+//! heading (`plan_heading_rate_rad_s`, `commanded_heading_rad`) are published unchanged, so a
+//! follower that steers to the heading itself is not affected.
+
+/// Largest `K tau`, the loop's phase lag at crossover, rad (phase margin `pi/2 - 1/4`).
+pub(super) const MAX_GAIN_DELAY_PRODUCT: f64 = 0.25;
+
+/// The feedback gain of the guidance rate for a follower `response_delay_s` behind, 1/s:
+/// `min(nominal_gain_1_s, 1 / (4 tau))`, the nominal gain without a delay.
+pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> f64 {
+    if response_delay_s > 0.0 {
+        nominal_gain_1_s.min(MAX_GAIN_DELAY_PRODUCT / response_delay_s)
+    } else {
+        nominal_gain_1_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed loop `e' = -K e(t - tau)` flown by Euler at a fine step from a unit heading
+    /// error: the largest |e| after `after_s` (no test of the formula itself: the loop is
+    /// simulated).
+    fn residual_error(k: f64, tau: f64, after_s: f64, t_end: f64) -> f64 {
+        let dt = tau.max(0.1) / 200.0;
+        let lag = (tau / dt).round() as usize;
+        let mut hist = vec![1.0; lag + 1];
+        let mut worst: f64 = 0.0;
+        let n = (t_end / dt) as usize;
+        for i in 0..n {
+            let e = *hist.last().unwrap();
+            let delayed = hist[hist.len() - 1 - lag];
+            hist.push(e - k * delayed * dt);
+            if i as f64 * dt >= after_s {
+                worst = worst.max(e.abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn the_capped_gain_settles_a_delayed_loop_that_the_nominal_gain_does_not() {
+        for tau in [1.0, 5.0, 12.5] {
+            let k = heading_gain_1_s(0.5, tau);
+            assert!(k <= 0.5 && k > 0.0);
+            // settles: after 12 time constants of the capped loop the error is below 1e-3
+            let settle = 12.0 / k;
+            let e = residual_error(k, tau, settle, settle + 4.0 * tau);
+            assert!(e < 1e-3, "tau {tau}: K {k} leaves {e}");
+            // and without an undershoot worth the name (75 deg of phase margin)
+            let min = {
+                let dt = tau / 200.0;
+                let lag = (tau / dt).round() as usize;
+                let mut hist = vec![1.0; lag + 1];
+                let mut lo: f64 = 1.0;
+                for _ in 0..((settle / dt) as usize) {
+                    let e = *hist.last().unwrap();
+                    let next = e - k * hist[hist.len() - 1 - lag] * dt;
+                    lo = lo.min(next);
+                    hist.push(next);
+                }
+                lo
+            };
+            assert!(min > -0.05, "tau {tau}: undershoot {min}");
+        }
+        // the nominal gain behind 5 s: the error grows
+        assert!(residual_error(0.5, 5.0, 100.0, 150.0) > 10.0);
+        // no delay: the nominal gain
+        assert_eq!(heading_gain_1_s(0.5, 0.0), 0.5);
+        assert_eq!(heading_gain_1_s(0.1, 1.0), 0.1);
+    }
+}
