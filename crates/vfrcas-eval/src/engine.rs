@@ -177,6 +177,15 @@ impl Body {
         }
         let mut rate_ff = 0.0;
         let psi_ref = match self.active {
+            // behind a delay, the interface's follower: it flies the published guidance rate
+            // `commanded_heading_rate_rad_s` issued `delay` ago, with no heading loop of its
+            // own (as an outside harness or a remote pilot on a lagging link would)
+            Some((c, _)) if delay > 0.0 => {
+                self.displaced = true;
+                rate_ff = c.guidance_rate_rad_s;
+                self.ac.psi
+            }
+            // autonomous: the autopilot steers to the published heading on the DMS's cycle
             Some((c, ti)) => {
                 self.displaced = true;
                 rate_ff = c.heading_rate_rad_s;
@@ -293,7 +302,12 @@ impl Outcome {
         }
     }
 
-    /// One step's separations and the ownship's deviation from its mission path.
+    /// One step's separations and the ownship's deviation from its mission path. With the
+    /// previous sample `prev` (the pair's states one step `dt` before), the closest approach
+    /// between the two samples counts too: the relative motion over the step taken straight,
+    /// `d(s) = d0 + (d1 - d0) s`, `s` in [0, 1], its minima found in closed form (the NMAC
+    /// cylinder and the well-clear volume as intervals of `s`), so a pair that passes its CPA
+    /// mid-step is scored as an outside scorer that interpolates finely scores it.
     fn record(
         &mut self,
         t: f64,
@@ -301,6 +315,7 @@ impl Outcome {
         si: &AircraftState,
         th: &Thresholds,
         nominal_m: Vec3,
+        prev: Option<(&AircraftState, &AircraftState, f64)>,
     ) {
         let d = si.pos_m - so.pos_m;
         let h = d.horizontal_norm();
@@ -313,9 +328,153 @@ impl Outcome {
         self.nmac |= is_nmac(h, d.z);
         self.loss_of_well_clear |= th.well_clear.lost(so, si);
         self.loss_of_well_clear_small |= th.well_clear_small.lost(so, si);
+        if let Some((po, pi, dt)) = prev {
+            let d0 = pi.pos_m - po.pos_m;
+            let seg = Segment { d0, step: d - d0 };
+            let s = seg.closest_horizontal();
+            let hs = seg.at(s);
+            if hs.horizontal_norm() < self.min_horizontal_m {
+                self.min_horizontal_m = hs.horizontal_norm();
+                self.vertical_at_min_m = hs.z.abs();
+                self.t_min_s = t - dt * (1.0 - s);
+            }
+            self.min_distance_m = self.min_distance_m.min(seg.at(seg.closest()).norm());
+            self.nmac |= seg.enters_nmac();
+            self.loss_of_well_clear |= seg.loses_well_clear(&th.well_clear, dt);
+            self.loss_of_well_clear_small |= seg.loses_well_clear(&th.well_clear_small, dt);
+        }
         self.max_deviation_m = self
             .max_deviation_m
             .max((so.pos_m - nominal_m).horizontal_norm());
+    }
+}
+
+/// The relative position over one step taken straight: `d(s) = d0 + step s`, `s` in [0, 1].
+struct Segment {
+    d0: Vec3,
+    step: Vec3,
+}
+
+/// The part of [0, 1] where `a s^2 + b s + c < 0` (`a >= 0`), as an open interval.
+fn below_zero(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
+    let (lo, hi) = if a <= 1e-12 * (b.abs() + c.abs()).max(1e-300) {
+        // linear (or constant)
+        if b.abs() <= f64::MIN_POSITIVE {
+            return (c < 0.0).then_some((0.0, 1.0));
+        }
+        let r = -c / b;
+        if b > 0.0 {
+            (f64::NEG_INFINITY, r)
+        } else {
+            (r, f64::INFINITY)
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc <= 0.0 {
+            return None;
+        }
+        let q = disc.sqrt();
+        ((-b - q) / (2.0 * a), (-b + q) / (2.0 * a))
+    };
+    let (lo, hi) = (lo.max(0.0), hi.min(1.0));
+    (lo < hi).then_some((lo, hi))
+}
+
+fn meet(a: Option<(f64, f64)>, b: Option<(f64, f64)>) -> Option<(f64, f64)> {
+    let ((a0, a1), (b0, b1)) = (a?, b?);
+    let (lo, hi) = (a0.max(b0), a1.min(b1));
+    (lo < hi).then_some((lo, hi))
+}
+
+impl Segment {
+    fn at(&self, s: f64) -> Vec3 {
+        self.d0 + self.step * s
+    }
+
+    fn h2(v: Vec3) -> f64 {
+        v.x * v.x + v.y * v.y
+    }
+
+    fn hdot(a: Vec3, b: Vec3) -> f64 {
+        a.x * b.x + a.y * b.y
+    }
+
+    /// `s` of the smallest horizontal distance.
+    fn closest_horizontal(&self) -> f64 {
+        let a = Self::h2(self.step);
+        if a <= 0.0 {
+            return 0.0;
+        }
+        (-Self::hdot(self.d0, self.step) / a).clamp(0.0, 1.0)
+    }
+
+    /// `s` of the smallest 3-D distance.
+    fn closest(&self) -> f64 {
+        let a = self.step.dot(self.step);
+        if a <= 0.0 {
+            return 0.0;
+        }
+        (-self.d0.dot(self.step) / a).clamp(0.0, 1.0)
+    }
+
+    /// Where `|d_z(s)| < limit`.
+    fn within_vertical(&self, limit: f64) -> Option<(f64, f64)> {
+        // (z0 + dz s)^2 - limit^2 < 0
+        let (z0, dz) = (self.d0.z, self.step.z);
+        below_zero(dz * dz, 2.0 * z0 * dz, z0 * z0 - limit * limit)
+    }
+
+    /// Where the horizontal distance is below `limit`.
+    fn within_horizontal(&self, limit: f64) -> Option<(f64, f64)> {
+        below_zero(
+            Self::h2(self.step),
+            2.0 * Self::hdot(self.d0, self.step),
+            Self::h2(self.d0) - limit * limit,
+        )
+    }
+
+    /// Inside the NMAC cylinder at some `s` in [0, 1].
+    fn enters_nmac(&self) -> bool {
+        use vfrcas_core::separation::{NMAC_HORIZONTAL_M, NMAC_VERTICAL_M};
+        meet(
+            self.within_horizontal(NMAC_HORIZONTAL_M),
+            self.within_vertical(NMAC_VERTICAL_M),
+        )
+        .is_some()
+    }
+
+    /// Loses well clear ([`WellClear::lost`]) at some `s` in [0, 1], with the segment's own
+    /// relative velocity `step / dt`: vertically within the threshold and either horizontally
+    /// within DMOD, or converging with `tau_mod <= T` and the line's HMD under DMOD
+    /// (`tau_mod <= T` is `DMOD^2 - r^2 >= T r r_dot` while converging, a quadratic in `s`).
+    fn loses_well_clear(&self, wc: &WellClear, dt: f64) -> bool {
+        let vertical = self.within_vertical(wc.vertical_m);
+        if vertical.is_none() {
+            return false;
+        }
+        let dmod = wc.horizontal_m;
+        if meet(self.within_horizontal(dmod), vertical).is_some() {
+            return true;
+        }
+        let a = Self::h2(self.step);
+        if a <= 0.0 || dt <= 0.0 {
+            return false;
+        }
+        let b0 = Self::hdot(self.d0, self.step);
+        // converging: d(s) . step < 0  <=>  s < -b0 / a
+        let converging = below_zero(0.0, a, b0);
+        // the line's horizontal miss distance
+        let cross = self.d0.x * self.step.y - self.d0.y * self.step.x;
+        if cross * cross / a >= dmod * dmod {
+            return false;
+        }
+        let k = wc.tau_mod_s / dt;
+        let tau = below_zero(
+            a,
+            2.0 * b0 + k * a,
+            Self::h2(self.d0) - dmod * dmod + k * b0,
+        );
+        meet(meet(converging, tau), vertical).is_some()
     }
 }
 
@@ -345,6 +504,8 @@ pub fn fly(
         equipped.then(|| {
             let mut c = dms_cfg.clone();
             c.ownship.category = cat;
+            // the DMS knows how far behind its follower is (the guidance gain, dms/guidance.rs)
+            c.ownship.response_delay_s = cfg.response_delay_s;
             Dms::new(c).expect("validated configuration")
         })
     };
@@ -359,6 +520,7 @@ pub fn fly(
     let mut last_ra = Ra::None;
     let steps = (e.duration_s / DT_S).round() as usize;
     let ids = ["ownship".to_string(), "intruder".to_string()];
+    let mut prev: Option<(AircraftState, AircraftState)> = None;
     for k in 0..=steps {
         let t = k as f64 * DT_S;
         let (so, si) = (own.state(), intr.state());
@@ -399,7 +561,15 @@ pub fn fly(
         if let Some(p) = path.as_deref_mut() {
             p.push((so.pos_m, si.pos_m));
         }
-        o.record(t, &so, &si, th, nominal(&e.own, t));
+        o.record(
+            t,
+            &so,
+            &si,
+            th,
+            nominal(&e.own, t),
+            prev.as_ref().map(|(a, b)| (a, b, DT_S)),
+        );
+        prev = Some((so, si));
         own.fly(
             t,
             if cfg.ownship_equipped {
@@ -471,6 +641,7 @@ fn fly_planner(
     let mut rng = Rng::for_encounter(noise_seed, e.index);
     let mut sensor = Sensor::new(cfg);
     let steps = (e.duration_s / DT_S).round() as usize;
+    let mut prev: Option<(AircraftState, AircraftState)> = None;
     for k in 0..=steps {
         let t = k as f64 * DT_S;
         let so = AircraftState {
@@ -506,7 +677,15 @@ fn fly_planner(
         if let Some(p) = path.as_deref_mut() {
             p.push((so.pos_m, si.pos_m));
         }
-        o.record(t, &so, &si, th, mission.at(t).0);
+        o.record(
+            t,
+            &so,
+            &si,
+            th,
+            mission.at(t).0,
+            prev.as_ref().map(|(a, b)| (a, b, DT_S)),
+        );
+        prev = Some((so, si));
         let input = pilot.command(t, DT_S);
         state = step_rk4(&params, &state, &input, DT_S);
         intr.fly(t, 0.0, &limits);
@@ -597,6 +776,79 @@ script = [{{ t_s = 5, turn_deg = -120, vertical_speed_m_s = -2 }}]
         // only the scenarios' heading wrap into [0, 2 pi) differs, in the last bits
         assert!(worst < 1e-6, "the paths part by {worst} m");
     }
+
+    /// Two aircraft cross at right angles, 283 m/s each (400 m/s relative, 80 m a step), with
+    /// a horizontal miss of 148 m (inside the NMAC's 152.4 m) at a CPA exactly between two
+    /// samples: the samples, 40 m either side of the CPA, are 153.3 m apart, outside. The
+    /// sampled minimum misses the NMAC; the between-samples one finds it, at the right time
+    /// and distance. A fine interpolation (10,000 points on the step) is the independent
+    /// reference.
+    #[test]
+    fn a_cpa_between_two_samples_is_found() {
+        let th = Thresholds {
+            well_clear: WellClear::default(),
+            well_clear_small: WellClear {
+                horizontal_m: 152.0,
+                tau_mod_s: 0.0,
+                vertical_m: 50.0,
+            },
+        };
+        let v = 400.0 / 2f64.sqrt();
+        // ownship north, intruder east; their relative line passes 148 m from the origin
+        let at = |t: f64| {
+            let own = AircraftState::new([v * t, 0.0, 1000.0], [v, 0.0, 0.0]);
+            let off = 148.0 * 2f64.sqrt();
+            let intr = AircraftState::new([off, v * t, 1010.0], [0.0, v, 0.0]);
+            (own, intr)
+        };
+        // the CPA: relative position (off - v t, v t) closest to the origin at t = off / (2 v)
+        let t_cpa = 148.0 * 2f64.sqrt() / (2.0 * v);
+        let (t0, t1) = (t_cpa - 0.5 * DT_S, t_cpa + 0.5 * DT_S);
+        let ((o0, i0), (o1, i1)) = (at(t0), at(t1));
+        let mut sampled = Outcome::start();
+        sampled.record(t0, &o0, &i0, &th, o0.pos_m, None);
+        sampled.record(t1, &o1, &i1, &th, o1.pos_m, None);
+        assert!(
+            !sampled.nmac,
+            "the samples alone: {} m",
+            sampled.min_horizontal_m
+        );
+        assert!(sampled.min_horizontal_m > 153.0);
+        let mut exact = Outcome::start();
+        exact.record(t0, &o0, &i0, &th, o0.pos_m, None);
+        exact.record(t1, &o1, &i1, &th, o1.pos_m, Some((&o0, &i0, DT_S)));
+        // the independent reference: a fine interpolation of the positions
+        let (mut fine_min, mut fine_t) = (f64::INFINITY, 0.0);
+        for k in 0..=10_000 {
+            let t = t0 + DT_S * k as f64 / 10_000.0;
+            let (o, i) = at(t);
+            let h = (i.pos_m - o.pos_m).horizontal_norm();
+            if h < fine_min {
+                (fine_min, fine_t) = (h, t);
+            }
+        }
+        assert!(fine_min < NMAC_H && (fine_min - 148.0).abs() < 1e-6);
+        assert!(exact.nmac);
+        assert!((exact.min_horizontal_m - fine_min).abs() < 1e-6);
+        assert!((exact.t_min_s - fine_t).abs() < 1e-4);
+        assert!((exact.vertical_at_min_m - 10.0).abs() < 1e-9);
+        // a small-UAS well clear of 152 m: lost only between the samples
+        assert!(!sampled.loss_of_well_clear_small && exact.loss_of_well_clear_small);
+        // 40 m higher: no NMAC (the cylinder is 30.5 m high), whatever the horizontal
+        let up = |s: &AircraftState| {
+            AircraftState::new(
+                [s.pos_m.x, s.pos_m.y, s.pos_m.z + 40.0],
+                [s.vel_m_s.x, s.vel_m_s.y, 0.0],
+            )
+        };
+        let (i0u, i1u) = (up(&i0), up(&i1));
+        let mut high = Outcome::start();
+        high.record(t0, &o0, &i0u, &th, o0.pos_m, None);
+        high.record(t1, &o1, &i1u, &th, o1.pos_m, Some((&o0, &i0u, DT_S)));
+        assert!(!high.nmac);
+    }
+
+    const NMAC_H: f64 = vfrcas_core::separation::NMAC_HORIZONTAL_M;
 
     /// The evaluation flies [`vfrcas_sim::flight`] and has no aircraft dynamics of its own (the
     /// planner configuration's point mass aside, a different aircraft).
