@@ -6,12 +6,13 @@
 
 use super::encounter::{Encounter, Mission, Start};
 use super::rng::Rng;
+use crate::rules::{judge, Judged};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use vfrcas_core::aircraft::AircraftLimits;
-use vfrcas_core::dms::advise::{side_allowed, Ra};
+use vfrcas_core::dms::advise::{side_allowed, Ra, Rule};
 use vfrcas_core::dms::assess::Encounter as Kind;
-use vfrcas_core::dms::{Command, CycleOutput, Dms, DmsConfig};
+use vfrcas_core::dms::{AlertLevel, Command, CycleOutput, Dms, DmsConfig};
 use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::pointmass::{step_rk4, PmState, PointMassParams};
 use vfrcas_core::separation::{is_nmac, WellClear};
@@ -125,6 +126,23 @@ pub struct Outcome {
     pub compliant: u32,
     /// The ownship flew an avoidance manoeuvre.
     pub manoeuvred: bool,
+    /// The ownship was given a resolution (not only traffic information): see
+    /// [`vfrcas_core::dms::AlertLevel`].
+    pub resolution: bool,
+    /// The ownship's first advisory, judged by the independent [`crate::rules`] classifier
+    /// from the true states of that cycle.
+    pub first: Option<FirstAdvisory>,
+}
+
+/// The ownship's first advisory and the encounter the rules of the air make of that moment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FirstAdvisory {
+    /// The encounter by the rules ([`crate::rules::judge`]), not by the DMS.
+    pub judged: Judged,
+    /// The advisory.
+    pub ra: Ra,
+    /// The rule the DMS gave for it.
+    pub rule: Rule,
 }
 
 struct Body {
@@ -543,6 +561,14 @@ pub fn fly(
             }
             if which == 0 {
                 let adv = out.advisory;
+                if adv.ra != Ra::None && o.first.is_none() {
+                    o.first = Some(FirstAdvisory {
+                        judged: judge(&so, dms_cfg.ownship.category, &si, e.category),
+                        ra: adv.ra,
+                        rule: adv.rule,
+                    });
+                }
+                o.resolution |= out.alert_level() == AlertLevel::Resolution;
                 if adv.ra != last_ra {
                     if adv.ra != Ra::None {
                         o.advisories += 1;

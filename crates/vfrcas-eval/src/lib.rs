@@ -9,8 +9,8 @@
 pub mod encounter;
 pub mod engine;
 pub mod report_output;
-pub mod rules;
 pub mod rng;
+pub mod rules;
 pub mod stats;
 
 use encounter::{generate, Encounter, EncounterModel};
@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
+use vfrcas_core::dms::advise::{Ra, Rule};
 use vfrcas_core::dms::assess::{assess, AssessmentConfig, Encounter as Kind};
 use vfrcas_core::dms::DmsConfig;
 use vfrcas_core::geometry::{heading_unit, Vec3};
@@ -165,6 +166,28 @@ pub struct Tally {
     pub histogram: Vec<u64>,
     /// Per encounter type (see [`KINDS`]): encounters, NMACs, losses of well clear.
     pub by_type: Vec<[u64; 3]>,
+    /// Encounters with a resolution (not only traffic information).
+    #[serde(default)]
+    pub resolutions: u64,
+    /// The first advisory judged by [`rules::judge`] (not by the DMS): the encounters whose
+    /// first advisory came when the ownship had to give way (head-on, give way, overtaking)...
+    #[serde(default)]
+    pub give_way_first: u64,
+    /// ... of those, the ones whose first advisory turned right ...
+    #[serde(default)]
+    pub give_way_first_right: u64,
+    /// ... and the ones that turned left by the DMS's head-on offset rule (counted apart).
+    #[serde(default)]
+    pub give_way_first_head_on_offset: u64,
+    /// The encounters whose first advisory came when the ownship stood on ...
+    #[serde(default)]
+    pub stand_on_first: u64,
+    /// ... of those, the ones whose first advisory was to hold ...
+    #[serde(default)]
+    pub stand_on_first_hold: u64,
+    /// ... and the ones whose first advisory was the stand-on aircraft's last resort.
+    #[serde(default)]
+    pub stand_on_first_last_resort: u64,
 }
 
 impl Tally {
@@ -194,6 +217,20 @@ impl Tally {
         t[0] += 1;
         t[1] += u64::from(o.nmac);
         t[2] += u64::from(o.loss_of_well_clear);
+        self.resolutions += u64::from(o.resolution);
+        if let Some(f) = o.first {
+            let right = matches!(f.ra, Ra::Right | Ra::RightRight);
+            if f.judged.gives_way() {
+                self.give_way_first += 1;
+                self.give_way_first_right += u64::from(right);
+                self.give_way_first_head_on_offset +=
+                    u64::from(!right && f.rule == Rule::HeadOnOffset);
+            } else if f.judged.stands_on() {
+                self.stand_on_first += 1;
+                self.stand_on_first_hold += u64::from(f.ra == Ra::Hold);
+                self.stand_on_first_last_resort += u64::from(f.rule == Rule::LastResort);
+            }
+        }
     }
 
     /// Adds another tally.
@@ -226,6 +263,13 @@ impl Tally {
                 a[k] += b[k];
             }
         }
+        self.resolutions += o.resolutions;
+        self.give_way_first += o.give_way_first;
+        self.give_way_first_right += o.give_way_first_right;
+        self.give_way_first_head_on_offset += o.give_way_first_head_on_offset;
+        self.stand_on_first += o.stand_on_first;
+        self.stand_on_first_hold += o.stand_on_first_hold;
+        self.stand_on_first_last_resort += o.stand_on_first_last_resort;
     }
 }
 
@@ -398,6 +442,11 @@ pub fn run(
     }
 }
 
+/// `part / whole`, or `None` when there is no whole.
+fn share(part: u64, whole: u64) -> Option<f64> {
+    (whole > 0).then(|| part as f64 / whole as f64)
+}
+
 /// The `report.json` of a run (interface.md): tallies (exact, for `merge`) and what follows
 /// from them: probabilities, risk ratios with 95 % intervals against the first configuration,
 /// alert rate and lead, rules-of-the-air compliance, deviation, per encounter type.
@@ -432,6 +481,17 @@ pub fn report_json(cfg_names: &[String], r: &Results, seed: u64, meta: Value) ->
                 "manoeuvre_rate": t.manoeuvred as f64 / n,
                 "advisories": t.advisories,
                 "rules_of_the_air_compliance": if t.advisories > 0 { Some(t.compliant as f64 / t.advisories as f64) } else { None },
+                "resolution_rate": t.resolutions as f64 / n,
+                "rules_judged": {
+                    "give_way_first": t.give_way_first,
+                    "give_way_first_right": t.give_way_first_right,
+                    "give_way_first_head_on_offset": t.give_way_first_head_on_offset,
+                    "give_way_right_share": share(t.give_way_first_right, t.give_way_first),
+                    "stand_on_first": t.stand_on_first,
+                    "stand_on_first_hold": t.stand_on_first_hold,
+                    "stand_on_first_last_resort": t.stand_on_first_last_resort,
+                    "stand_on_hold_share": share(t.stand_on_first_hold, t.stand_on_first),
+                },
                 "mean_min_separation_m": t.min_separation_mm as f64 / 1000.0 / n,
                 "mean_deviation_m": t.deviation_mm as f64 / 1000.0 / n,
                 "max_deviation_m": t.max_deviation_mm as f64 / 1000.0,

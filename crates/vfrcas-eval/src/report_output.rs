@@ -29,7 +29,7 @@ pub fn table(report: &Value) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<18} {:>7} {:>9} {:>22} {:>7} {:>9} {:>22} {:>6} {:>7} {:>7} {:>7} {:>8}",
+        "{:<18} {:>7} {:>9} {:>22} {:>7} {:>9} {:>22} {:>6} {:>7} {:>7} {:>7} {:>8} {:>6} {:>8} {:>7}",
         "configuration",
         "NMAC",
         "P(NMAC)",
@@ -41,7 +41,10 @@ pub fn table(report: &Value) -> String {
         "lead s",
         "rules",
         "induced",
-        "dev m"
+        "dev m",
+        "RA",
+        "gw right",
+        "so hold"
     );
     for c in report["configurations"].as_array().into_iter().flatten() {
         let rr = |r: &Value| match r["ratio"].as_f64() {
@@ -50,7 +53,7 @@ pub fn table(report: &Value) -> String {
         };
         let _ = writeln!(
             s,
-            "{:<18} {:>7} {:>9} {:>22} {:>7} {:>9} {:>22} {:>6} {:>7} {:>7} {:>7} {:>8}",
+            "{:<18} {:>7} {:>9} {:>22} {:>7} {:>9} {:>22} {:>6} {:>7} {:>7} {:>7} {:>8} {:>6} {:>8} {:>7}",
             c["name"].as_str().unwrap_or(""),
             c["nmac_count"].to_string(),
             f(&c["nmac_probability"], 5),
@@ -63,6 +66,9 @@ pub fn table(report: &Value) -> String {
             f(&c["rules_of_the_air_compliance"], 3),
             c["induced_nmac"].to_string(),
             f(&c["mean_deviation_m"], 0),
+            f(&c["resolution_rate"], 3),
+            f(&c["rules_judged"]["give_way_right_share"], 3),
+            f(&c["rules_judged"]["stand_on_hold_share"], 3),
         );
     }
     s

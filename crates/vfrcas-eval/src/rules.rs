@@ -199,11 +199,20 @@ mod tests {
     fn the_encounters_of_sera_3210() {
         let own = at(0.0, 0.0, 0.0, 50.0);
         // head-on: reciprocal, nose to nose
-        assert_eq!(judge(&own, P, &at(3.0, 0.1, 180.0, 50.0), P), Judged::HeadOn);
+        assert_eq!(
+            judge(&own, P, &at(3.0, 0.1, 180.0, 50.0), P),
+            Judged::HeadOn
+        );
         // converging from the right (crossing ahead): give way
-        assert_eq!(judge(&own, P, &at(2.0, 2.0, 270.0, 50.0), P), Judged::GiveWay);
+        assert_eq!(
+            judge(&own, P, &at(2.0, 2.0, 270.0, 50.0), P),
+            Judged::GiveWay
+        );
         // converging from the left: stand on
-        assert_eq!(judge(&own, P, &at(2.0, -2.0, 90.0, 50.0), P), Judged::StandOn);
+        assert_eq!(
+            judge(&own, P, &at(2.0, -2.0, 90.0, 50.0), P),
+            Judged::StandOn
+        );
         // overtaking a slower aircraft ahead on the same course
         assert_eq!(
             judge(&own, P, &at(1.0, 0.05, 5.0, 25.0), P),

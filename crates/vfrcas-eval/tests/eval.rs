@@ -373,3 +373,35 @@ fn a_stop_flag_ends_the_run_partial_at_a_block_boundary() {
     );
     assert!(none.partial && none.completed == 0);
 }
+
+/// The first advisories are judged by the independent classifier: on the default model there
+/// are give-way and stand-on cases, and the shares are within their counts.
+#[test]
+fn first_advisories_are_judged_by_the_rules_not_by_the_dms() {
+    let cfg = EvalConfig {
+        encounters: 400,
+        ..EvalConfig::default()
+    };
+    let names: Vec<String> = cfg.configuration.iter().map(|c| c.name.clone()).collect();
+    let source = vfrcas_eval::generated(&cfg);
+    let r = run(
+        &cfg,
+        &source,
+        Shard::all(cfg.encounters),
+        2,
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    );
+    let report = report_json(&names, &r, cfg.seed, serde_json::json!({}));
+    let auto = &r.tallies[1];
+    assert!(auto.give_way_first > 50 && auto.stand_on_first > 20, "{auto:?}");
+    assert!(auto.give_way_first_right + auto.give_way_first_head_on_offset <= auto.give_way_first);
+    assert!(auto.stand_on_first_hold <= auto.stand_on_first);
+    assert!(auto.resolutions <= auto.alerted && auto.resolutions > 0);
+    // the unequipped reference is never advised
+    assert_eq!(r.tallies[0].give_way_first + r.tallies[0].stand_on_first, 0);
+    let j = &report["configurations"][1]["rules_judged"];
+    assert_eq!(j["give_way_first"], auto.give_way_first);
+    let share = j["give_way_right_share"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&share));
+}

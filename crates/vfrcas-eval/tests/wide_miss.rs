@@ -37,7 +37,8 @@ fn wide_misses_pass_1500_to_4000_m_apart_unequipped() {
     }
 }
 
-/// At most 1 % of wide misses make the DMS fly a manoeuvre, in every equipped configuration.
+/// At most 1 % of wide misses make the DMS fly a manoeuvre or give a resolution (an advisory
+/// above traffic information), in every equipped configuration.
 #[test]
 fn wide_misses_draw_no_manoeuvre() {
     let cfg = config();
@@ -47,12 +48,18 @@ fn wide_misses_draw_no_manoeuvre() {
     };
     let n = 300u64;
     for conf in cfg.configuration.iter().skip(1) {
-        let mut manoeuvred = 0;
+        let (mut manoeuvred, mut resolutions) = (0, 0);
         for i in 0..n {
             let e = generate(&cfg.model, cfg.seed, i);
             let o = fly(&e, conf, &cfg.dms, &th, 1, None);
             manoeuvred += u64::from(o.manoeuvred);
+            resolutions += u64::from(o.resolution);
         }
+        assert!(
+            resolutions * 100 <= n,
+            "{}: {resolutions} of {n} wide misses drew a resolution",
+            conf.name
+        );
         assert!(
             manoeuvred * 100 <= n,
             "{}: {manoeuvred} of {n} wide misses drew a manoeuvre",

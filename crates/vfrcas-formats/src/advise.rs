@@ -181,6 +181,7 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
         "ra": adv.ra.name(),
         "encounter": adv.encounter.name(),
         "rule": adv.rule.name(),
+        "alert_level": out.alert_level().name(),
     });
     let manoeuvre = match (out.command, dms.plan()) {
         (Some(c), Some(p)) => json!({

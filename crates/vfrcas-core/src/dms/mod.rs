@@ -3,6 +3,7 @@
 //! (the manoeuvre in progress and the original track to return to).
 
 pub mod advise;
+pub mod alert;
 mod arbitrate;
 pub mod assess;
 mod config;
@@ -16,6 +17,7 @@ pub mod profile;
 mod progress;
 pub mod tracking;
 
+pub use alert::AlertLevel;
 use config::input_err;
 pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig};
 use prediction::{min_sep_along, own_path};
