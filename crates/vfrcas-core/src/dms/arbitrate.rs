@@ -7,7 +7,7 @@ use super::advise::{Ra, Rule};
 use super::manoeuvre::{Plan, PlanError};
 use super::planning::{plan, same_side_alternative};
 use super::prediction::{min_sep_along, own_path};
-use super::{alerted, Active, Advisory, Dms, IntruderReport};
+use super::{alerted, Active, Advisory, Dms, IntruderReport, Side};
 use crate::traffic::{AircraftState, Intruder};
 
 /// The plan in progress is checked over at least this horizon, s.
@@ -51,7 +51,7 @@ impl Dms {
     ) -> Result<Choice, PlanError> {
         let m = &self.cfg.manoeuvre;
         let due = |r: &IntruderReport| {
-            r.ra.turn_sign() != 0
+            Side::of(r.ra).is_some()
                 && r.detection.cf
                 && r.relative
                     .time_to_collision_s()
@@ -72,12 +72,12 @@ impl Dms {
                     return Ok(none);
                 };
                 match reports.iter().find(|r| r.index != first.index && due(r)) {
-                    Some(g) if first.ra.turn_sign() == 0 => (g, Some(first.index)),
+                    Some(g) if Side::of(first.ra).is_none() => (g, Some(first.index)),
                     _ => (first, None),
                 }
             }
         };
-        let (top_ra, top_rule) = if forced.is_some() && top.ra.turn_sign() == 0 {
+        let (top_ra, top_rule) = if forced.is_some() && Side::of(top.ra).is_none() {
             (Ra::RightRight, Rule::AvoidOther)
         } else {
             (top.ra, top.rule)
@@ -88,7 +88,7 @@ impl Dms {
             rule: top_rule,
             encounter: top.assessment.encounter,
         };
-        if top_ra.turn_sign() == 0 {
+        if Side::of(top_ra).is_none() {
             return Ok(Choice {
                 advisory: adv,
                 ..none
@@ -203,7 +203,7 @@ impl Dms {
         intruders: &[Intruder],
         reports: &[IntruderReport],
     ) -> Option<Choice> {
-        let a = self.active.as_ref()?;
+        let a = self.state.active()?;
         let m = &self.cfg.manoeuvre;
         if !m.enabled {
             return None;

@@ -148,6 +148,105 @@ pub struct CycleOutput {
     pub plan_error: Option<PlanError>,
 }
 
+/// A side of the ownship: the side of a turn, of a beam.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// To the left (a left turn, 9 o'clock).
+    Left,
+    /// To the right (a right turn, 3 o'clock).
+    Right,
+}
+
+impl Side {
+    /// The side of a sign: positive right, negative left, `None` for 0.
+    pub fn from_sign(sign: i8) -> Option<Side> {
+        match sign.signum() {
+            1 => Some(Side::Right),
+            -1 => Some(Side::Left),
+            _ => None,
+        }
+    }
+
+    /// The side an advisory turns to, `None` when it does not turn.
+    pub fn of(ra: Ra) -> Option<Side> {
+        Side::from_sign(ra.turn_sign())
+    }
+
+    /// +1 right, -1 left.
+    pub fn sign(self) -> i8 {
+        match self {
+            Side::Left => -1,
+            Side::Right => 1,
+        }
+    }
+
+    /// +1.0 right, -1.0 left.
+    pub fn factor(self) -> f64 {
+        f64::from(self.sign())
+    }
+}
+
+/// The phases of the DMS state machine, see [`Dms::phase`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// No advisory in force, no manoeuvre flown, nothing to return to.
+    Idle,
+    /// An avoidance manoeuvre is flown (its plan is [`Dms::plan`]).
+    Avoiding,
+    /// An advisory is in force but no manoeuvre is flown and there is nothing to return to:
+    /// the ownship holds its heading (a hold for the stand-on aircraft, a level-off, or a turn
+    /// not yet due or that cannot be planned).
+    Holding,
+    /// The avoidance manoeuvre has ended; a heading parallel to the original track is held
+    /// until the return is clear of traffic.
+    AwaitingReturn,
+    /// The return onto the original track is flown (its plan is [`Dms::plan`]).
+    Returning,
+    /// The return has ended; the original track is being captured.
+    Capturing,
+}
+
+/// The state machine's state, with the data each phase needs.
+#[derive(Clone, Debug)]
+enum State {
+    Idle,
+    Holding,
+    Avoiding(Active),
+    AwaitingReturn,
+    Returning(Active),
+    Capturing,
+}
+
+impl State {
+    fn phase(&self) -> Phase {
+        match self {
+            State::Idle => Phase::Idle,
+            State::Holding => Phase::Holding,
+            State::Avoiding(_) => Phase::Avoiding,
+            State::AwaitingReturn => Phase::AwaitingReturn,
+            State::Returning(_) => Phase::Returning,
+            State::Capturing => Phase::Capturing,
+        }
+    }
+
+    /// The plan in progress (an avoidance manoeuvre or the return).
+    fn active(&self) -> Option<&Active> {
+        match self {
+            State::Avoiding(a) | State::Returning(a) => Some(a),
+            _ => None,
+        }
+    }
+
+    fn active_mut(&mut self) -> Option<&mut Active> {
+        match self {
+            State::Avoiding(a) | State::Returning(a) => Some(a),
+            _ => None,
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 struct Active {
     plan: Plan,
@@ -166,13 +265,10 @@ struct Active {
 pub struct Dms {
     cfg: DmsConfig,
     last_t_s: Option<f64>,
-    active: Option<Active>,
+    /// The phase of the state machine, with the plan in progress.
+    state: State,
     /// The original track: a point on it and its heading.
     track: Option<(Vec3, f64)>,
-    /// An avoidance manoeuvre ended and the return onto the track waits until it is safe.
-    pending_return: bool,
-    /// The return ended; the track is being captured.
-    capturing: bool,
     det: Vec<Detection>,
     rel: Vec<Relative>,
     order: Vec<usize>,
@@ -196,10 +292,8 @@ impl Dms {
         Ok(Self {
             cfg,
             last_t_s: None,
-            active: None,
+            state: State::Idle,
             track: None,
-            pending_return: false,
-            capturing: false,
             det: Vec::new(),
             rel: Vec::new(),
             order: Vec::new(),
@@ -219,7 +313,12 @@ impl Dms {
 
     /// The plan in progress, if any.
     pub fn plan(&self) -> Option<&Plan> {
-        self.active.as_ref().map(|a| &a.plan)
+        self.state.active().map(|a| &a.plan)
+    }
+
+    /// The phase of the state machine.
+    pub fn phase(&self) -> Phase {
+        self.state.phase()
     }
 
     /// Nothing is held between cycles that is tied to the local frame: no manoeuvre in
@@ -227,16 +326,14 @@ impl Dms {
     /// origin of the local frame (a live service re-centring it on the ownship) without
     /// moving the original track the DMS would return to, nor an intruder being dead-reckoned.
     pub fn is_idle(&self) -> bool {
-        self.active.is_none()
+        matches!(self.state, State::Idle | State::Holding)
             && self.track.is_none()
-            && !self.pending_return
-            && !self.capturing
             && !self.memory.coasting(self.last_t_s)
     }
 
     /// The id of the intruder the plan in progress avoids.
     pub fn plan_target(&self) -> Option<&str> {
-        self.active.as_ref().map(|a| a.target_id.as_str())
+        self.state.active().map(|a| a.target_id.as_str())
     }
 
     /// Runs one cycle and returns a fresh output.
@@ -375,7 +472,7 @@ impl Dms {
         out: &mut CycleOutput,
     ) {
         // Advance the manoeuvre in progress.
-        if let Some(active) = &mut self.active {
+        if let Some(active) = self.state.active_mut() {
             let target = reports
                 .iter()
                 .find(|r| intruders[r.index].id == active.target_id)
@@ -388,24 +485,20 @@ impl Dms {
             ) {
                 let kind = active.plan.kind;
                 out.finished = Some(kind);
-                self.active = None;
                 // after the return the track is captured; after any other manoeuvre the return waits
-                if kind == ManoeuvreKind::Return {
-                    self.capturing = true;
+                self.state = if kind == ManoeuvreKind::Return {
+                    State::Capturing
                 } else {
-                    self.pending_return = true;
-                }
+                    State::AwaitingReturn
+                };
             }
         }
         let mut started = false;
-        let returning = self
-            .active
-            .as_ref()
-            .is_none_or(|a| a.plan.kind == ManoeuvreKind::Return);
+        let returning = !matches!(self.state, State::Avoiding(_));
         // On the final parallel leg a renewed conflict (CF with a miss under d_c / 2 inside the
         // trigger time) is planned for afresh, like a new one.
         let m = &self.cfg.manoeuvre;
-        let renewed = self.active.as_ref().is_some_and(|a| {
+        let renewed = self.state.active().is_some_and(|a| {
             a.segment + 1 == a.plan.segments.len()
                 && a.plan.segments[a.segment].until == Some(Event::Resolved)
         }) && reports.iter().any(|r| {
@@ -459,8 +552,7 @@ impl Dms {
             }) => {
                 let psi = own.heading_rad();
                 self.track.get_or_insert((own.pos_m, psi));
-                self.capturing = false;
-                self.active = Some(Active {
+                self.state = State::Avoiding(Active {
                     plan,
                     target_id: intruders[i].id.clone(),
                     ra: adv.ra,
@@ -473,7 +565,7 @@ impl Dms {
                 });
                 started = true;
             }
-            Some(_) if self.pending_return && self.active.is_none() => {
+            Some(_) if matches!(self.state, State::AwaitingReturn) => {
                 started = self.start_return(t_s, own, intruders, reports);
             }
             _ => {}
@@ -486,7 +578,7 @@ impl Dms {
         let guidance = |rate: f64, heading: f64| {
             (rate + gain * wrap_pi(heading - own.heading_rad())).clamp(-max_rate, max_rate)
         };
-        if let Some(a) = &self.active {
+        if let Some(a) = self.state.active() {
             if a.plan.kind != ManoeuvreKind::Return {
                 let idx = intruders[..seen].iter().position(|x| x.id == a.target_id);
                 out.advisory = Advisory {
@@ -519,7 +611,9 @@ impl Dms {
                 cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
                 guidance: Guidance::Plan,
             });
-        } else if let (true, Some((origin, track_heading))) = (self.pending_return, self.track) {
+        } else if let (State::AwaitingReturn, Some((origin, track_heading))) =
+            (&self.state, self.track)
+        {
             let e = (own.pos_m - origin).dot(right_unit(track_heading));
             out.command = Some(Command::steady(
                 Guidance::Parallel,
@@ -528,14 +622,15 @@ impl Dms {
                 track_heading,
                 e,
             ));
-        } else if let (true, Some((origin, track_heading))) = (self.capturing, self.track) {
+        } else if let (State::Capturing, Some((origin, track_heading))) = (&self.state, self.track)
+        {
             let e = (own.pos_m - origin).dot(right_unit(track_heading));
             let v = own.ground_speed_m_s().max(1.0);
             let heading = track_heading - (e / (v * CAPTURE_LOOKAHEAD_S)).atan();
             let aligned =
                 wrap_pi(own.heading_rad() - track_heading).abs() < CAPTURE_HEADING_TOLERANCE_RAD;
             if e.abs() < self.cfg.manoeuvre.return_tolerance_m && aligned {
-                self.capturing = false;
+                self.state = State::Idle;
                 self.track = None;
                 out.command = None;
             } else {
@@ -554,6 +649,14 @@ impl Dms {
         if out.advisory.intruder.is_some_and(|i| i >= seen) {
             out.advisory.intruder = None;
         }
+        // with no manoeuvre flown and nothing to return to, an advisory in force holds
+        if matches!(self.state, State::Idle | State::Holding) {
+            self.state = if out.advisory.ra == Ra::None {
+                State::Idle
+            } else {
+                State::Holding
+            };
+        }
     }
 
     /// Starts the return onto the original track (true when it starts). The return waits,
@@ -568,7 +671,7 @@ impl Dms {
         reports: &[IntruderReport],
     ) -> bool {
         let Some((origin, psi0)) = self.track else {
-            self.pending_return = false;
+            self.state = State::Idle;
             return false;
         };
         let e = (own.pos_m - origin).dot(right_unit(psi0));
@@ -583,8 +686,7 @@ impl Dms {
             .unwrap_or(0.0);
         let Some(plan) = return_plan(e, v, rate, m) else {
             // already on the track: capture it (aligns the heading, then hands back)
-            self.capturing = true;
-            self.pending_return = false;
+            self.state = State::Capturing;
             return false;
         };
         let horizon = plan.manoeuvre_time_s + 10.0;
@@ -603,8 +705,7 @@ impl Dms {
         if unsafe_return {
             return false;
         }
-        self.pending_return = false;
-        self.active = Some(Active {
+        self.state = State::Returning(Active {
             plan,
             target_id: String::new(),
             ra: Ra::None,

@@ -1,14 +1,14 @@
 //! Flying a plan: moving from one segment to the next by time or by the beam events.
 
 use super::manoeuvre::Event;
-use super::{Active, IntruderReport};
+use super::{Active, IntruderReport, Side};
 use crate::geometry::wrap_pi;
 use std::f64::consts::FRAC_PI_2;
 
-/// True when the beam event on `side` (-1 left / 9 o'clock, +1 right / 3 o'clock) has been
-/// reached or passed: the relative bearing is at or behind the beam, within the NF tolerance.
-pub(super) fn beam_reached(r: &IntruderReport, side: i8, tol: f64) -> bool {
-    let beta = r.relative.relative_bearing_rad * f64::from(side);
+/// True when the beam event on `side` (left: 9 o'clock, right: 3 o'clock) has been reached or
+/// passed: the relative bearing is at or behind the beam, within the NF tolerance.
+pub(super) fn beam_reached(r: &IntruderReport, side: Side, tol: f64) -> bool {
+    let beta = r.relative.relative_bearing_rad * side.factor();
     beta >= FRAC_PI_2 - tol
 }
 
@@ -30,7 +30,9 @@ pub(super) fn advance(
         let dt = t_s - a.segment_start_t_s;
         let event = match (seg.until, target) {
             // NF (or 3 o'clock) itself lies inside: within `tol` of the beam
-            (Some(Event::Beam(side)), Some((r, _))) => beam_reached(r, side, tol),
+            (Some(Event::Beam(side)), Some((r, _))) => {
+                Side::from_sign(side).is_some_and(|s| beam_reached(r, s, tol))
+            }
             (Some(Event::Resolved), Some((r, seen))) => seen && r.assessment.rf,
             _ => false,
         };
