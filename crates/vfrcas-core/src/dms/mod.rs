@@ -7,6 +7,7 @@ mod arbitrate;
 pub mod assess;
 mod config;
 pub mod detect;
+mod latch;
 pub mod manoeuvre;
 mod planning;
 mod prediction;
@@ -25,6 +26,7 @@ use crate::traffic::{AircraftState, Intruder, Relative};
 use advise::{advise, Ra, Rule};
 use assess::{assess, Assessment, Encounter};
 use detect::{detect, Detection};
+use latch::Latches;
 use manoeuvre::{choose_turn, return_plan, Event, ManoeuvreKind, Plan, PlanError};
 use prioritise::prioritise;
 use serde::{Deserialize, Serialize};
@@ -41,8 +43,11 @@ pub struct IntruderReport {
     pub relative: Relative,
     /// Layer 1 flags.
     pub detection: Detection,
-    /// Layer 2 assessment.
+    /// Layer 2 assessment, with the encounter type and the right of way latched at the first
+    /// advisory against this intruder while it is in conflict (until it is resolved).
     pub assessment: Assessment,
+    /// Layer 2 from this cycle's geometry alone (equal to `assessment` when nothing is latched).
+    pub fresh: Assessment,
     /// Layer 3 advisory for this intruder alone.
     pub ra: Ra,
     /// The rule it follows.
@@ -278,6 +283,8 @@ pub struct Dms {
     near: Vec<(usize, f64)>,
     /// The intruders seen within the coast time.
     memory: Memory,
+    /// The encounter type and duty latched for each intruder until it is resolved.
+    latches: Latches,
     /// The cycle's picture: the input, then the intruders missing from it, dead-reckoned.
     picture: Vec<Intruder>,
     /// Layers 1-3 for the whole picture, in priority order.
@@ -301,6 +308,7 @@ impl Dms {
             path_b: Vec::new(),
             near: Vec::new(),
             memory: Memory::default(),
+            latches: Latches::default(),
             picture: Vec::new(),
             reports: Vec::new(),
         })
@@ -383,7 +391,7 @@ impl Dms {
         reports.clear();
         for (rank, &i) in self.order.iter().enumerate() {
             let intr = &picture[i];
-            let a = assess(
+            let fresh = assess(
                 own,
                 cfg.ownship.category,
                 &intr.state,
@@ -391,20 +399,25 @@ impl Dms {
                 &self.rel[i],
                 &cfg.assessment,
             );
+            // the encounter being resolved, not the one the swung nose makes of it
+            let a = self.latches.assessment(&intr.id, fresh);
             let (ra, rule) = advise(&self.det[i], &a, &self.rel[i], own, &cfg.advisory);
+            let (ra, rule) = self.latches.advisory(&intr.id, ra, rule);
             reports.push(IntruderReport {
                 index: i,
                 priority: rank + 1,
                 relative: self.rel[i],
                 detection: self.det[i],
                 assessment: a,
+                fresh,
                 ra,
                 rule,
             });
         }
+        let seen = intruders.len();
+        self.latches.update(&picture, seen, &reports);
         // the output reports the input's intruders only (their indices are the input's)
         out.intruders.clear();
-        let seen = intruders.len();
         out.intruders
             .extend(
                 reports
