@@ -394,7 +394,10 @@ fn first_advisories_are_judged_by_the_rules_not_by_the_dms() {
     );
     let report = report_json(&names, &r, cfg.seed, serde_json::json!({}));
     let auto = &r.tallies[1];
-    assert!(auto.give_way_first > 50 && auto.stand_on_first > 20, "{auto:?}");
+    assert!(
+        auto.give_way_first > 50 && auto.stand_on_first > 20,
+        "{auto:?}"
+    );
     assert!(auto.give_way_first_right + auto.give_way_first_head_on_offset <= auto.give_way_first);
     assert!(auto.stand_on_first_hold <= auto.stand_on_first);
     assert!(auto.resolutions <= auto.alerted && auto.resolutions > 0);
