@@ -272,9 +272,6 @@ impl Session {
     /// Runs one cycle on a parsed input; its output is then [`Session::output`]. After an
     /// error the output and the DMS state are those of the last good cycle.
     pub fn step(&mut self, input: &CycleInput) -> Result<(), DmsError> {
-        // an implausible time (1e308) is refused before the DMS would keep it as the previous
-        // cycle's time, which every later line would then go back from
-        self.dms.config().input.check_time(input.t_s)?;
         self.dms
             .step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out)
     }

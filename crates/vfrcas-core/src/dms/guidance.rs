@@ -24,6 +24,16 @@
 //! heading (`plan_heading_rate_rad_s`, `commanded_heading_rad`) are published unchanged, so a
 //! follower that steers to the heading itself is not affected.
 
+/// The track capture's look-ahead for a follower `response_delay_s` behind, s. The capture
+/// heading `track - atan(e / (V t_L))` closes a second loop through the cross-track error `e`,
+/// `L(s) = K e^(-tau s) (t_L s + 1) / (t_L s^2)`: at small `K` its phase margin is about
+/// `atan(omega t_L) - omega tau`, negative whenever `tau > t_L`, so the look-ahead grows with
+/// the delay: `t_L = max(t_L0, 8 tau)` (about 49 deg of margin with `K = 1 / (4 tau)`), the
+/// nominal `t_L0` (8 s) without a delay.
+pub(super) fn capture_lookahead_s(nominal_s: f64, response_delay_s: f64) -> f64 {
+    nominal_s.max(8.0 * response_delay_s.max(0.0))
+}
+
 /// Largest `K tau`, the loop's phase lag at crossover, rad (phase margin `pi/2 - 1/4`).
 pub(super) const MAX_GAIN_DELAY_PRODUCT: f64 = 0.25;
 

@@ -444,9 +444,9 @@ impl Dms {
         own: &AircraftState,
         intruders: &[Intruder],
     ) -> Result<(), DmsError> {
-        if !t_s.is_finite() {
-            return Err(input_err("t_s", format!("{t_s} is not a finite number")));
-        }
+        // an implausible time (1e308) is refused before it becomes the previous cycle's time,
+        // which every later cycle would then go back from
+        self.cfg.input.check_time(t_s)?;
         if let Some(prev) = self.last_t_s {
             if t_s < prev {
                 return Err(DmsError::TimeWentBack {
@@ -645,7 +645,11 @@ impl Dms {
         {
             let e = (own.pos_m - origin).dot(right_unit(track_heading));
             let v = own.ground_speed_m_s().max(1.0);
-            let heading = track_heading - (e / (v * CAPTURE_LOOKAHEAD_S)).atan();
+            let lookahead_s = guidance::capture_lookahead_s(
+                CAPTURE_LOOKAHEAD_S,
+                self.cfg.ownship.response_delay_s,
+            );
+            let heading = track_heading - (e / (v * lookahead_s)).atan();
             let aligned =
                 wrap_pi(own.heading_rad() - track_heading).abs() < CAPTURE_HEADING_TOLERANCE_RAD;
             if e.abs() < self.cfg.manoeuvre.return_tolerance_m && aligned {
