@@ -961,6 +961,7 @@ fn input_valid(t: f64, last_ok_t: Option<f64>, own: &AircraftState, intr: &[Intr
         .enumerate()
         .all(|(k, i)| !i.id.is_empty() && intr[..k].iter().all(|o| o.id != i.id));
     t.is_finite()
+        && t.abs() <= lim.max_time_s
         && last_ok_t.is_none_or(|last| t >= last)
         && state_ok(own)
         && own.vel_m_s.x.hypot(own.vel_m_s.y) >= lim.min_ownship_speed_m_s

@@ -307,10 +307,27 @@ impl Plan {
             0
         };
         out.push(p);
+        // The heading's unit vector is turned by each step's rotation instead of recomputed by
+        // sin and cos: the rotations (half a step to the mid-point, a whole step on) change only
+        // where the rate does, and the vector is renormalised there.
+        let step_m = self.speed_m_s * dt_s;
+        let mut unit = heading_unit(psi);
+        let mut rate = f64::NAN;
+        let (mut half, mut whole) = ((1.0, 0.0), (1.0, 0.0));
+        let turn =
+            |u: Vec3, (c, s): (f64, f64)| Vec3::new(u.x * c - u.y * s, u.x * s + u.y * c, 0.0);
         for k in 0..steps {
-            let rate = self.planned_rate_at((k as f64 + 0.5) * dt_s);
-            let mid = psi + 0.5 * rate * dt_s;
-            p = p + heading_unit(mid) * (self.speed_m_s * dt_s);
+            let r = self.planned_rate_at((k as f64 + 0.5) * dt_s);
+            if r != rate {
+                rate = r;
+                let (sh, ch) = (0.5 * rate * dt_s).sin_cos();
+                let (sw, cw) = (rate * dt_s).sin_cos();
+                half = (ch, sh);
+                whole = (cw, sw);
+                unit = heading_unit(psi);
+            }
+            p = p + turn(unit, half) * step_m;
+            unit = turn(unit, whole);
             psi += rate * dt_s;
             out.push(p);
         }
