@@ -220,6 +220,7 @@ impl DmsConfig {
         pos("assessment.min_track_speed_m_s", a.min_track_speed_m_s)?;
         pos("assessment.resolved_range_m", a.resolved_range_m)?;
         pos("assessment.resolved_vertical_m", a.resolved_vertical_m)?;
+        pos("assessment.converging_horizon_s", a.converging_horizon_s)?;
         pos("advisory.head_on_offset_m", self.advisory.head_on_offset_m)?;
         pos(
             "advisory.level_vertical_speed_m_s",
@@ -456,6 +457,8 @@ mod tests {
         assert!(m.starts_with("ownship.response_delay_s:"), "{m}");
         let m = config_error(|c| c.input.max_time_s = 0.0);
         assert!(m.starts_with("input.max_time_s:"), "{m}");
+        let m = config_error(|c| c.assessment.converging_horizon_s = -5.0);
+        assert!(m.starts_with("assessment.converging_horizon_s:"), "{m}");
         // the bounds themselves are allowed
         let mut c = DmsConfig::default();
         c.manoeuvre.manoeuvre_time_s = MAX_PLAN_TIME_S;
