@@ -23,7 +23,9 @@ pub(super) fn own_path(
         None => {
             out.clear();
             let v = crate::geometry::heading_unit(heading) * speed;
-            let steps = (horizon_s / PREDICTION_STEP_S).ceil() as usize;
+            // capped as `Plan::path` is, so that a horizon grown from a huge cross-track error
+            // cannot allocate without bound
+            let steps = (horizon_s / PREDICTION_STEP_S).ceil().clamp(0.0, 10_000.0) as usize;
             out.extend((0..=steps).map(|k| pos + v * (k as f64 * PREDICTION_STEP_S)));
         }
     }
