@@ -7,11 +7,12 @@
 //! `fly`); intruders fly straight.
 
 use vfrcas_core::dms::manoeuvre::ManoeuvreKind;
-use vfrcas_core::dms::{Dms, DmsConfig};
+use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig};
 use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 
-const DT_S: f64 = 0.2;
+mod common;
+use common::{fly_loop, Own};
 
 /// A straight-flying intruder that the input shows only inside `[appear_s, ...)` and outside
 /// the gap `[gap.0, gap.1)`.
@@ -60,35 +61,13 @@ struct Flight {
     track: Vec<(f64, Vec3, f64)>,
 }
 
-fn segment_min(a: Vec3, b: Vec3) -> f64 {
-    let d = b - a;
-    let dd = d.x * d.x + d.y * d.y;
-    let s = if dd > 0.0 {
-        (-(a.x * d.x + a.y * d.y) / dd).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + d * s).horizontal_norm()
-}
-
 /// Flies the ownship (from the origin, `heading`, `speed`) for `t_end_s` following the DMS.
 fn fly(cfg: DmsConfig, heading: f64, speed: f64, traffic: &[Traffic], t_end_s: f64) -> Flight {
     let mut dms = Dms::new(cfg).unwrap();
-    let (mut pos, mut psi) = (Vec3::ZERO, heading);
-    let mut f = Flight {
-        min_sep_m: vec![f64::INFINITY; traffic.len()],
-        kinds: Vec::new(),
-        advisories: Vec::new(),
-        track: Vec::new(),
-    };
-    let steps = (t_end_s / DT_S).round() as usize;
-    for k in 0..steps {
-        let t = k as f64 * DT_S;
-        let own = AircraftState {
-            pos_m: pos,
-            vel_m_s: heading_unit(psi) * speed,
-        };
-        let input: Vec<Intruder> = traffic
+    let (mut kinds, mut advisories, mut track) = (Vec::new(), Vec::new(), Vec::new());
+    let truth: Vec<AircraftState> = traffic.iter().map(|x| x.state0).collect();
+    let input = |t: f64| -> Vec<Intruder> {
+        traffic
             .iter()
             .filter(|x| x.visible(t))
             .map(|x| Intruder {
@@ -99,37 +78,41 @@ fn fly(cfg: DmsConfig, heading: f64, speed: f64, traffic: &[Traffic], t_end_s: f
                 },
                 category: Category::Powered,
             })
-            .collect();
-        let out = dms.step(t, &own, &input).expect("a valid cycle");
+            .collect()
+    };
+    let observe = |own: &Own, input: &[Intruder], out: &CycleOutput, dms: &Dms| {
+        let t = own.t_s;
         let adv = (
             out.advisory.intruder.map(|i| input[i].id.clone()),
             format!("{:?}", out.advisory.ra),
         );
-        if f.advisories
+        if advisories
             .last()
-            .is_none_or(|a| (&a.1, &a.2) != (&adv.0, &adv.1))
+            .is_none_or(|a: &(f64, Option<String>, String)| (&a.1, &a.2) != (&adv.0, &adv.1))
         {
-            f.advisories.push((t, adv.0, adv.1));
+            advisories.push((t, adv.0, adv.1));
         }
         if let Some(p) = dms.plan() {
-            if out.command.is_some_and(|c| c.started) || f.kinds.is_empty() {
-                f.kinds.push((t, p.kind));
+            if out.command.is_some_and(|c| c.started) || kinds.is_empty() {
+                kinds.push((t, p.kind));
             }
         }
-        f.track.push((t, pos, psi));
-        let rate = out.command.map_or(0.0, |c| c.guidance_rate_rad_s);
-        let next = pos + heading_unit(psi) * (speed * DT_S);
-        for (j, x) in traffic.iter().enumerate() {
-            let d = segment_min(
-                x.state0.projected_m(t) - pos,
-                x.state0.projected_m(t + DT_S) - next,
-            );
-            f.min_sep_m[j] = f.min_sep_m[j].min(d);
-        }
-        pos = next;
-        psi += rate * DT_S;
+        track.push((t, own.state.pos_m, own.psi));
+    };
+    let min_sep_m = fly_loop(
+        &mut dms,
+        (Vec3::ZERO, heading, speed),
+        &truth,
+        t_end_s,
+        input,
+        observe,
+    );
+    Flight {
+        min_sep_m,
+        kinds,
+        advisories,
+        track,
     }
-    f
 }
 
 const EAST: f64 = std::f64::consts::FRAC_PI_2;

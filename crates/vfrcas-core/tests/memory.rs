@@ -7,11 +7,12 @@
 
 use vfrcas_core::dms::advise::{Ra, Rule};
 use vfrcas_core::dms::assess::{assess, AssessmentConfig, Encounter};
-use vfrcas_core::dms::{Dms, DmsConfig};
+use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig};
 use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder, Relative};
 
-const DT_S: f64 = 0.2;
+mod common;
+use common::{fly_loop, Own};
 
 #[derive(Clone, Debug)]
 struct Traffic {
@@ -56,33 +57,13 @@ struct Flight {
     cycles: Vec<Cycle>,
 }
 
-fn segment_min(a: Vec3, b: Vec3) -> f64 {
-    let d = b - a;
-    let dd = d.x * d.x + d.y * d.y;
-    let s = if dd > 0.0 {
-        (-(a.x * d.x + a.y * d.y) / dd).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + d * s).horizontal_norm()
-}
-
 /// Flies the ownship (from the origin, `heading`, `speed`) for `t_end_s` following the DMS.
 fn fly(cfg: DmsConfig, heading: f64, speed: f64, traffic: &[Traffic], t_end_s: f64) -> Flight {
     let mut dms = Dms::new(cfg).unwrap();
-    let (mut pos, mut psi) = (Vec3::ZERO, heading);
-    let mut f = Flight {
-        min_sep_m: vec![f64::INFINITY; traffic.len()],
-        cycles: Vec::new(),
-    };
-    let steps = (t_end_s / DT_S).round() as usize;
-    for k in 0..steps {
-        let t = k as f64 * DT_S;
-        let own = AircraftState {
-            pos_m: pos,
-            vel_m_s: heading_unit(psi) * speed,
-        };
-        let input: Vec<Intruder> = traffic
+    let mut cycles = Vec::new();
+    let truth: Vec<AircraftState> = traffic.iter().map(|x| x.state0).collect();
+    let input = |t: f64| -> Vec<Intruder> {
+        traffic
             .iter()
             .map(|x| Intruder {
                 id: x.id.into(),
@@ -92,11 +73,13 @@ fn fly(cfg: DmsConfig, heading: f64, speed: f64, traffic: &[Traffic], t_end_s: f
                 },
                 category: x.category,
             })
-            .collect();
-        let out = dms.step(t, &own, &input).expect("a valid cycle");
+            .collect()
+    };
+    let observe = |own: &Own, input: &[Intruder], out: &CycleOutput, _: &Dms| {
+        let own_state = own.state;
         let report = |j: usize| out.intruders.iter().find(|r| r.index == j);
-        f.cycles.push(Cycle {
-            t_s: t,
+        cycles.push(Cycle {
+            t_s: own.t_s,
             id: out.advisory.intruder.map(|i| input[i].id.clone()),
             ra: out.advisory.ra,
             rule: out.advisory.rule,
@@ -104,28 +87,33 @@ fn fly(cfg: DmsConfig, heading: f64, speed: f64, traffic: &[Traffic], t_end_s: f
             fresh: input
                 .iter()
                 .map(|x| {
-                    let rel = Relative::new(&own, &x.state);
+                    let rel = Relative::new(&own_state, &x.state);
                     let cfg = AssessmentConfig::default();
-                    assess(&own, Category::Powered, &x.state, x.category, &rel, &cfg).encounter
+                    assess(
+                        &own_state,
+                        Category::Powered,
+                        &x.state,
+                        x.category,
+                        &rel,
+                        &cfg,
+                    )
+                    .encounter
                 })
                 .collect(),
             rf: (0..traffic.len())
                 .map(|j| report(j).is_some_and(|r| r.assessment.rf))
                 .collect(),
         });
-        let rate = out.command.map_or(0.0, |c| c.guidance_rate_rad_s);
-        let next = pos + heading_unit(psi) * (speed * DT_S);
-        for (j, x) in traffic.iter().enumerate() {
-            let d = segment_min(
-                x.state0.projected_m(t) - pos,
-                x.state0.projected_m(t + DT_S) - next,
-            );
-            f.min_sep_m[j] = f.min_sep_m[j].min(d);
-        }
-        pos = next;
-        psi += rate * DT_S;
-    }
-    f
+    };
+    let min_sep_m = fly_loop(
+        &mut dms,
+        (Vec3::ZERO, heading, speed),
+        &truth,
+        t_end_s,
+        input,
+        observe,
+    );
+    Flight { min_sep_m, cycles }
 }
 
 const SOUTH: f64 = std::f64::consts::PI;

@@ -5,6 +5,8 @@
 //! on a near-collision course (a chosen time to the closest point of approach and miss distance),
 //! so that every flag and every encounter type is exercised (see `generators_cover_every_branch`).
 
+mod common;
+use common::segment_min;
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::TestRunner;
@@ -1311,18 +1313,6 @@ impl LoopCase {
             && plan.is_some()
             && clear_of_edges(&own, &intr)
     }
-}
-
-/// Minimum horizontal distance from the origin of the segment `a`-`b`.
-fn segment_min(a: Vec3, b: Vec3) -> f64 {
-    let d = b - a;
-    let dd = d.x * d.x + d.y * d.y;
-    let s = if dd > 0.0 {
-        (-(a.x * d.x + a.y * d.y) / dd).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + d * s).horizontal_norm()
 }
 
 /// What a closed-loop flight gives.

@@ -8,11 +8,12 @@ use std::f64::consts::PI;
 use vfrcas_core::dms::advise::{Ra, Rule};
 use vfrcas_core::dms::assess::{assess, AssessmentConfig, Encounter};
 use vfrcas_core::dms::manoeuvre::ManoeuvreKind;
-use vfrcas_core::dms::{Dms, DmsConfig};
+use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig};
 use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder, Relative};
 
-const DT_S: f64 = 0.2;
+mod common;
+use common::{fly_loop, segment_min, Own, DT_S};
 
 /// What a closed-loop flight gives.
 #[derive(Clone, Debug, Default)]
@@ -27,36 +28,14 @@ struct Flight {
     plans: Vec<(ManoeuvreKind, i8)>,
 }
 
-/// Minimum horizontal distance from the origin of the segment `a`-`b`.
-fn segment_min(a: Vec3, b: Vec3) -> f64 {
-    let d = b - a;
-    let dd = d.x * d.x + d.y * d.y;
-    let s = if dd > 0.0 {
-        (-(a.x * d.x + a.y * d.y) / dd).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + d * s).horizontal_norm()
-}
-
 /// Flies the ownship (level, constant speed) on the DMS's guidance rate, explicit Euler at
 /// 0.2 s, against straight-flying intruders.
 fn fly(own0: AircraftState, intruders: &[(AircraftState, Category)], t_end_s: f64) -> Flight {
     let mut dms = Dms::new(DmsConfig::default()).unwrap();
-    let v = own0.ground_speed_m_s();
-    let (mut pos, mut psi) = (own0.pos_m, own0.heading_rad());
-    let mut f = Flight {
-        min_separation_m: vec![f64::INFINITY; intruders.len()],
-        ..Flight::default()
-    };
-    let steps = (t_end_s / DT_S).round() as usize;
-    for k in 0..steps {
-        let t = k as f64 * DT_S;
-        let own = AircraftState {
-            pos_m: pos,
-            vel_m_s: heading_unit(psi) * v,
-        };
-        let now: Vec<Intruder> = intruders
+    let mut f = Flight::default();
+    let truth: Vec<AircraftState> = intruders.iter().map(|(s, _)| *s).collect();
+    let input = |t: f64| -> Vec<Intruder> {
+        intruders
             .iter()
             .enumerate()
             .map(|(i, (s, c))| Intruder {
@@ -67,8 +46,9 @@ fn fly(own0: AircraftState, intruders: &[(AircraftState, Category)], t_end_s: f6
                 },
                 category: *c,
             })
-            .collect();
-        let out = dms.step(t, &own, &now).expect("a valid cycle");
+            .collect()
+    };
+    let observe = |_: &Own, _: &[Intruder], out: &CycleOutput, dms: &Dms| {
         let a = out.advisory;
         if f.advisories.last() != Some(&(a.ra, a.rule, a.encounter)) {
             f.advisories.push((a.ra, a.rule, a.encounter));
@@ -84,15 +64,10 @@ fn fly(own0: AircraftState, intruders: &[(AircraftState, Category)], t_end_s: f6
                 f.plans.push((p.kind, p.direction));
             }
         }
-        let rate = out.command.map_or(0.0, |c| c.guidance_rate_rad_s);
-        let next = pos + heading_unit(psi) * (v * DT_S);
-        for (i, (s, _)) in intruders.iter().enumerate() {
-            let d = segment_min(s.projected_m(t) - pos, s.projected_m(t + DT_S) - next);
-            f.min_separation_m[i] = f.min_separation_m[i].min(d);
-        }
-        pos = next;
-        psi += rate * DT_S;
-    }
+    };
+    let start = (own0.pos_m, own0.heading_rad(), own0.ground_speed_m_s());
+    let min_separation_m = fly_loop(&mut dms, start, &truth, t_end_s, input, observe);
+    f.min_separation_m = min_separation_m;
     f
 }
 
