@@ -520,6 +520,20 @@ mod tests {
     use crate::track::TrackConfig;
     use vfrcas_formats::feed::Update;
 
+    /// 4840D6 at `north_east` m from `r0`, 1000 m up, flying south at 50 m/s.
+    fn southbound_4840d6(north_east: [f64; 2], r0: Geodetic) -> Update {
+        let g = Geodetic::from_local([north_east[0], north_east[1], 1000.0], r0);
+        Update {
+            icao: 0x4840D6,
+            lat_lon_deg: Some((g.lat_deg, g.lon_deg)),
+            altitude_m: Some(1000.0),
+            ground_speed_m_s: Some(50.0),
+            track_rad: Some(std::f64::consts::PI),
+            vertical_rate_m_s: Some(0.0),
+            ..Update::default()
+        }
+    }
+
     fn own(time_boot_ms: u32) -> GlobalPosition {
         GlobalPosition {
             time_boot_ms,
@@ -597,16 +611,7 @@ mod tests {
                 vel_neu_m_s: [speed * heading.cos(), speed * heading.sin(), 0.0],
             };
             l.event(t, Event::Own(pos, from, 1), &mut [], &mut log);
-            let gi = Geodetic::from_local([intruder[0], intruder[1], 1000.0], r0);
-            let traffic = Update {
-                icao: 0x4840D6,
-                lat_lon_deg: Some((gi.lat_deg, gi.lon_deg)),
-                altitude_m: Some(1000.0),
-                ground_speed_m_s: Some(50.0),
-                track_rad: Some(std::f64::consts::PI),
-                vertical_rate_m_s: Some(0.0),
-                ..Update::default()
-            };
+            let traffic = southbound_4840d6([intruder[0], intruder[1]], r0);
             l.event(t, Event::Traffic(vec![(traffic, 0.0)]), &mut [], &mut log);
             let v = l.cycle(t, &mut engine, &mut log).unwrap();
             assert!(v.get("error").is_none(), "{v}");
@@ -727,16 +732,7 @@ mod tests {
         let from: SocketAddr = "127.0.0.1:9".parse().unwrap();
         let mut log = Vec::new();
         l.event(0.0, Event::Own(own(1), from, 1), &mut [], &mut log);
-        let gi = Geodetic::from_local([3000.0, 0.0, 1000.0], r0);
-        let traffic = Update {
-            icao: 0x4840D6,
-            lat_lon_deg: Some((gi.lat_deg, gi.lon_deg)),
-            altitude_m: Some(1000.0),
-            ground_speed_m_s: Some(50.0),
-            track_rad: Some(std::f64::consts::PI),
-            vertical_rate_m_s: Some(0.0),
-            ..Update::default()
-        };
+        let traffic = southbound_4840d6([3000.0, 0.0], r0);
         l.event(0.0, Event::Traffic(vec![(traffic, 0.0)]), &mut [], &mut log);
         let v = l.cycle(0.0, &mut engine, &mut log).unwrap();
         assert_eq!(v["advisory"]["ra"], "right_right", "{v}");
