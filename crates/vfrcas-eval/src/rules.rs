@@ -90,7 +90,9 @@ fn relative_bearing_deg(from: &AircraftState, to: &AircraftState) -> f64 {
 
 /// Right of way by category alone (SERA.3210 (c)(2)): `Some(true)` when the ownship must give
 /// way to the intruder's category, `Some(false)` when the intruder must give way to it, `None`
-/// when the categories rank equal.
+/// when the categories rank equal. Deliberately not `Category::right_of_way_rank`, the DMS's
+/// own table: the judge is written from the rules so that an error in the DMS's ranking would
+/// count against it instead of agreeing with it.
 fn by_category(own: Category, intruder: Category) -> Option<bool> {
     fn rank(c: Category) -> u8 {
         // lower gives way to higher
