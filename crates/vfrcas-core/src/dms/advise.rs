@@ -105,6 +105,17 @@ pub enum Rule {
     OvertakeRight,
     /// Multi-intruder: the rule's turn would have turned into another alerted intruder.
     AvoidOther,
+    /// The verification (`dms/verify.rs`) found no manoeuvre on the rules' side that keeps
+    /// the protection volume; the other side's does. A departure from the rules of the air,
+    /// said as such.
+    OppositeSide,
+    /// No rule of the air applies (the paths do not cross ahead, or the encounter type is
+    /// none), but the protection volume would be lost: the smallest verified turn, to the
+    /// right when both sides do as well.
+    Separation,
+    /// No manoeuvre keeps the protection volume: the one with the largest predicted
+    /// separation.
+    BestEffort,
 }
 
 impl Rule {
@@ -121,6 +132,9 @@ impl Rule {
             Rule::LastResort => "last_resort",
             Rule::OvertakeRight => "overtake_right",
             Rule::AvoidOther => "avoid_other",
+            Rule::OppositeSide => "opposite_side",
+            Rule::Separation => "separation",
+            Rule::BestEffort => "best_effort",
         }
     }
 }

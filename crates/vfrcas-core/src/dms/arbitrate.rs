@@ -237,7 +237,7 @@ impl Dms {
 }
 
 /// The rest of the plan in progress, from now, at the speed `v`.
-fn remaining(a: &Active, t_s: f64, v: f64) -> Plan {
+pub(super) fn remaining(a: &Active, t_s: f64, v: f64) -> Plan {
     let mut p = a.plan.clone();
     p.segments.drain(..a.segment.min(p.segments.len()));
     if let Some(s) = p.segments.first_mut() {

@@ -108,6 +108,13 @@ pub struct DmsConfig {
     pub input: InputLimits,
     /// Intruders missing from the input (dms/tracking.rs).
     pub tracking: super::tracking::TrackingConfig,
+    /// The protection volume every resolution keeps, by name: `small_uas` (2000 ft / 250 ft,
+    /// the default), `do365` (4000 ft / 450 ft, 35 s) or `paper` (the 500 m clearance of
+    /// Section 5). The plans' clearance `manoeuvre.clearance_m` is raised to the volume's
+    /// radius plus `resolution.clearance_margin` when it is smaller.
+    pub well_clear: super::volume::WellClearDefinition,
+    /// The verification of every path against every intruder (dms/verify.rs).
+    pub resolution: super::volume::ResolutionConfig,
 }
 
 /// What can go wrong in a decision cycle or in the configuration.
@@ -323,6 +330,32 @@ impl DmsConfig {
             );
         }
         pos("manoeuvre.clearance_m", m.clearance_m)?;
+        let r = &self.resolution;
+        for (f, v, hi) in [
+            ("resolution.clearance_margin", r.clearance_margin, 2.0),
+            ("resolution.uncertainty_growth_m_s", r.uncertainty_growth_m_s, 50.0),
+            ("resolution.uncertainty_cap_m", r.uncertainty_cap_m, 5000.0),
+            ("resolution.last_resort_margin_m", r.last_resort_margin_m, 5000.0),
+            ("resolution.last_resort_slack_s", r.last_resort_slack_s, 60.0),
+        ] {
+            if !(v.is_finite() && (0.0..=hi).contains(&v)) {
+                return bad(f, &format!("must be in [0, {hi}], got {v}"));
+            }
+        }
+        within(
+            "resolution.alerting_time_s",
+            r.alerting_time_s,
+            0.0,
+            MAX_PLAN_TIME_S,
+            true,
+        )?;
+        within(
+            "resolution.horizon_s",
+            r.horizon_s,
+            0.0,
+            MAX_PLAN_TIME_S,
+            true,
+        )?;
         pos("manoeuvre.circle_min_clearance_m", m.circle_min_clearance_m)?;
         pos("manoeuvre.trigger_time_s", m.trigger_time_s)?;
         pos("manoeuvre.return_tolerance_m", m.return_tolerance_m)?;

@@ -27,6 +27,9 @@ pub enum ManoeuvreKind {
     LastResort,
     /// Back onto the original track after the conflict is resolved.
     Return,
+    /// A resolution sized by verification (`dms/verify.rs`): an optional wait, a turn by the
+    /// heading change that keeps the protection volume, then that heading until resolved.
+    Escape,
 }
 
 impl ManoeuvreKind {
@@ -40,6 +43,7 @@ impl ManoeuvreKind {
             ManoeuvreKind::Circle => "circle",
             ManoeuvreKind::LastResort => "last_resort",
             ManoeuvreKind::Return => "return",
+            ManoeuvreKind::Escape => "escape",
         }
     }
 }
@@ -290,7 +294,9 @@ impl Plan {
     }
 
     /// Planned positions every `dt_s` for `horizon_s`, flying the plan at constant speed from
-    /// `start` (eq. 12 integrated exactly over each step's constant rate).
+    /// `start` (eq. 12 integrated exactly: each piece of constant rate between a segment's
+    /// boundaries and a sample is an arc or a straight line; event segments at their planned
+    /// durations, straight on after the end).
     pub fn path(
         &self,
         start_pos_m: Vec3,
@@ -307,28 +313,33 @@ impl Plan {
             0
         };
         out.push(p);
-        // The heading's unit vector is turned by each step's rotation instead of recomputed by
-        // sin and cos: the rotations (half a step to the mid-point, a whole step on) change only
-        // where the rate does, and the vector is renormalised there.
-        let step_m = self.speed_m_s * dt_s;
-        let mut unit = heading_unit(psi);
-        let mut rate = f64::NAN;
-        let (mut half, mut whole) = ((1.0, 0.0), (1.0, 0.0));
-        let turn =
-            |u: Vec3, (c, s): (f64, f64)| Vec3::new(u.x * c - u.y * s, u.x * s + u.y * c, 0.0);
-        for k in 0..steps {
-            let r = self.planned_rate_at((k as f64 + 0.5) * dt_s);
-            if r != rate {
-                rate = r;
-                let (sh, ch) = (0.5 * rate * dt_s).sin_cos();
-                let (sw, cw) = (rate * dt_s).sin_cos();
-                half = (ch, sh);
-                whole = (cw, sw);
-                unit = heading_unit(psi);
+        let v = self.speed_m_s;
+        let mut segs = self.segments.iter();
+        let mut seg = segs.next();
+        // time left in the current segment
+        let mut left = seg.map_or(f64::INFINITY, |s| s.duration_s);
+        let (mut sin, mut cos) = psi.sin_cos();
+        for _ in 0..steps {
+            let mut todo = dt_s;
+            while todo > 0.0 {
+                while left <= 0.0 {
+                    seg = segs.next();
+                    left = seg.map_or(f64::INFINITY, |s| s.duration_s);
+                }
+                let rate = seg.map_or(0.0, |s| s.heading_rate_rad_s);
+                let tau = todo.min(left);
+                if rate == 0.0 {
+                    p = p + Vec3::new(cos, sin, 0.0) * (v * tau);
+                } else {
+                    psi += rate * tau;
+                    let (s1, c1) = psi.sin_cos();
+                    let k = v / rate;
+                    p = p + Vec3::new(k * (s1 - sin), -k * (c1 - cos), 0.0);
+                    (sin, cos) = (s1, c1);
+                }
+                todo -= tau;
+                left -= tau;
             }
-            p = p + turn(unit, half) * step_m;
-            unit = turn(unit, whole);
-            psi += rate * dt_s;
             out.push(p);
         }
     }
@@ -457,6 +468,44 @@ pub fn head_on_plan(
         ],
         approach: None,
     })
+}
+
+/// A resolution candidate of the verification (`dms/verify.rs`): straight for `wait_s` (the
+/// response delay of a last-resort check; 0 for a plan flown now), a turn to `direction` by
+/// `heading_change_rad` at `rate`, then the new heading until resolved (at most `hold_s` plus
+/// `max_wait_s`). Unlike the head-on shape the heading change may reach pi: turning away from
+/// traffic that cannot be passed otherwise.
+pub fn escape_plan(
+    direction: i8,
+    heading_change_rad: f64,
+    turn: TurnChoice,
+    speed_m_s: f64,
+    wait_s: f64,
+    hold_s: f64,
+    max_wait_s: f64,
+) -> Plan {
+    let rate = turn.heading_rate_rad_s;
+    let t1 = heading_change_rad / rate;
+    let s = f64::from(direction.signum());
+    let mut segments = Vec::with_capacity(3);
+    if wait_s > 0.0 {
+        segments.push(Segment::timed(0.0, wait_s));
+    }
+    segments.push(Segment::timed(s * rate, t1));
+    segments.push(Segment::until_resolved(hold_s, max_wait_s));
+    Plan {
+        kind: ManoeuvreKind::Escape,
+        direction: direction.signum(),
+        style: turn.style,
+        heading_rate_rad_s: rate,
+        heading_change_rad,
+        turn_radius_m: speed_m_s / rate,
+        speed_m_s,
+        periods_s: vec![t1, hold_s],
+        manoeuvre_time_s: wait_s + t1 + hold_s,
+        segments,
+        approach: None,
+    }
 }
 
 /// The lateral displacement `D_1 + D_2 + D_3` that eq. 7 must give for a clearance `d_c` from

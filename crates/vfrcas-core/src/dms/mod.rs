@@ -17,10 +17,13 @@ pub mod prioritise;
 pub mod profile;
 mod progress;
 pub mod tracking;
+mod verify;
+pub mod volume;
 
 pub use alert::AlertLevel;
 use config::input_err;
 pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig};
+pub use volume::{ResolutionConfig, Volume, WellClearDefinition};
 use prediction::{min_sep_along, own_path};
 use progress::advance;
 
@@ -296,9 +299,17 @@ pub struct Dms {
 
 impl Dms {
     /// A new system; the configuration is validated.
-    pub fn new(cfg: DmsConfig) -> Result<Self, DmsError> {
+    pub fn new(mut cfg: DmsConfig) -> Result<Self, DmsError> {
         cfg.validate()?;
         cfg.tracking.validate()?;
+        // the plans aim outside the named volume (the paper's volume is their own clearance)
+        let aim = cfg.well_clear.volume(cfg.manoeuvre.clearance_m).horizontal_m
+            * (1.0 + cfg.resolution.clearance_margin);
+        if cfg.well_clear != WellClearDefinition::Paper {
+            let m = &mut cfg.manoeuvre;
+            m.clearance_m = m.clearance_m.max(aim);
+            m.circle_min_clearance_m = m.circle_min_clearance_m.max(aim);
+        }
         Ok(Self {
             cfg,
             last_t_s: None,
@@ -515,7 +526,8 @@ impl Dms {
         // trigger time) is planned for afresh, like a new one.
         let m = &self.cfg.manoeuvre;
         let renewed = self.state.active().is_some_and(|a| {
-            a.segment + 1 == a.plan.segments.len()
+            a.plan.kind != ManoeuvreKind::Escape
+                && a.segment + 1 == a.plan.segments.len()
                 && a.plan.segments[a.segment].until == Some(Event::Resolved)
         }) && reports.iter().any(|r| {
             r.detection.cf
@@ -552,10 +564,18 @@ impl Dms {
         }
         // Every cycle the plan in progress is checked against every intruder over at least
         // 60 s, in any segment: a new threat along it gets a new plan from now.
-        if choice.as_ref().is_none_or(|c| c.plan.is_none()) {
+        // (with the verification on, dms/verify.rs does this against every intruder, the
+        // plan's own target included)
+        if !self.cfg.resolution.enabled && choice.as_ref().is_none_or(|c| c.plan.is_none()) {
             if let Some(c) = self.revision(t_s, own, intruders, reports) {
                 choice = Some(c);
             }
+        }
+        // The path to be flown, verified against every intruder with the named volume: a
+        // resolution sized by verification replaces it when the volume would be lost.
+        if let Some(c) = self.verify(t_s, own, intruders, reports, choice.as_ref()) {
+            out.advisory = c.advisory;
+            choice = Some(c);
         }
         match choice {
             Some(arbitrate::Choice {
@@ -612,8 +632,9 @@ impl Dms {
             let (origin, track_heading) = self.track.unwrap_or((own.pos_m, own.heading_rad()));
             // T4 is flown "parallel to the global trajectory" (Section 5.1.1): on the final leg
             // the original track's heading, even for a manoeuvre that began during a return
-            let final_leg =
-                seg.until == Some(Event::Resolved) && a.segment + 1 == a.plan.segments.len();
+            let final_leg = seg.until == Some(Event::Resolved)
+                && a.segment + 1 == a.plan.segments.len()
+                && a.plan.kind != ManoeuvreKind::Escape;
             let heading = if final_leg && self.track.is_some() {
                 track_heading
             } else {

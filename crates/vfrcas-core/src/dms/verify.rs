@@ -1,0 +1,431 @@
+//! The verified resolution: every cycle the path the ownship will fly (the plan in progress,
+//! the one about to start, the parallel leg and the capture, or straight ahead) is flown ahead
+//! against every intruder's straight projection. When it would lose the protection volume
+//! (`well_clear`) within the alerting time, a resolution sized by verification replaces it: the
+//! rules choose the side and the duty, the smallest heading change that keeps the volume (with
+//! a buffer for the intruder's speed and heading errors) chooses the size.
+//!
+//! The stand-on aircraft holds while the give-way one can still act: it acts only at its
+//! computed last-resort point, the last cycle from which (after its response delay and a
+//! decision slack) one of its own manoeuvres still keeps the NMAC volume plus a margin.
+
+use super::advise::{Ra, Rule};
+use super::arbitrate::Choice;
+use super::assess::{Encounter, RightOfWay};
+use super::manoeuvre::{escape_plan, Plan, Style, TurnChoice};
+use super::prediction::{own_path, PREDICTION_STEP_S};
+use super::volume::{ResolutionConfig, Volume};
+use super::arbitrate::remaining;
+use super::{Advisory, Dms, IntruderReport, Side, State};
+use crate::geometry::{wrap_pi, Vec3};
+use crate::traffic::{AircraftState, Intruder};
+
+/// The heading changes tried on each side, degrees, smallest first: the first that keeps the
+/// volume from every intruder is flown.
+const HEADING_CHANGES_DEG: [f64; 13] = [
+    10.0, 20.0, 30.0, 45.0, 60.0, 75.0, 90.0, 105.0, 120.0, 135.0, 150.0, 165.0, 180.0,
+];
+
+/// Inside the volume already, a path must open the distance at least this fast, m/s.
+const RECOVERY_RATE_M_S: f64 = 3.0;
+
+/// A plan in progress (or a rules plan) is kept while it loses at most this fraction of the
+/// volume's radius: a plan sized to the volume exactly meets it within the sampling error.
+const KEEP_TOLERANCE: f64 = 0.03;
+
+/// A revision replaces the path flown only when it improves the worst margin by at least this
+/// fraction of the volume's radius (or keeps the volume).
+const REVISION_GAIN: f64 = 0.1;
+
+/// What one intruder must be kept from: the volume, the buffer and the distance now.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Requirement {
+    /// The volume.
+    pub volume: Volume,
+    /// Buffer growth, m/s, and its cap, m.
+    pub growth_m_s: f64,
+    pub cap_m: f64,
+    /// The horizontal distance now, m: inside the volume the path must open it.
+    pub now_m: f64,
+}
+
+impl Requirement {
+    fn new(volume: Volume, res: Option<&ResolutionConfig>, now_m: f64) -> Self {
+        let (growth_m_s, cap_m) = res.map_or((0.0, 0.0), |r| {
+            (r.uncertainty_growth_m_s, r.uncertainty_cap_m)
+        });
+        Self {
+            volume,
+            growth_m_s,
+            cap_m,
+            now_m,
+        }
+    }
+
+    /// The horizontal distance needed `t_s` ahead, m.
+    fn needed_m(&self, t_s: f64) -> f64 {
+        let buffered = self.volume.horizontal_m + (self.growth_m_s * t_s).min(self.cap_m);
+        buffered.min(self.now_m + RECOVERY_RATE_M_S * t_s)
+    }
+}
+
+/// A path against one intruder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Prediction {
+    /// The worst of `distance - needed` over the horizon, m (positive: kept).
+    pub margin_m: f64,
+    /// When the requirement is first not met, s ahead.
+    pub loss_s: Option<f64>,
+}
+
+/// Flies `path` (positions every [`PREDICTION_STEP_S`]) against `intr` flying straight. Between
+/// samples both move linearly, and the horizontal closest approach of each step is found
+/// exactly; a step counts when the vertical distance there is inside the volume.
+pub(super) fn predict(path: &[Vec3], intr: &AircraftState, req: &Requirement) -> Prediction {
+    let dt = PREDICTION_STEP_S;
+    let step = intr.vel_m_s * dt;
+    let mut out = Prediction {
+        margin_m: f64::INFINITY,
+        loss_s: None,
+    };
+    let note = |t: f64, d: Vec3, out: &mut Prediction| {
+        if d.z.abs() < req.volume.vertical_m {
+            let m = d.horizontal_norm() - req.needed_m(t);
+            out.margin_m = out.margin_m.min(m);
+            if m < 0.0 && out.loss_s.is_none() {
+                out.loss_s = Some(t);
+            }
+        }
+    };
+    let Some(&first) = path.first() else {
+        return out;
+    };
+    let mut d0 = intr.pos_m - first;
+    note(0.0, d0, &mut out);
+    for (k, w) in path.windows(2).enumerate() {
+        let d1 = intr.pos_m + step * (k as f64 + 1.0) - w[1];
+        let dd = d1 - d0;
+        let a = dd.x * dd.x + dd.y * dd.y;
+        let s = if a > 0.0 {
+            (-(d0.x * dd.x + d0.y * dd.y) / a).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let t0 = k as f64 * dt;
+        if s > 0.0 && s < 1.0 {
+            note(t0 + s * dt, d0 + dd * s, &mut out);
+        }
+        note(t0 + dt, d1, &mut out);
+        d0 = d1;
+    }
+    out
+}
+
+/// One candidate and how it does.
+#[derive(Clone, Debug)]
+struct Candidate {
+    plan: Plan,
+    side: Side,
+    /// Worst margin against every intruder that counts, m.
+    margin_m: f64,
+}
+
+/// Which intruder needs a resolution, and why.
+#[derive(Clone, Copy, Debug)]
+struct Threat {
+    index: usize,
+    loss_s: f64,
+    /// The ownship stands on: the last resort keeps the NMAC volume plus the margin.
+    last_resort: bool,
+}
+
+impl Dms {
+    /// The verification of this cycle: `choice` is what the rules decided (a plan about to
+    /// start, or none). Returns a replacement when the path to be flown would lose the
+    /// protection volume within the alerting time from an intruder that the ownship must avoid
+    /// now (or, standing on, at its last-resort point), and a better path exists.
+    pub(super) fn verify(
+        &mut self,
+        t_s: f64,
+        own: &AircraftState,
+        intruders: &[Intruder],
+        reports: &[IntruderReport],
+        choice: Option<&Choice>,
+    ) -> Option<Choice> {
+        let res = &self.cfg.resolution;
+        if !res.enabled || !self.cfg.manoeuvre.enabled {
+            return None;
+        }
+        let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
+        let turn = self.escape_turn(v)?;
+        let horizon = res.horizon_s;
+        let volume = self.volume();
+        let lr_volume = Volume::nmac_with_margin(res.last_resort_margin_m);
+        let delay = self.cfg.ownship.response_delay_s;
+        let due_s = res.alerting_time_s + delay + self.cfg.well_clear.alerting_time_s();
+        // the path to be flown
+        let planned = choice.and_then(|c| c.plan.as_ref());
+        // a plan in progress is flown ahead from the heading it says the aircraft has now: the
+        // guidance makes up the lag of the roll-in
+        let mut from_psi = psi;
+        let current: Option<Plan> = match (planned, &self.state) {
+            (Some(p), _) => Some(p.clone()),
+            (None, State::Avoiding(a) | State::Returning(a)) => {
+                if let Some(seg) = a.plan.segments.get(a.segment) {
+                    from_psi = a.segment_start_heading_rad
+                        + seg.heading_rate_rad_s * (t_s - a.segment_start_t_s);
+                }
+                Some(remaining(a, t_s, v))
+            }
+            (None, State::AwaitingReturn | State::Capturing) => self.track.map(|(_, track)| {
+                let d = wrap_pi(track - psi);
+                let side = if d >= 0.0 { 1 } else { -1 };
+                escape_plan(side, d.abs(), turn, v, 0.0, horizon, 0.0)
+            }),
+            (None, State::Idle | State::Holding) => None,
+        };
+        let mut path = std::mem::take(&mut self.path_a);
+        own_path(current.as_ref(), pos, from_psi, v, horizon, &mut path);
+        let reach = |st: &AircraftState| (v + st.ground_speed_m_s()) * horizon + volume.horizontal_m;
+        let mut threat: Option<Threat> = None;
+        let mut current_margin = f64::INFINITY;
+        let mut scratch = std::mem::take(&mut self.path_b);
+        for r in reports {
+            let st = &intruders[r.index].state;
+            if r.relative.horizontal_range_m > reach(st) {
+                continue;
+            }
+            let now = r.relative.horizontal_range_m;
+            let keep = Requirement::new(volume, None, now);
+            let p = predict(&path, st, &keep);
+            current_margin = current_margin.min(p.margin_m);
+            let Some(loss_s) = p.loss_s else { continue };
+            if p.margin_m >= -KEEP_TOLERANCE * volume.horizontal_m {
+                continue;
+            }
+            let stand_on = r.assessment.right_of_way == RightOfWay::Ownship
+                && r.assessment.encounter != Encounter::None;
+            let due = if stand_on {
+                // holds while one of its manoeuvres, started after its delay and the slack,
+                // still keeps the last-resort volume
+                let lr = Requirement::new(lr_volume, None, now);
+                predict(&path, st, &lr).loss_s.is_some() && {
+                    let wait = delay + res.last_resort_slack_s;
+                    !self.any_keeps(own, st, &lr, turn, wait, &mut scratch)
+                }
+            } else {
+                loss_s <= due_s
+            };
+            if due && threat.is_none_or(|t| loss_s < t.loss_s) {
+                threat = Some(Threat {
+                    index: r.index,
+                    loss_s,
+                    last_resort: stand_on,
+                });
+            }
+        }
+        self.path_b = scratch;
+        let Some(threat) = threat else {
+            self.path_a = path;
+            return None;
+        };
+        let top = reports.iter().find(|r| r.index == threat.index)?;
+        let (preferred, rule) = if threat.last_resort {
+            let side = match top.assessment.encounter {
+                // a stand-on aircraft does not turn towards traffic on its side: right
+                Encounter::ConvergingLeft | Encounter::ConvergingRight => Some(Side::Right),
+                _ => None,
+            };
+            (side, Rule::LastResort)
+        } else {
+            match (Side::of(top.ra), top.ra) {
+                (Some(s), _) => (Some(s), top.rule),
+                (None, Ra::LevelOff) => (Some(Side::Right), Rule::HeadOnRight),
+                _ => (None, Rule::Separation),
+            }
+        };
+        // every candidate against every intruder that counts, with the buffer
+        let mut best: Option<Candidate> = None;
+        let mut first_ok: [Option<Candidate>; 2] = [None, None];
+        for (k, side) in [Side::Right, Side::Left].into_iter().enumerate() {
+            for deg in HEADING_CHANGES_DEG {
+                let plan = escape_plan(
+                    side.sign(),
+                    deg.to_radians(),
+                    turn,
+                    v,
+                    0.0,
+                    horizon,
+                    self.cfg.manoeuvre.max_resolve_wait_s,
+                );
+                // judged as flown: straight on for the response delay first
+                let flown = escape_plan(side.sign(), deg.to_radians(), turn, v, delay, horizon, 0.0);
+                own_path(Some(&flown), pos, psi, v, horizon, &mut path);
+                let mut margin = f64::INFINITY;
+                for r in reports {
+                    let st = &intruders[r.index].state;
+                    if r.relative.horizontal_range_m > reach(st) {
+                        continue;
+                    }
+                    let vol = if threat.last_resort && r.index == threat.index {
+                        lr_volume
+                    } else {
+                        volume
+                    };
+                    let req = Requirement::new(vol, Some(res), r.relative.horizontal_range_m);
+                    margin = margin.min(predict(&path, st, &req).margin_m);
+                }
+                let c = Candidate {
+                    plan,
+                    side,
+                    margin_m: margin,
+                };
+                if best.as_ref().is_none_or(|b| margin > b.margin_m) {
+                    best = Some(c.clone());
+                }
+                if margin >= 0.0 {
+                    first_ok[k] = Some(c);
+                    break;
+                }
+            }
+        }
+        self.path_a = path;
+        let [right, left] = first_ok;
+        let by_size = |a: Option<Candidate>, b: Option<Candidate>| match (a, b) {
+            (Some(a), Some(b)) => Some(if b.plan.heading_change_rad < a.plan.heading_change_rad {
+                b
+            } else {
+                a
+            }),
+            (a, b) => a.or(b),
+        };
+        let (chosen, rule) = match preferred {
+            Some(Side::Right) => match (right, left) {
+                (Some(c), _) => (c, rule),
+                (None, Some(c)) => (c, Rule::OppositeSide),
+                (None, None) => (best?, Rule::BestEffort),
+            },
+            Some(Side::Left) => match (left, right) {
+                (Some(c), _) => (c, rule),
+                (None, Some(c)) => (c, Rule::OppositeSide),
+                (None, None) => (best?, Rule::BestEffort),
+            },
+            // right first: a tie goes to the right
+            None => match by_size(right, left) {
+                Some(c) => (c, rule),
+                None => (best?, Rule::BestEffort),
+            },
+        };
+        // a plan in progress is replaced only by a clearly better one
+        let gain = chosen.margin_m - current_margin;
+        if planned.is_none()
+            && current.is_some()
+            && chosen.margin_m < 0.0
+            && gain < REVISION_GAIN * volume.horizontal_m
+        {
+            return None;
+        }
+        Some(Choice {
+            advisory: Advisory {
+                intruder: Some(threat.index),
+                ra: Ra::turn(chosen.side.sign(), true),
+                rule,
+                encounter: top.assessment.encounter,
+            },
+            plan: Some(chosen.plan),
+            worst_m: chosen.margin_m,
+        })
+    }
+
+    /// True when some manoeuvre started `wait_s` from now keeps `req` from `intr`.
+    fn any_keeps(
+        &self,
+        own: &AircraftState,
+        intr: &AircraftState,
+        req: &Requirement,
+        turn: TurnChoice,
+        wait_s: f64,
+        path: &mut Vec<Vec3>,
+    ) -> bool {
+        let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
+        let horizon = self.cfg.resolution.horizon_s;
+        [Side::Right, Side::Left].into_iter().any(|side| {
+            HEADING_CHANGES_DEG.iter().any(|deg| {
+                let plan = escape_plan(side.sign(), deg.to_radians(), turn, v, wait_s, horizon, 0.0);
+                own_path(Some(&plan), pos, psi, v, horizon + wait_s, path);
+                predict(path, intr, req).margin_m >= 0.0
+            })
+        })
+    }
+
+    /// The turn of the resolution candidates: the double advisory's rate of the exaggerated
+    /// style, at the usable bank (eq. 4-6).
+    fn escape_turn(&self, speed_m_s: f64) -> Option<TurnChoice> {
+        let bank = self.cfg.ownship.limits.usable_bank_rad(speed_m_s);
+        if speed_m_s.is_nan() || speed_m_s <= 0.0 || bank.is_nan() || bank <= 1e-6 {
+            return None;
+        }
+        let fraction = self.cfg.manoeuvre.exaggerated_rate_fraction[1];
+        Some(TurnChoice {
+            style: Style::Exaggerated,
+            heading_rate_rad_s: fraction * crate::aircraft::max_heading_rate_rad_s(speed_m_s, bank),
+            heading_change_rad: std::f64::consts::PI,
+        })
+    }
+
+    /// The protection volume of the configuration.
+    pub(super) fn volume(&self) -> Volume {
+        self.cfg.well_clear.volume(self.cfg.manoeuvre.clearance_m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn req(h: f64, now: f64) -> Requirement {
+        Requirement::new(
+            Volume {
+                horizontal_m: h,
+                vertical_m: 100.0,
+            },
+            None,
+            now,
+        )
+    }
+
+    #[test]
+    fn closest_approach_between_samples_is_exact() {
+        // ownship still at the origin; intruder passing 50 m abeam at 200 m/s, its closest
+        // point half-way between two samples
+        let path = vec![Vec3::new(0.0, 0.0, 0.0); 11];
+        let intr = AircraftState::new([-500.0 - 100.0, 50.0, 0.0], [200.0, 0.0, 0.0]);
+        let p = predict(&path, &intr, &req(100.0, 1e9));
+        assert!((p.margin_m - (50.0 - 100.0)).abs() < 1e-9, "{p:?}");
+        // first below 100 m where x = -sqrt(100^2 - 50^2)
+        let x = (100f64.powi(2) - 50f64.powi(2)).sqrt();
+        let want = (600.0 - x) / 200.0;
+        let got = p.loss_s.expect("lost");
+        // the loss time is the first sample or closest point inside: within one step
+        assert!(got >= want - 1e-9 && got <= want + 1.0, "{got} vs {want}");
+    }
+
+    #[test]
+    fn vertically_separated_traffic_is_no_loss() {
+        let path = vec![Vec3::new(0.0, 0.0, 0.0); 11];
+        let intr = AircraftState::new([-600.0, 0.0, 150.0], [200.0, 0.0, 0.0]);
+        let p = predict(&path, &intr, &req(100.0, 1e9));
+        assert_eq!(p.loss_s, None);
+    }
+
+    #[test]
+    fn inside_the_volume_an_opening_path_is_kept() {
+        // 60 m apart and opening at 5 m/s: more than the recovery rate, so kept
+        let path: Vec<Vec3> = (0..=10).map(|k| Vec3::new(0.0, -5.0 * k as f64, 0.0)).collect();
+        let intr = AircraftState::new([0.0, 60.0, 0.0], [0.0, 0.0, 0.0]);
+        assert_eq!(predict(&path, &intr, &req(600.0, 60.0)).loss_s, None);
+        // holding station is not
+        let still = vec![Vec3::new(0.0, 0.0, 0.0); 11];
+        assert!(predict(&still, &intr, &req(600.0, 60.0)).loss_s.is_some());
+    }
+}
