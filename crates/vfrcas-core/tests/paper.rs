@@ -32,7 +32,7 @@ fn section_6_1() -> (AircraftState, Intruder) {
 
 #[test]
 fn section_6_1_rsl_numbers() {
-    let mut cfg = DmsConfig::default();
+    let mut cfg = DmsConfig::paper();
     cfg.manoeuvre.converging = ConvergingManoeuvre::Rsl;
     cfg.manoeuvre.manoeuvre_time_s = 50.0;
     let mut dms = Dms::new(cfg).unwrap();
@@ -84,7 +84,7 @@ fn section_6_1_rsl_numbers() {
 /// y-axis), range 1500 m, T_c = 25 s; exaggerated at 0.8 psi_dot_max; T_m = 40 s.
 #[test]
 fn section_6_2_circle_numbers() {
-    let mut cfg = DmsConfig::default();
+    let mut cfg = DmsConfig::paper();
     cfg.manoeuvre.style = StyleChoice::Exaggerated;
     cfg.manoeuvre.heading_rate_fraction = Some(0.8);
     cfg.manoeuvre.manoeuvre_time_s = 40.0;
@@ -141,7 +141,7 @@ fn section_6_2_circle_numbers() {
 /// radius 265 m from the origin; ours is at (R, R) as the geometry requires.
 #[test]
 fn section_6_2_quarter_turn_position() {
-    let mut cfg = DmsConfig::default();
+    let mut cfg = DmsConfig::paper();
     cfg.manoeuvre.style = StyleChoice::Exaggerated;
     cfg.manoeuvre.heading_rate_fraction = Some(0.8);
     cfg.manoeuvre.manoeuvre_time_s = 40.0;
@@ -168,7 +168,7 @@ fn section_6_2_quarter_turn_position() {
 
 #[test]
 fn profiles_of_the_rsl() {
-    let mut cfg = DmsConfig::default();
+    let mut cfg = DmsConfig::paper();
     cfg.manoeuvre.converging = ConvergingManoeuvre::Rsl;
     let mut dms = Dms::new(cfg).unwrap();
     let (own, int) = section_6_1();

@@ -204,13 +204,22 @@ fn trigger_s() -> f64 {
     DmsConfig::default().manoeuvre.trigger_time_s
 }
 
+/// The paper's layers alone: its volume, and the verified resolution (dms/verify.rs) off.
+/// These properties are the rules layers' and the paper manoeuvres'; the verified resolution
+/// has its own closed-loop properties in tests/verified.rs.
+fn rules_only() -> DmsConfig {
+    let mut c = DmsConfig::paper();
+    c.resolution.enabled = false;
+    c
+}
+
 fn config_for(own_category: Category) -> DmsConfig {
     DmsConfig {
         ownship: OwnshipConfig {
             category: own_category,
             ..Default::default()
         },
-        ..Default::default()
+        ..rules_only()
     }
 }
 
@@ -1132,7 +1141,7 @@ fn multi_property(own: Own, params: Vec<IntruderParams>) -> Result<(), TestCaseE
         .map(|(k, p)| make_intruder(&format!("I{k}"), &own, p))
         .collect();
     let n = i0.len();
-    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let mut dms = Dms::new(rules_only()).unwrap();
     for k in 0..4 {
         let t = f64::from(k) * 2.0;
         let o = AircraftState {
@@ -1346,7 +1355,7 @@ enum Follow {
 /// Flies the encounter for `t_end_s`: the ownship follows the command's rate exactly (`follow`;
 /// zero without a command), explicit Euler at 0.2 s; the intruder flies straight.
 fn fly(case: &LoopCase, follow: Follow, t_end_s: f64) -> Flight {
-    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let mut dms = Dms::new(rules_only()).unwrap();
     let int0 = case.intruder();
     let (mut pos, mut psi) = (Vec3::ZERO, case.psi0);
     let mut f = Flight {
@@ -1873,7 +1882,7 @@ fn kept_turn_keeps_its_rule() {
             Category::Powered,
         ),
     ];
-    let out = Dms::new(DmsConfig::default())
+    let out = Dms::new(rules_only())
         .unwrap()
         .step(0.0, &own, &intruders)
         .unwrap();

@@ -211,7 +211,12 @@ fn overtaken_last_resort_turns_away_from_the_overtaker() {
 /// `d_c` = 500 m in both, measured from the intruder. Before the fix: 350 m and 650 m.
 #[test]
 fn head_on_clearance_is_measured_from_the_intruder() {
-    let dc = DmsConfig::default().manoeuvre.clearance_m;
+    // the plans' clearance: the paper's 500 m raised to the small-UAS volume plus its margin
+    let dc = Dms::new(DmsConfig::default())
+        .unwrap()
+        .config()
+        .manoeuvre
+        .clearance_m;
     let mut seps = Vec::new();
     for offset in [-151.0, -149.0, -60.0, 0.0, 60.0, 149.0, 151.0, 300.0] {
         let int = level([3000.0, offset], 50.0, PI);

@@ -160,6 +160,16 @@ pub(super) fn input_err(field: impl Into<String>, reason: impl Into<String>) -> 
 }
 
 impl DmsConfig {
+    /// The paper's configuration: the defaults with the paper's protection volume
+    /// (`well_clear = "paper"`, the 500 m clearance of Section 5) instead of the small-UAS
+    /// well clear. The paper's scenarios and numbers use it.
+    pub fn paper() -> Self {
+        Self {
+            well_clear: super::volume::WellClearDefinition::Paper,
+            ..Self::default()
+        }
+    }
+
     /// Checks every value that must be positive, finite or ordered; the error names the setting.
     pub fn validate(&self) -> Result<(), DmsError> {
         let bad = |field: &str, reason: &str| {

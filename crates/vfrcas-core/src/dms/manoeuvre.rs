@@ -179,6 +179,11 @@ pub struct Segment {
 }
 
 impl Segment {
+    /// Straight on for `duration_s` (a delayed follower that has not begun the plan).
+    pub fn wait(duration_s: f64) -> Self {
+        Self::timed(0.0, duration_s)
+    }
+
     fn timed(rate: f64, duration_s: f64) -> Self {
         Self {
             heading_rate_rad_s: rate,

@@ -269,6 +269,8 @@ struct Active {
     segment: usize,
     segment_start_t_s: f64,
     segment_start_heading_rad: f64,
+    /// The heading the plan starts from, rad.
+    start_heading_rad: f64,
 }
 
 /// The decision-making system with its state. One instance per ownship.
@@ -295,6 +297,8 @@ pub struct Dms {
     picture: Vec<Intruder>,
     /// Layers 1-3 for the whole picture, in priority order.
     reports: Vec<IntruderReport>,
+    /// The last-resort candidate that kept the volume last cycle (dms/verify.rs).
+    last_resort_hint: std::cell::Cell<Option<(Side, usize)>>,
 }
 
 impl Dms {
@@ -305,6 +309,11 @@ impl Dms {
         // the plans aim outside the named volume (the paper's volume is their own clearance)
         let aim = cfg.well_clear.volume(cfg.manoeuvre.clearance_m).horizontal_m
             * (1.0 + cfg.resolution.clearance_margin);
+        // the verified resolution computes the stand-on aircraft's last-resort point
+        // (dms/verify.rs): the fixed time to collision of the paper's last resort is not used
+        if cfg.resolution.enabled {
+            cfg.advisory.last_resort_time_s = 0.0;
+        }
         if cfg.well_clear != WellClearDefinition::Paper {
             let m = &mut cfg.manoeuvre;
             m.clearance_m = m.clearance_m.max(aim);
@@ -325,6 +334,7 @@ impl Dms {
             latches: Latches::default(),
             picture: Vec::new(),
             reports: Vec::new(),
+            last_resort_hint: std::cell::Cell::new(None),
         })
     }
 
@@ -498,11 +508,16 @@ impl Dms {
         reports: &[IntruderReport],
         out: &mut CycleOutput,
     ) {
+        // A resolution sized by verification ends on RF only once turning back is clear.
+        let hold_on = self.state.active().is_some_and(|a| {
+            a.plan.kind == ManoeuvreKind::Escape && a.segment + 1 == a.plan.segments.len()
+        }) && !self.turn_back_clear(own, intruders, reports);
         // Advance the manoeuvre in progress.
         if let Some(active) = self.state.active_mut() {
             let target = reports
                 .iter()
                 .find(|r| intruders[r.index].id == active.target_id)
+                .filter(|_| !hold_on)
                 .map(|r| (r, r.index < seen));
             if advance(
                 active,
@@ -598,6 +613,7 @@ impl Dms {
                     segment: 0,
                     segment_start_t_s: t_s,
                     segment_start_heading_rad: psi,
+                    start_heading_rad: psi,
                 });
                 started = true;
             }
@@ -640,10 +656,19 @@ impl Dms {
             } else {
                 a.segment_start_heading_rad + seg.heading_rate_rad_s * dt
             };
+            // Behind a known delay the feedback compares the heading with the plan's of that
+            // long ago, which is what the follower is flying now (a Smith predictor): the
+            // error the delay itself makes is not fed back, so it cannot overshoot.
+            let delay = self.cfg.ownship.response_delay_s;
+            let reference = if delay > 0.0 && !final_leg {
+                verify::followed(a, t_s, delay, own.ground_speed_m_s()).1
+            } else {
+                heading
+            };
             out.command = Some(Command {
                 segment: a.segment,
                 heading_rate_rad_s: seg.heading_rate_rad_s,
-                guidance_rate_rad_s: guidance(seg.heading_rate_rad_s, heading),
+                guidance_rate_rad_s: guidance(seg.heading_rate_rad_s, reference),
                 heading_rad: crate::geometry::wrap_two_pi(heading),
                 elapsed_s: t_s - a.start_t_s,
                 started,
@@ -760,6 +785,7 @@ impl Dms {
             segment_start_t_s: t_s,
             // the return starts from the original track's heading: the manoeuvre ended parallel to it
             segment_start_heading_rad: psi0,
+            start_heading_rad: psi0,
         });
         true
     }

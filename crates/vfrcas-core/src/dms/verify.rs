@@ -12,18 +12,19 @@
 use super::advise::{Ra, Rule};
 use super::arbitrate::Choice;
 use super::assess::{Encounter, RightOfWay};
-use super::manoeuvre::{escape_plan, Plan, Style, TurnChoice};
+use super::manoeuvre::{escape_plan, Plan, Segment, Style, TurnChoice};
 use super::prediction::{own_path, PREDICTION_STEP_S};
 use super::volume::{ResolutionConfig, Volume};
 use super::arbitrate::remaining;
-use super::{Advisory, Dms, IntruderReport, Side, State};
+use super::{Active, Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{wrap_pi, Vec3};
 use crate::traffic::{AircraftState, Intruder};
 
 /// The heading changes tried on each side, degrees, smallest first: the first that keeps the
 /// volume from every intruder is flown.
-const HEADING_CHANGES_DEG: [f64; 13] = [
-    10.0, 20.0, 30.0, 45.0, 60.0, 75.0, 90.0, 105.0, 120.0, 135.0, 150.0, 165.0, 180.0,
+/// 0 holds the heading flown (after a turn back that would lose the volume).
+const HEADING_CHANGES_DEG: [f64; 14] = [
+    0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 75.0, 90.0, 105.0, 120.0, 135.0, 150.0, 165.0, 180.0,
 ];
 
 /// Inside the volume already, a path must open the distance at least this fast, m/s.
@@ -36,6 +37,38 @@ const KEEP_TOLERANCE: f64 = 0.03;
 /// A revision replaces the path flown only when it improves the worst margin by at least this
 /// fraction of the volume's radius (or keeps the volume).
 const REVISION_GAIN: f64 = 0.1;
+
+/// What the aircraft will fly of the plan in progress, and the heading it flies it from: the
+/// part its follower, `delay_s` behind the DMS, has not flown yet. A follower in the DMS's
+/// segment is where that segment says; one further behind is placed on the plan's schedule
+/// from its start (a wait first when it has not begun the plan).
+pub(super) fn followed(a: &Active, t_s: f64, delay_s: f64, v: f64) -> (Plan, f64) {
+    let tf = t_s - delay_s;
+    if tf >= a.segment_start_t_s {
+        let seg = a.plan.segments.get(a.segment);
+        let heading = a.segment_start_heading_rad
+            + seg.map_or(0.0, |s| s.heading_rate_rad_s) * (tf - a.segment_start_t_s);
+        return (remaining(a, tf, v), heading);
+    }
+    let mut p = a.plan.clone();
+    p.speed_m_s = v;
+    let elapsed = tf - a.start_t_s;
+    if elapsed < 0.0 {
+        p.segments.insert(0, Segment::wait(-elapsed));
+        return (p, a.start_heading_rad);
+    }
+    let heading = a.start_heading_rad + p.heading_change_at(elapsed);
+    let mut cut = elapsed;
+    p.segments.retain_mut(|s| {
+        let keep = cut < s.duration_s;
+        let used = cut.min(s.duration_s);
+        s.duration_s -= used;
+        s.cap_s = (s.cap_s - used).max(0.0);
+        cut -= used;
+        keep
+    });
+    (p, heading)
+}
 
 /// What one intruder must be kept from: the volume, the buffer and the distance now.
 #[derive(Clone, Copy, Debug)]
@@ -82,6 +115,20 @@ pub(super) struct Prediction {
 /// samples both move linearly, and the horizontal closest approach of each step is found
 /// exactly; a step counts when the vertical distance there is inside the volume.
 pub(super) fn predict(path: &[Vec3], intr: &AircraftState, req: &Requirement) -> Prediction {
+    predict_until(path, intr, req, false)
+}
+
+/// True when `path` keeps `req` from `intr` (see [`predict`]; stops at the first loss).
+pub(super) fn keeps(path: &[Vec3], intr: &AircraftState, req: &Requirement) -> bool {
+    predict_until(path, intr, req, true).loss_s.is_none()
+}
+
+fn predict_until(
+    path: &[Vec3],
+    intr: &AircraftState,
+    req: &Requirement,
+    stop_at_loss: bool,
+) -> Prediction {
     let dt = PREDICTION_STEP_S;
     let step = intr.vel_m_s * dt;
     let mut out = Prediction {
@@ -90,7 +137,7 @@ pub(super) fn predict(path: &[Vec3], intr: &AircraftState, req: &Requirement) ->
     };
     let note = |t: f64, d: Vec3, out: &mut Prediction| {
         if d.z.abs() < req.volume.vertical_m {
-            let m = d.horizontal_norm() - req.needed_m(t);
+            let m = (d.x * d.x + d.y * d.y).sqrt() - req.needed_m(t);
             out.margin_m = out.margin_m.min(m);
             if m < 0.0 && out.loss_s.is_none() {
                 out.loss_s = Some(t);
@@ -100,9 +147,20 @@ pub(super) fn predict(path: &[Vec3], intr: &AircraftState, req: &Requirement) ->
     let Some(&first) = path.first() else {
         return out;
     };
+    // vertically apart over the whole path: nothing to check
+    // (the own path climbs at a constant rate, see `climb`)
+    let dz0 = intr.pos_m.z - first.z;
+    let span = (path.len() - 1) as f64 * dt;
+    let own_dz = path.last().map_or(0.0, |l| l.z - first.z);
+    if dz0.abs() - (intr.vel_m_s.z * span - own_dz).abs() >= req.volume.vertical_m {
+        return out;
+    }
     let mut d0 = intr.pos_m - first;
     note(0.0, d0, &mut out);
     for (k, w) in path.windows(2).enumerate() {
+        if stop_at_loss && out.loss_s.is_some() {
+            return out;
+        }
         let d1 = intr.pos_m + step * (k as f64 + 1.0) - w[1];
         let dd = d1 - d0;
         let a = dd.x * dd.x + dd.y * dd.y;
@@ -119,6 +177,15 @@ pub(super) fn predict(path: &[Vec3], intr: &AircraftState, req: &Requirement) ->
         d0 = d1;
     }
     out
+}
+
+/// Adds the ownship's vertical speed to a predicted path (the plans are horizontal).
+fn climb(path: &mut [Vec3], vz_m_s: f64) {
+    if vz_m_s != 0.0 {
+        for (k, p) in path.iter_mut().enumerate() {
+            p.z += vz_m_s * PREDICTION_STEP_S * k as f64;
+        }
+    }
 }
 
 /// One candidate and how it does.
@@ -171,11 +238,9 @@ impl Dms {
         let current: Option<Plan> = match (planned, &self.state) {
             (Some(p), _) => Some(p.clone()),
             (None, State::Avoiding(a) | State::Returning(a)) => {
-                if let Some(seg) = a.plan.segments.get(a.segment) {
-                    from_psi = a.segment_start_heading_rad
-                        + seg.heading_rate_rad_s * (t_s - a.segment_start_t_s);
-                }
-                Some(remaining(a, t_s, v))
+                let (plan, heading) = followed(a, t_s, delay, v);
+                from_psi = heading;
+                Some(plan)
             }
             (None, State::AwaitingReturn | State::Capturing) => self.track.map(|(_, track)| {
                 let d = wrap_pi(track - psi);
@@ -185,7 +250,35 @@ impl Dms {
             (None, State::Idle | State::Holding) => None,
         };
         let mut path = std::mem::take(&mut self.path_a);
+        // A rules plan starts only against a predicted loss of the volume: when the path flown
+        // without it (straight, or the parallel leg) keeps the volume from every intruder, the
+        // advisory stands as it is and no manoeuvre is flown.
+        if let Some(c) = choice.filter(|c| c.plan.is_some()) {
+            let without = match &self.state {
+                State::AwaitingReturn | State::Capturing => self.track.map(|(_, track)| {
+                    let d = wrap_pi(track - psi);
+                    escape_plan(if d >= 0.0 { 1 } else { -1 }, d.abs(), turn, v, 0.0, horizon, 0.0)
+                }),
+                _ => None,
+            };
+            own_path(without.as_ref(), pos, psi, v, horizon, &mut path);
+            climb(&mut path, own.vel_m_s.z);
+            let kept = reports.iter().all(|r| {
+                let st = &intruders[r.index].state;
+                let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
+                predict(&path, st, &req).loss_s.is_none()
+            });
+            if kept {
+                self.path_a = path;
+                return Some(Choice {
+                    advisory: c.advisory,
+                    plan: None,
+                    worst_m: c.worst_m,
+                });
+            }
+        }
         own_path(current.as_ref(), pos, from_psi, v, horizon, &mut path);
+        climb(&mut path, own.vel_m_s.z);
         let reach = |st: &AircraftState| (v + st.ground_speed_m_s()) * horizon + volume.horizontal_m;
         let mut threat: Option<Threat> = None;
         let mut current_margin = f64::INFINITY;
@@ -230,6 +323,22 @@ impl Dms {
             return None;
         };
         let top = reports.iter().find(|r| r.index == threat.index)?;
+        // A plan younger than the response delay (plus the slack) has not been flown yet: it is
+        // replaced only when it would lose the last-resort volume, so that a delayed follower
+        // is not handed one new turn after another.
+        let young = planned.is_none()
+            && self
+                .state
+                .active()
+                .is_some_and(|a| t_s - a.start_t_s < delay + res.last_resort_slack_s);
+        if young {
+            let st = &intruders[threat.index].state;
+            let lr = Requirement::new(lr_volume, None, top.relative.horizontal_range_m);
+            if keeps(&path, st, &lr) {
+                self.path_a = path;
+                return None;
+            }
+        }
         let (preferred, rule) = if threat.last_resort {
             let side = match top.assessment.encounter {
                 // a stand-on aircraft does not turn towards traffic on its side: right
@@ -261,6 +370,7 @@ impl Dms {
                 // judged as flown: straight on for the response delay first
                 let flown = escape_plan(side.sign(), deg.to_radians(), turn, v, delay, horizon, 0.0);
                 own_path(Some(&flown), pos, psi, v, horizon, &mut path);
+                climb(&mut path, own.vel_m_s.z);
                 let mut margin = f64::INFINITY;
                 for r in reports {
                     let st = &intruders[r.index].state;
@@ -316,6 +426,10 @@ impl Dms {
                 None => (best?, Rule::BestEffort),
             },
         };
+        // nor by a best effort: a follower cannot fly one new turn after another
+        if young && rule == Rule::BestEffort {
+            return None;
+        }
         // a plan in progress is replaced only by a clearly better one
         let gain = chosen.margin_m - current_margin;
         if planned.is_none()
@@ -337,6 +451,38 @@ impl Dms {
         })
     }
 
+    /// True when turning back parallel to the original track now keeps the volume from every
+    /// intruder: only then does a resolution sized by verification end on its target's RF.
+    pub(super) fn turn_back_clear(
+        &mut self,
+        own: &AircraftState,
+        intruders: &[Intruder],
+        reports: &[IntruderReport],
+    ) -> bool {
+        let Some((_, track)) = self.track else {
+            return true;
+        };
+        let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
+        let Some(turn) = self.escape_turn(v) else {
+            return true;
+        };
+        let horizon = self.cfg.resolution.horizon_s;
+        let volume = self.volume();
+        let d = wrap_pi(track - psi);
+        let side = if d >= 0.0 { 1 } else { -1 };
+        let back = escape_plan(side, d.abs(), turn, v, self.cfg.ownship.response_delay_s, horizon, 0.0);
+        let mut path = std::mem::take(&mut self.path_b);
+        own_path(Some(&back), pos, psi, v, horizon, &mut path);
+        climb(&mut path, own.vel_m_s.z);
+        let clear = reports.iter().all(|r| {
+            let st = &intruders[r.index].state;
+            let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
+            predict(&path, st, &req).margin_m >= -KEEP_TOLERANCE * volume.horizontal_m
+        });
+        self.path_b = path;
+        clear
+    }
+
     /// True when some manoeuvre started `wait_s` from now keeps `req` from `intr`.
     fn any_keeps(
         &self,
@@ -349,13 +495,24 @@ impl Dms {
     ) -> bool {
         let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
         let horizon = self.cfg.resolution.horizon_s;
-        [Side::Right, Side::Left].into_iter().any(|side| {
-            HEADING_CHANGES_DEG.iter().any(|deg| {
-                let plan = escape_plan(side.sign(), deg.to_radians(), turn, v, wait_s, horizon, 0.0);
-                own_path(Some(&plan), pos, psi, v, horizon + wait_s, path);
-                predict(path, intr, req).margin_m >= 0.0
-            })
-        })
+        let mut try_one = |(side, k): (Side, usize)| {
+            let deg = HEADING_CHANGES_DEG[k];
+            let plan = escape_plan(side.sign(), deg.to_radians(), turn, v, wait_s, horizon, 0.0);
+            own_path(Some(&plan), pos, psi, v, horizon + wait_s, path);
+            climb(path, own.vel_m_s.z);
+            keeps(path, intr, req)
+        };
+        // the one that worked last cycle first: it usually still does
+        if let Some(h) = self.last_resort_hint.get().filter(|&h| try_one(h)) {
+            self.last_resort_hint.set(Some(h));
+            return true;
+        }
+        let found = [Side::Right, Side::Left]
+            .into_iter()
+            .flat_map(|side| (0..HEADING_CHANGES_DEG.len()).map(move |k| (side, k)))
+            .find(|&c| try_one(c));
+        self.last_resort_hint.set(found);
+        found.is_some()
     }
 
     /// The turn of the resolution candidates: the double advisory's rate of the exaggerated
