@@ -355,8 +355,9 @@ pub fn table(rows: &[(&Scenario, &RunResult)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<32} {:<10} {:<12} {:>9} {:>7} {:<26} {:>9} {:>6} {:>6} {:>8} {:>7}",
+        "{:<32} {:<9} {:<10} {:<12} {:>9} {:>7} {:<26} {:>9} {:>6} {:>6} {:>8} {:>7}",
         "scenario",
+        "volume",
         "aircraft",
         "manoeuvre",
         "psi_dot1",
@@ -391,8 +392,9 @@ pub fn table(rows: &[(&Scenario, &RunResult)]) -> String {
         if mans.is_empty() {
             let _ = writeln!(
                 s,
-                "{:<32} {:<10} {:<12} {:>9} {:>7} {:<26} {:>9.0} {:>6} {:>6} {:>8.1} {:>7}",
+                "{:<32} {:<9} {:<10} {:<12} {:>9} {:>7} {:<26} {:>9.0} {:>6} {:>6} {:>8.1} {:>7}",
                 sc.name,
+                sc.dms.well_clear.name(),
                 "-",
                 "none",
                 "-",
@@ -407,9 +409,10 @@ pub fn table(rows: &[(&Scenario, &RunResult)]) -> String {
         }
         for (k, m) in mans.iter().enumerate() {
             let periods: Vec<String> = m.plan.periods_s.iter().map(|x| format!("{x:.2}")).collect();
-            let (name, d, n, l, x, c) = if k == 0 {
+            let (name, vol, d, n, l, x, c) = if k == 0 {
                 (
                     sc.name.as_str(),
+                    sc.dms.well_clear.name(),
                     format!("{d:.0}"),
                     yes(nmac),
                     yes(lowc),
@@ -417,12 +420,13 @@ pub fn table(rows: &[(&Scenario, &RunResult)]) -> String {
                     checks.clone(),
                 )
             } else {
-                ("", String::new(), "", "", String::new(), String::new())
+                ("", "", String::new(), "", "", String::new(), String::new())
             };
             let _ = writeln!(
                 s,
-                "{:<32} {:<10} {:<12} {:>9.4} {:>7.0} {:<26} {:>9} {:>6} {:>6} {:>8} {:>7}",
+                "{:<32} {:<9} {:<10} {:<12} {:>9.4} {:>7.0} {:<26} {:>9} {:>6} {:>6} {:>8} {:>7}",
                 name,
+                vol,
                 m.aircraft,
                 m.plan.kind.name(),
                 m.plan.heading_rate_rad_s,

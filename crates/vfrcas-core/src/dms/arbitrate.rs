@@ -7,7 +7,7 @@ use super::advise::{Ra, Rule};
 use super::manoeuvre::{Plan, PlanError};
 use super::planning::{plan, same_side_alternative};
 use super::prediction::{min_sep_along, own_path};
-use super::{alerted, Active, Advisory, Dms, IntruderReport, Side};
+use super::{Active, Advisory, Dms, IntruderReport, Side};
 use crate::traffic::{AircraftState, Intruder};
 
 /// The plan in progress is checked over at least this horizon, s.
@@ -248,4 +248,10 @@ pub(super) fn remaining(a: &Active, t_s: f64, v: f64) -> Plan {
     p.speed_m_s = v;
     p.manoeuvre_time_s = p.segments.iter().map(|s| s.duration_s).sum();
     p
+}
+
+fn alerted(r: &IntruderReport) -> bool {
+    // closing, whatever its encounter: traffic on a path that does not cross the ownship's has no
+    // encounter by the rules (`Encounter::None`) but must not be turned into
+    r.detection.any() && r.relative.closure_rate_m_s > 0.0
 }

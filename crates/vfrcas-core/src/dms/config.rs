@@ -343,10 +343,22 @@ impl DmsConfig {
         let r = &self.resolution;
         for (f, v, hi) in [
             ("resolution.clearance_margin", r.clearance_margin, 2.0),
-            ("resolution.uncertainty_growth_m_s", r.uncertainty_growth_m_s, 50.0),
+            (
+                "resolution.uncertainty_growth_m_s",
+                r.uncertainty_growth_m_s,
+                50.0,
+            ),
             ("resolution.uncertainty_cap_m", r.uncertainty_cap_m, 5000.0),
-            ("resolution.last_resort_margin_m", r.last_resort_margin_m, 5000.0),
-            ("resolution.last_resort_slack_s", r.last_resort_slack_s, 60.0),
+            (
+                "resolution.last_resort_margin_m",
+                r.last_resort_margin_m,
+                5000.0,
+            ),
+            (
+                "resolution.last_resort_slack_s",
+                r.last_resort_slack_s,
+                60.0,
+            ),
         ] {
             if !(v.is_finite() && (0.0..=hi).contains(&v)) {
                 return bad(f, &format!("must be in [0, {hi}], got {v}"));

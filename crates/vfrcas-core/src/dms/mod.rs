@@ -23,9 +23,9 @@ pub mod volume;
 pub use alert::AlertLevel;
 use config::input_err;
 pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig};
-pub use volume::{ResolutionConfig, Volume, WellClearDefinition};
 use prediction::{min_sep_along, own_path};
 use progress::advance;
+pub use volume::{ResolutionConfig, Volume, WellClearDefinition};
 
 use crate::geometry::{right_unit, wrap_pi, Vec3};
 use crate::traffic::{AircraftState, Intruder, Relative};
@@ -307,7 +307,10 @@ impl Dms {
         cfg.validate()?;
         cfg.tracking.validate()?;
         // the plans aim outside the named volume (the paper's volume is their own clearance)
-        let aim = cfg.well_clear.volume(cfg.manoeuvre.clearance_m).horizontal_m
+        let aim = cfg
+            .well_clear
+            .volume(cfg.manoeuvre.clearance_m)
+            .horizontal_m
             * (1.0 + cfg.resolution.clearance_margin);
         // the verified resolution computes the stand-on aircraft's last-resort point
         // (dms/verify.rs): the fixed time to collision of the paper's last resort is not used
@@ -793,9 +796,3 @@ impl Dms {
 
 /// The return onto the track starts only once the heading is this close to the track's, rad.
 const RETURN_HEADING_TOLERANCE_RAD: f64 = 0.035;
-
-fn alerted(r: &IntruderReport) -> bool {
-    // closing, whatever its encounter: traffic on a path that does not cross the ownship's has no
-    // encounter by the rules (`Encounter::None`) but must not be turned into
-    r.detection.any() && r.relative.closure_rate_m_s > 0.0
-}

@@ -10,12 +10,12 @@
 //! decision slack) one of its own manoeuvres still keeps the NMAC volume plus a margin.
 
 use super::advise::{Ra, Rule};
+use super::arbitrate::remaining;
 use super::arbitrate::Choice;
 use super::assess::{Encounter, RightOfWay};
 use super::manoeuvre::{escape_plan, Plan, Segment, Style, TurnChoice};
 use super::prediction::{own_path, PREDICTION_STEP_S};
 use super::volume::{ResolutionConfig, Volume};
-use super::arbitrate::remaining;
 use super::{Active, Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{wrap_pi, Vec3};
 use crate::traffic::{AircraftState, Intruder};
@@ -26,6 +26,11 @@ use crate::traffic::{AircraftState, Intruder};
 const HEADING_CHANGES_DEG: [f64; 14] = [
     0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 75.0, 90.0, 105.0, 120.0, 135.0, 150.0, 165.0, 180.0,
 ];
+
+/// The planned length of a resolution's final leg, s: it ends on its target's RF once turning
+/// back is clear, or at this plus `manoeuvre.max_resolve_wait_s` (then the path flown is
+/// verified again like any other).
+const ESCAPE_HOLD_S: f64 = 30.0;
 
 /// Inside the volume already, a path must open the distance at least this fast, m/s.
 const RECOVERY_RATE_M_S: f64 = 3.0;
@@ -257,7 +262,15 @@ impl Dms {
             let without = match &self.state {
                 State::AwaitingReturn | State::Capturing => self.track.map(|(_, track)| {
                     let d = wrap_pi(track - psi);
-                    escape_plan(if d >= 0.0 { 1 } else { -1 }, d.abs(), turn, v, 0.0, horizon, 0.0)
+                    escape_plan(
+                        if d >= 0.0 { 1 } else { -1 },
+                        d.abs(),
+                        turn,
+                        v,
+                        0.0,
+                        horizon,
+                        0.0,
+                    )
                 }),
                 _ => None,
             };
@@ -279,7 +292,8 @@ impl Dms {
         }
         own_path(current.as_ref(), pos, from_psi, v, horizon, &mut path);
         climb(&mut path, own.vel_m_s.z);
-        let reach = |st: &AircraftState| (v + st.ground_speed_m_s()) * horizon + volume.horizontal_m;
+        let reach =
+            |st: &AircraftState| (v + st.ground_speed_m_s()) * horizon + volume.horizontal_m;
         let mut threat: Option<Threat> = None;
         let mut current_margin = f64::INFINITY;
         let mut scratch = std::mem::take(&mut self.path_b);
@@ -354,6 +368,52 @@ impl Dms {
             }
         };
         // every candidate against every intruder that counts, with the buffer
+        let margin_of = |plan: &Plan, path: &mut Vec<Vec3>, wait: f64| {
+            let mut flown = plan.clone();
+            if wait > 0.0 {
+                flown.segments.insert(0, Segment::wait(wait));
+            }
+            own_path(Some(&flown), pos, psi, v, horizon, path);
+            climb(path, own.vel_m_s.z);
+            reports
+                .iter()
+                .filter(|r| r.relative.horizontal_range_m <= reach(&intruders[r.index].state))
+                .map(|r| {
+                    let vol = if threat.last_resort && r.index == threat.index {
+                        lr_volume
+                    } else {
+                        volume
+                    };
+                    let req = Requirement::new(vol, Some(res), r.relative.horizontal_range_m);
+                    predict(path, &intruders[r.index].state, &req).margin_m
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        // The stand-on aircraft's last resort by the rules first (the right orbit for traffic
+        // from the left, the pass-behind turn for traffic from the right): it lets the other
+        // pass and comes back to the heading flown, where a heading change alone may leave the
+        // two side by side.
+        if threat.last_resort && preferred == Some(Side::Right) {
+            let st = &intruders[threat.index].state;
+            if let Ok(p) =
+                super::planning::plan(Ra::RightRight, Rule::LastResort, top, own, st, &self.cfg)
+            {
+                let m = margin_of(&p, &mut path, delay);
+                if m >= 0.0 {
+                    self.path_a = path;
+                    return Some(Choice {
+                        advisory: Advisory {
+                            intruder: Some(threat.index),
+                            ra: Ra::RightRight,
+                            rule: Rule::LastResort,
+                            encounter: top.assessment.encounter,
+                        },
+                        plan: Some(p),
+                        worst_m: m,
+                    });
+                }
+            }
+        }
         let mut best: Option<Candidate> = None;
         let mut first_ok: [Option<Candidate>; 2] = [None, None];
         for (k, side) in [Side::Right, Side::Left].into_iter().enumerate() {
@@ -364,11 +424,12 @@ impl Dms {
                     turn,
                     v,
                     0.0,
-                    horizon,
+                    ESCAPE_HOLD_S,
                     self.cfg.manoeuvre.max_resolve_wait_s,
                 );
                 // judged as flown: straight on for the response delay first
-                let flown = escape_plan(side.sign(), deg.to_radians(), turn, v, delay, horizon, 0.0);
+                let flown =
+                    escape_plan(side.sign(), deg.to_radians(), turn, v, delay, horizon, 0.0);
                 own_path(Some(&flown), pos, psi, v, horizon, &mut path);
                 climb(&mut path, own.vel_m_s.z);
                 let mut margin = f64::INFINITY;
@@ -470,15 +531,33 @@ impl Dms {
         let volume = self.volume();
         let d = wrap_pi(track - psi);
         let side = if d >= 0.0 { 1 } else { -1 };
-        let back = escape_plan(side, d.abs(), turn, v, self.cfg.ownship.response_delay_s, horizon, 0.0);
+        let back = escape_plan(
+            side,
+            d.abs(),
+            turn,
+            v,
+            self.cfg.ownship.response_delay_s,
+            horizon,
+            0.0,
+        );
         let mut path = std::mem::take(&mut self.path_b);
-        own_path(Some(&back), pos, psi, v, horizon, &mut path);
-        climb(&mut path, own.vel_m_s.z);
-        let clear = reports.iter().all(|r| {
-            let st = &intruders[r.index].state;
-            let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
-            predict(&path, st, &req).margin_m >= -KEEP_TOLERANCE * volume.horizontal_m
-        });
+        let worst = |plan: Option<&Plan>, path: &mut Vec<Vec3>| {
+            own_path(plan, pos, psi, v, horizon, path);
+            climb(path, own.vel_m_s.z);
+            reports
+                .iter()
+                .map(|r| {
+                    let st = &intruders[r.index].state;
+                    let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
+                    predict(path, st, &req).margin_m
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let back_m = worst(Some(&back), &mut path);
+        // clear when it keeps the volume, or does no worse than holding on (two aircraft on
+        // parallel tracks inside the volume would otherwise hold on for ever)
+        let clear =
+            back_m >= -KEEP_TOLERANCE * volume.horizontal_m || back_m >= worst(None, &mut path);
         self.path_b = path;
         clear
     }
@@ -578,7 +657,9 @@ mod tests {
     #[test]
     fn inside_the_volume_an_opening_path_is_kept() {
         // 60 m apart and opening at 5 m/s: more than the recovery rate, so kept
-        let path: Vec<Vec3> = (0..=10).map(|k| Vec3::new(0.0, -5.0 * k as f64, 0.0)).collect();
+        let path: Vec<Vec3> = (0..=10)
+            .map(|k| Vec3::new(0.0, -5.0 * k as f64, 0.0))
+            .collect();
         let intr = AircraftState::new([0.0, 60.0, 0.0], [0.0, 0.0, 0.0]);
         assert_eq!(predict(&path, &intr, &req(600.0, 60.0)).loss_s, None);
         // holding station is not
