@@ -1,0 +1,74 @@
+//! Closed-loop properties of the verified resolution (dms/verify.rs) with the default
+//! configuration (the small-UAS volume): the ownship follows the published guidance against one
+//! straight-flying intruder on a collision course from any bearing, at any speeds in the
+//! evaluation's ranges, with any miss under 150 m, in every encounter type and either duty.
+//! The generators are not narrowed.
+
+mod common;
+
+use common::fly_loop;
+use proptest::prelude::*;
+use std::f64::consts::PI;
+use vfrcas_core::dms::advise::{Ra, Rule};
+use vfrcas_core::dms::assess::RightOfWay;
+use vfrcas_core::dms::{Dms, DmsConfig};
+use vfrcas_core::geometry::{heading_unit, Vec3};
+use vfrcas_core::separation::NMAC_HORIZONTAL_M;
+use vfrcas_core::traffic::{AircraftState, Category, Intruder};
+
+/// An intruder flying `heading` at `speed` that passes `miss` m from the straight ownship
+/// (north at `v_own` from the origin) at `t_c` s.
+fn intruder(v_own: f64, heading: f64, speed: f64, t_c: f64, miss: f64) -> AircraftState {
+    let meet = Vec3::new(v_own * t_c, miss, 1000.0);
+    let vel = heading_unit(heading) * speed;
+    AircraftState {
+        pos_m: meet - vel * t_c,
+        vel_m_s: vel,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(160))]
+
+    /// No NMAC, whatever the geometry, and a stand-on aircraft holds until its last resort:
+    /// its first advisory is a hold, and when it turns the rule says last resort.
+    #[test]
+    fn every_encounter_is_resolved_without_an_nmac(
+        v_own in 25.0f64..80.0,
+        v_int in 15.0f64..120.0,
+        heading in 0.0f64..(2.0 * PI),
+        t_c in 45.0f64..90.0,
+        miss in -150.0f64..150.0,
+    ) {
+        let int = intruder(v_own, heading, v_int, t_c, miss);
+        // not closing at all (the intruder outruns a tail chase the wrong way): nothing to do
+        prop_assume!((int.pos_m - Vec3::new(0.0, 0.0, 1000.0)).horizontal_norm() > 200.0);
+        let mut dms = Dms::new(DmsConfig::default()).unwrap();
+        let mut first: Option<(Ra, Rule, RightOfWay)> = None;
+        let mut stand_on_turned_early = false;
+        let sep = fly_loop(
+            &mut dms,
+            (Vec3::new(0.0, 0.0, 1000.0), 0.0, v_own),
+            &[int],
+            t_c + 60.0,
+            |t| vec![Intruder {
+                id: "T".into(),
+                state: AircraftState { pos_m: int.projected_m(t), vel_m_s: int.vel_m_s },
+                category: Category::Powered,
+            }],
+            |_, _, out, _| {
+                let adv = out.advisory;
+                if adv.ra == Ra::None {
+                    return;
+                }
+                let row = out.intruders.first().map(|r| r.assessment.right_of_way);
+                let f = *first.get_or_insert((adv.ra, adv.rule, row.unwrap_or(RightOfWay::Neither)));
+                if f.2 == RightOfWay::Ownship && f.0 == Ra::Hold && adv.ra.turn_sign() != 0 {
+                    stand_on_turned_early |= adv.rule != Rule::LastResort;
+                }
+            },
+        );
+        prop_assert!(sep[0] > NMAC_HORIZONTAL_M, "passed at {:.1} m; first {:?}", sep[0], first);
+        prop_assert!(!stand_on_turned_early, "a stand-on aircraft turned before its last resort");
+    }
+}
