@@ -45,7 +45,8 @@ proptest! {
         prop_assume!((int.pos_m - Vec3::new(0.0, 0.0, 1000.0)).horizontal_norm() > 200.0);
         let mut dms = Dms::new(DmsConfig::default()).unwrap();
         let mut first: Option<(Ra, Rule, RightOfWay)> = None;
-        let mut stand_on_turned_early = false;
+        let mut stand_on_turned_early: Option<(f64, Ra, Rule)> = None;
+        let mut last_resort = false;
         let sep = fly_loop(
             &mut dms,
             (Vec3::new(0.0, 0.0, 1000.0), 0.0, v_own),
@@ -56,19 +57,28 @@ proptest! {
                 state: AircraftState { pos_m: int.projected_m(t), vel_m_s: int.vel_m_s },
                 category: Category::Powered,
             }],
-            |_, _, out, _| {
+            |own, _, out, _| {
                 let adv = out.advisory;
                 if adv.ra == Ra::None {
                     return;
                 }
                 let row = out.intruders.first().map(|r| r.assessment.right_of_way);
                 let f = *first.get_or_insert((adv.ra, adv.rule, row.unwrap_or(RightOfWay::Neither)));
-                if f.2 == RightOfWay::Ownship && f.0 == Ra::Hold && adv.ra.turn_sign() != 0 {
-                    stand_on_turned_early |= adv.rule != Rule::LastResort;
+                // until its last resort, a stand-on aircraft does not turn (after it, another
+                // resolution may follow)
+                last_resort |= adv.rule == Rule::LastResort;
+                let stand_on = f.2 == RightOfWay::Ownship && f.0 == Ra::Hold;
+                if stand_on && !last_resort && adv.ra.turn_sign() != 0 {
+                    stand_on_turned_early.get_or_insert((own.t_s, adv.ra, adv.rule));
                 }
             },
         );
         prop_assert!(sep[0] > NMAC_HORIZONTAL_M, "passed at {:.1} m; first {:?}", sep[0], first);
-        prop_assert!(!stand_on_turned_early, "a stand-on aircraft turned before its last resort");
+        prop_assert!(
+            stand_on_turned_early.is_none(),
+            "a stand-on aircraft turned before its last resort: {:?}, first {:?}",
+            stand_on_turned_early,
+            first
+        );
     }
 }

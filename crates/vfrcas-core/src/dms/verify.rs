@@ -310,8 +310,13 @@ impl Dms {
             if p.margin_m >= -KEEP_TOLERANCE * volume.horizontal_m {
                 continue;
             }
-            let stand_on = r.assessment.right_of_way == RightOfWay::Ownship
-                && r.assessment.encounter != Encounter::None;
+            // standing on, or flying the last resort against it already (the nose swung by
+            // the manoeuvre does not make it a fresh encounter)
+            let stand_on = (r.assessment.right_of_way == RightOfWay::Ownship
+                && r.assessment.encounter != Encounter::None)
+                || self.state.active().is_some_and(|a| {
+                    a.rule == Rule::LastResort && a.target_id == intruders[r.index].id
+                });
             let due = if stand_on {
                 // holds while one of its manoeuvres, started after its delay and the slack,
                 // still keeps the last-resort volume
@@ -379,12 +384,13 @@ impl Dms {
                 .iter()
                 .filter(|r| r.relative.horizontal_range_m <= reach(&intruders[r.index].state))
                 .map(|r| {
-                    let vol = if threat.last_resort && r.index == threat.index {
-                        lr_volume
+                    // the last-resort volume has its margin already: no buffer on it, as in
+                    // the check that found the last-resort point
+                    let req = if threat.last_resort && r.index == threat.index {
+                        Requirement::new(lr_volume, None, r.relative.horizontal_range_m)
                     } else {
-                        volume
+                        Requirement::new(volume, Some(res), r.relative.horizontal_range_m)
                     };
-                    let req = Requirement::new(vol, Some(res), r.relative.horizontal_range_m);
                     predict(path, &intruders[r.index].state, &req).margin_m
                 })
                 .fold(f64::INFINITY, f64::min)
@@ -428,24 +434,7 @@ impl Dms {
                     self.cfg.manoeuvre.max_resolve_wait_s,
                 );
                 // judged as flown: straight on for the response delay first
-                let flown =
-                    escape_plan(side.sign(), deg.to_radians(), turn, v, delay, horizon, 0.0);
-                own_path(Some(&flown), pos, psi, v, horizon, &mut path);
-                climb(&mut path, own.vel_m_s.z);
-                let mut margin = f64::INFINITY;
-                for r in reports {
-                    let st = &intruders[r.index].state;
-                    if r.relative.horizontal_range_m > reach(st) {
-                        continue;
-                    }
-                    let vol = if threat.last_resort && r.index == threat.index {
-                        lr_volume
-                    } else {
-                        volume
-                    };
-                    let req = Requirement::new(vol, Some(res), r.relative.horizontal_range_m);
-                    margin = margin.min(predict(&path, st, &req).margin_m);
-                }
+                let margin = margin_of(&plan, &mut path, delay);
                 let c = Candidate {
                     plan,
                     side,
