@@ -170,16 +170,14 @@ fn head_on_stays_head_on_while_the_nose_swings() {
             f.min_sep_m
         );
     }
-    // B, the latched encounter, keeps the clearance; C is the next test's known failure
+    // B, the latched encounter, keeps the clearance; C is the next test's
     assert!(f.min_sep_m[0] >= 0.9 * clearance_m(), "{:?}", f.min_sep_m);
 }
 
 /// The same two head-on aircraft in trail: both must be passed at (nearly) the clearance.
-/// Known failure: C, met 15 s after the start, is passed at 434 m (87 % of the 500 m clearance)
-/// since the re-planning and eq. 7 changes met the encounter memory; on the memory change
-/// alone it was passed at 760 m. Not analysed yet (README, Not done yet).
+/// C, met 15 s after the start, was passed at 434 m (87 % of the 500 m clearance) until the
+/// verified resolution (dms/verify.rs) checked the plan in progress against it too.
 #[test]
-#[ignore = "known: C is passed at 434 m, under 90 % of the clearance"]
 fn two_head_on_aircraft_in_trail_are_both_passed_at_the_clearance() {
     let b = Traffic::through("B", [2000.0, 0.0], 40.0, SOUTH, 50.0);
     let c = Traffic::through("C", [600.0, 0.0], 15.0, SOUTH, 50.0);

@@ -1355,7 +1355,12 @@ enum Follow {
 /// Flies the encounter for `t_end_s`: the ownship follows the command's rate exactly (`follow`;
 /// zero without a command), explicit Euler at 0.2 s; the intruder flies straight.
 fn fly(case: &LoopCase, follow: Follow, t_end_s: f64) -> Flight {
-    let mut dms = Dms::new(rules_only()).unwrap();
+    fly_with(case, follow, t_end_s, rules_only())
+}
+
+/// [`fly`] with a configuration of its own (the default one: the verified resolution on).
+fn fly_with(case: &LoopCase, follow: Follow, t_end_s: f64, cfg: DmsConfig) -> Flight {
+    let mut dms = Dms::new(cfg).unwrap();
     let int0 = case.intruder();
     let (mut pos, mut psi) = (Vec3::ZERO, case.psi0);
     let mut f = Flight {
@@ -1648,13 +1653,15 @@ proptest! {
         prop_assert!(f.final_cross_track_m.abs() <= 50.0, "ends {} m off the track: {:?}", f.final_cross_track_m, f);
     }
 
-    /// 5c. Closed loop, near-parallel traffic converging from the right (excluded from 5).
+    /// 5c. Closed loop, near-parallel traffic converging from the right (excluded from 5: with
+    /// the paper's layers alone about 1 case in 20 passed within 150 m, see
+    /// `bug_circle_passes_close_to_near_parallel_traffic`), with the default configuration:
+    /// the verified resolution separates them, on the other side when no right turn can.
     #[test]
-    #[ignore = "rules vs safety conflict, not fixed: see bug_circle_passes_close_to_near_parallel_traffic (about 1 case in 20 passes within 150 m)"]
     fn closed_loop_separates_near_parallel_traffic(case in loop_strategy(), dpsi in -0.7..-0.3f64) {
         let case = LoopCase { head_on: false, dpsi, ..case };
         prop_assume!(case.valid());
-        let f = fly(&case, Follow::Guidance, 150.0);
+        let f = fly_with(&case, Follow::Guidance, 150.0, DmsConfig::default());
         prop_assert!(f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M, "separation {} m: {:?}", f.min_separation_m, f);
     }
 
@@ -1984,8 +1991,11 @@ fn awaiting_return_rolls_out_on_the_guidance_rate() {
 /// on a collision course (there `d_straight` is 0); and the properties must allow it:
 /// `mirror_property` wants a single intruder's cycle advisory to be its report's, and
 /// `check_sides` forbids a left turn for traffic converging from the right.
+///
+/// Fixed by the verified resolution (dms/verify.rs), the default configuration: when no turn
+/// on the rules' side keeps the protection volume it takes the other side and says so (rule
+/// `opposite_side`). The paper's layers alone (`rules_only`) still pass within 50 m here.
 #[test]
-#[ignore = "rules vs safety conflict, not fixed: every right give-way turn for this near-parallel traffic from 109 deg passes within 50 m; a left turn (380 m) needs a flagged override in dms/mod.rs choose and property changes (see the comment)"]
 fn bug_circle_passes_close_to_near_parallel_traffic() {
     let case = LoopCase {
         psi0: 0.0,
@@ -1998,7 +2008,7 @@ fn bug_circle_passes_close_to_near_parallel_traffic() {
         category: Category::Powered,
     };
     assert!(case.valid());
-    let f = fly(&case, Follow::Guidance, 150.0);
+    let f = fly_with(&case, Follow::Guidance, 150.0, DmsConfig::default());
     assert!(
         f.min_separation_m >= CLOSED_LOOP_MIN_SEPARATION_M,
         "min separation {} m: {:?}",
