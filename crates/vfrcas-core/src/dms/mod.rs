@@ -17,7 +17,7 @@ pub mod prioritise;
 pub mod profile;
 mod progress;
 pub mod tracking;
-mod verify;
+pub mod verify;
 pub mod volume;
 
 pub use alert::AlertLevel;
@@ -513,7 +513,11 @@ impl Dms {
     ) {
         // A resolution sized by verification ends on RF only once turning back is clear.
         let hold_on = self.state.active().is_some_and(|a| {
-            a.plan.kind == ManoeuvreKind::Escape && a.segment + 1 == a.plan.segments.len()
+            a.plan.kind == ManoeuvreKind::Escape
+                && a.segment + 1 == a.plan.segments.len()
+                && reports
+                    .iter()
+                    .any(|r| r.assessment.rf && intruders[r.index].id == a.target_id)
         }) && !self.turn_back_clear(own, intruders, reports);
         // Advance the manoeuvre in progress.
         if let Some(active) = self.state.active_mut() {

@@ -18,15 +18,28 @@ pub(super) fn own_path(
     horizon_s: f64,
     out: &mut Vec<Vec3>,
 ) {
+    own_path_every(PREDICTION_STEP_S, plan, pos, heading, speed, horizon_s, out);
+}
+
+/// [`own_path`] every `step_s`.
+pub(super) fn own_path_every(
+    step_s: f64,
+    plan: Option<&Plan>,
+    pos: Vec3,
+    heading: f64,
+    speed: f64,
+    horizon_s: f64,
+    out: &mut Vec<Vec3>,
+) {
     match plan {
-        Some(p) => p.path(pos, heading, PREDICTION_STEP_S, horizon_s, out),
+        Some(p) => p.path(pos, heading, step_s, horizon_s, out),
         None => {
             out.clear();
             let v = crate::geometry::heading_unit(heading) * speed;
             // capped as `Plan::path` is, so that a horizon grown from a huge cross-track error
             // cannot allocate without bound
-            let steps = (horizon_s / PREDICTION_STEP_S).ceil().clamp(0.0, 10_000.0) as usize;
-            out.extend((0..=steps).map(|k| pos + v * (k as f64 * PREDICTION_STEP_S)));
+            let steps = (horizon_s / step_s).ceil().clamp(0.0, 10_000.0) as usize;
+            out.extend((0..=steps).map(|k| pos + v * (k as f64 * step_s)));
         }
     }
 }

@@ -14,7 +14,7 @@ use super::arbitrate::remaining;
 use super::arbitrate::Choice;
 use super::assess::{Encounter, RightOfWay};
 use super::manoeuvre::{escape_plan, Plan, Segment, Style, TurnChoice};
-use super::prediction::{own_path, PREDICTION_STEP_S};
+use super::prediction::own_path_every;
 use super::volume::{ResolutionConfig, Volume};
 use super::{Active, Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{wrap_pi, Vec3};
@@ -31,6 +31,23 @@ const HEADING_CHANGES_DEG: [f64; 14] = [
 /// back is clear, or at this plus `manoeuvre.max_resolve_wait_s` (then the path flown is
 /// verified again like any other).
 const ESCAPE_HOLD_S: f64 = 30.0;
+
+/// Step of the verification's predicted paths, s. Between samples the closest approach is
+/// exact for straight flight; on a turn at the double advisory's rate the chord is within a few
+/// metres of the arc.
+pub(super) const VERIFY_STEP_S: f64 = 2.0;
+
+/// The predicted path every [`VERIFY_STEP_S`].
+fn own_path(
+    plan: Option<&Plan>,
+    pos: Vec3,
+    heading: f64,
+    speed: f64,
+    horizon_s: f64,
+    out: &mut Vec<Vec3>,
+) {
+    own_path_every(VERIFY_STEP_S, plan, pos, heading, speed, horizon_s, out);
+}
 
 /// Inside the volume already, a path must open the distance at least this fast, m/s.
 const RECOVERY_RATE_M_S: f64 = 3.0;
@@ -116,7 +133,7 @@ pub(super) struct Prediction {
     pub loss_s: Option<f64>,
 }
 
-/// Flies `path` (positions every [`PREDICTION_STEP_S`]) against `intr` flying straight. Between
+/// Flies `path` (positions every [`VERIFY_STEP_S`]) against `intr` flying straight. Between
 /// samples both move linearly, and the horizontal closest approach of each step is found
 /// exactly; a step counts when the vertical distance there is inside the volume.
 pub(super) fn predict(path: &[Vec3], intr: &AircraftState, req: &Requirement) -> Prediction {
@@ -134,7 +151,7 @@ fn predict_until(
     req: &Requirement,
     stop_at_loss: bool,
 ) -> Prediction {
-    let dt = PREDICTION_STEP_S;
+    let dt = VERIFY_STEP_S;
     let step = intr.vel_m_s * dt;
     let mut out = Prediction {
         margin_m: f64::INFINITY,
@@ -184,11 +201,28 @@ fn predict_until(
     out
 }
 
+/// The closest horizontal approach within `horizon_s` of two aircraft flying straight, m
+/// (infinity when they stay vertically apart by the widest volume, 500 ft, all along).
+fn straight_closest_m(own: &AircraftState, intr: &AircraftState, horizon_s: f64) -> f64 {
+    let d = intr.pos_m - own.pos_m;
+    let dv = intr.vel_m_s - own.vel_m_s;
+    if d.z.abs() - dv.z.abs() * horizon_s >= 500.0 * crate::geometry::FT_M {
+        return f64::INFINITY;
+    }
+    let a = dv.x * dv.x + dv.y * dv.y;
+    let t = if a > 0.0 {
+        (-(d.x * dv.x + d.y * dv.y) / a).clamp(0.0, horizon_s)
+    } else {
+        0.0
+    };
+    ((d.x + dv.x * t).powi(2) + (d.y + dv.y * t).powi(2)).sqrt()
+}
+
 /// Adds the ownship's vertical speed to a predicted path (the plans are horizontal).
 fn climb(path: &mut [Vec3], vz_m_s: f64) {
     if vz_m_s != 0.0 {
         for (k, p) in path.iter_mut().enumerate() {
-            p.z += vz_m_s * PREDICTION_STEP_S * k as f64;
+            p.z += vz_m_s * VERIFY_STEP_S * k as f64;
         }
     }
 }
@@ -290,8 +324,10 @@ impl Dms {
                 });
             }
         }
-        own_path(current.as_ref(), pos, from_psi, v, horizon, &mut path);
-        climb(&mut path, own.vel_m_s.z);
+        // flying straight, the closest approach of the two straight lines bounds the margin:
+        // the path is built only for an intruder that may come within the volume
+        let straight = current.is_none();
+        let mut built = false;
         let reach =
             |st: &AircraftState| (v + st.ground_speed_m_s()) * horizon + volume.horizontal_m;
         let mut threat: Option<Threat> = None;
@@ -303,6 +339,18 @@ impl Dms {
                 continue;
             }
             let now = r.relative.horizontal_range_m;
+            if straight {
+                let closest = straight_closest_m(own, st, horizon);
+                if closest >= volume.horizontal_m {
+                    current_margin = current_margin.min(closest - volume.horizontal_m);
+                    continue;
+                }
+            }
+            if !built {
+                own_path(current.as_ref(), pos, from_psi, v, horizon, &mut path);
+                climb(&mut path, own.vel_m_s.z);
+                built = true;
+            }
             let keep = Requirement::new(volume, None, now);
             let p = predict(&path, st, &keep);
             current_margin = current_margin.min(p.margin_m);
