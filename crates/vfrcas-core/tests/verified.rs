@@ -82,3 +82,43 @@ proptest! {
         );
     }
 }
+
+/// Eq. 4 with the airspeed: `psi_dot = g tan(phi) / V_a`. The same head-on encounter at 50 m/s
+/// over the ground, flown at 40 m/s through the air (a 10 m/s tailwind), turns 50/40 times
+/// faster; an implausible airspeed is refused with the field named, and changes nothing.
+#[test]
+fn the_airspeed_sets_the_turn_rate() {
+    use vfrcas_core::dms::CycleOutput;
+    let own = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
+    let int = Intruder {
+        id: "H".into(),
+        state: AircraftState::new([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]),
+        category: Category::Powered,
+    };
+    let rate = |airspeed: Option<f64>| {
+        let mut dms = Dms::new(DmsConfig::paper()).unwrap();
+        let mut out = CycleOutput::default();
+        dms.step_into_with_airspeed(0.0, &own, airspeed, std::slice::from_ref(&int), &mut out)
+            .unwrap();
+        dms.plan()
+            .expect("a head-on manoeuvre starts")
+            .heading_rate_rad_s
+    };
+    let (ground, air) = (rate(None), rate(Some(40.0)));
+    assert!(
+        (air / ground - 50.0 / 40.0).abs() < 1e-9,
+        "{air} vs {ground}"
+    );
+    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let mut out = CycleOutput::default();
+    for bad in [0.0, -3.0, f64::NAN, 1e6] {
+        let e = dms
+            .step_into_with_airspeed(0.0, &own, Some(bad), std::slice::from_ref(&int), &mut out)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("ownship.airspeed_m_s:"), "{e}");
+    }
+    // nothing changed: the same time is still accepted
+    dms.step_into_with_airspeed(0.0, &own, Some(45.0), &[int], &mut out)
+        .unwrap();
+}

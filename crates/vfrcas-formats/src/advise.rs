@@ -15,6 +15,9 @@ pub struct CycleInput {
     pub t_s: f64,
     /// The ownship.
     pub ownship: AircraftState,
+    /// The ownship's airspeed, m/s (`ownship.airspeed_m_s`, optional: the ground speed stands
+    /// in for it in the turn performance of eq. 3-6 when it is absent).
+    pub airspeed_m_s: Option<f64>,
     /// The intruders.
     pub intruders: Vec<Intruder>,
 }
@@ -97,7 +100,12 @@ pub fn parse_line(line: &str) -> Result<CycleInput, LineError> {
         .and_then(|t| number(t, "t_s"))
         .map_err(|m| err(None, m))?;
     let e = |m: String| err(Some(t_s), m);
-    let ownship = state(field(obj, "ownship", "").map_err(e)?, "ownship").map_err(e)?;
+    let own_v = field(obj, "ownship", "").map_err(e)?;
+    let ownship = state(own_v, "ownship").map_err(e)?;
+    let airspeed_m_s = match own_v.get("airspeed_m_s") {
+        None | Some(Value::Null) => None,
+        Some(a) => Some(number(a, "ownship.airspeed_m_s").map_err(e)?),
+    };
     let list = field(obj, "intruders", "").map_err(e)?;
     let list = list
         .as_array()
@@ -142,6 +150,7 @@ pub fn parse_line(line: &str) -> Result<CycleInput, LineError> {
     Ok(CycleInput {
         t_s,
         ownship,
+        airspeed_m_s,
         intruders,
     })
 }
@@ -272,8 +281,13 @@ impl Session {
     /// Runs one cycle on a parsed input; its output is then [`Session::output`]. After an
     /// error the output and the DMS state are those of the last good cycle.
     pub fn step(&mut self, input: &CycleInput) -> Result<(), DmsError> {
-        self.dms
-            .step_into(input.t_s, &input.ownship, &input.intruders, &mut self.out)
+        self.dms.step_into_with_airspeed(
+            input.t_s,
+            &input.ownship,
+            input.airspeed_m_s,
+            &input.intruders,
+            &mut self.out,
+        )
     }
 
     /// The last cycle's output (after an error, the output of the last good cycle).
@@ -383,6 +397,46 @@ mod tests {
         assert_eq!(again["advisory"], first["advisory"]);
         assert_eq!(again["manoeuvre"]["kind"], "head_on");
         assert_eq!(again["manoeuvre"]["started"], false);
+    }
+
+    #[test]
+    fn the_airspeed_is_optional_and_checked() {
+        let line = |a: &str| {
+            format!(
+                r#"{{"t_s": 1, "ownship": {{"pos_m": [0, 0, 0], "vel_m_s": [50, 0, 0]{a}}}, "intruders": []}}"#
+            )
+        };
+        assert_eq!(parse_line(&line("")).unwrap().airspeed_m_s, None);
+        assert_eq!(
+            parse_line(&line(r#", "airspeed_m_s": null"#))
+                .unwrap()
+                .airspeed_m_s,
+            None
+        );
+        assert_eq!(
+            parse_line(&line(r#", "airspeed_m_s": 42.5"#))
+                .unwrap()
+                .airspeed_m_s,
+            Some(42.5)
+        );
+        let e = parse_line(&line(r#", "airspeed_m_s": "fast""#)).unwrap_err();
+        assert!(
+            e.message.starts_with("ownship.airspeed_m_s:"),
+            "{}",
+            e.message
+        );
+        // a negative airspeed parses, and the DMS refuses it by name; the session goes on
+        let mut s = session();
+        let a = s.answer(&line(r#", "airspeed_m_s": -4"#)).unwrap();
+        assert!(
+            a["error"]
+                .as_str()
+                .unwrap()
+                .starts_with("ownship.airspeed_m_s:"),
+            "{a}"
+        );
+        let a = s.answer(&line(r#", "airspeed_m_s": 45"#)).unwrap();
+        assert!(a.get("error").is_none(), "{a}");
     }
 
     #[test]

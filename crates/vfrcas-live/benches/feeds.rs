@@ -125,6 +125,7 @@ fn serve_cycle(c: &mut Criterion) {
             let input = CycleInput {
                 t_s: t,
                 ownship,
+                airspeed_m_s: None,
                 intruders,
             };
             black_box(engine.run(&input).line.to_string().len())

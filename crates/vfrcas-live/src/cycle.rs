@@ -41,6 +41,8 @@ pub fn cycle_input(
         CycleInput {
             t_s,
             ownship: own,
+            // the live feeds give the ground track; the airspeed is not read yet
+            airspeed_m_s: None,
             intruders,
         },
         implausible,
@@ -228,6 +230,7 @@ mod tests {
         CycleInput {
             t_s,
             ownship: AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]),
+            airspeed_m_s: None,
             intruders: vec![Intruder {
                 id: "4840D6".into(),
                 state: AircraftState::new([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]),

@@ -96,7 +96,9 @@ impl Dms {
         }
         let wants_plan = m.enabled && (forced.is_some() || due(top));
         let target = &intruders[top.index];
-        let plan_for = |ra: Ra, rule: Rule| plan(ra, rule, top, own, &target.state, &self.cfg);
+        let turn_speed = self.turn_speed_m_s(own);
+        let plan_for =
+            |ra: Ra, rule: Rule| plan(ra, rule, top, own, &target.state, &self.cfg, turn_speed);
         let mut plan_now = plan_for(top_ra, top_rule)?;
         let horizon = m.manoeuvre_time_s.min(90.0);
         let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());

@@ -299,6 +299,8 @@ pub struct Dms {
     reports: Vec<IntruderReport>,
     /// The last-resort candidate that kept the volume last cycle (dms/verify.rs).
     last_resort_hint: std::cell::Cell<Option<(Side, usize)>>,
+    /// The ownship's airspeed this cycle, when the input gives it (eq. 3-6).
+    airspeed_m_s: Option<f64>,
 }
 
 impl Dms {
@@ -338,6 +340,7 @@ impl Dms {
             picture: Vec::new(),
             reports: Vec::new(),
             last_resort_hint: std::cell::Cell::new(None),
+            airspeed_m_s: None,
         })
     }
 
@@ -384,7 +387,7 @@ impl Dms {
     }
 
     /// Runs one cycle into `out`, reusing its storage. On an error nothing changes, neither the
-    /// state nor `out`.
+    /// state nor `out`. The ground speed stands in for the airspeed in eq. 3-6.
     pub fn step_into(
         &mut self,
         t_s: f64,
@@ -392,7 +395,31 @@ impl Dms {
         intruders: &[Intruder],
         out: &mut CycleOutput,
     ) -> Result<(), DmsError> {
+        self.step_into_with_airspeed(t_s, own, None, intruders, out)
+    }
+
+    /// [`Dms::step_into`] with the ownship's airspeed, m/s: the turn performance (the usable
+    /// bank of eq. 6 and the heading rate `g tan(phi) / V` of eq. 4) is the airspeed's, the
+    /// planned paths over the ground keep the ground speed. `None`: the ground speed stands in.
+    pub fn step_into_with_airspeed(
+        &mut self,
+        t_s: f64,
+        own: &AircraftState,
+        airspeed_m_s: Option<f64>,
+        intruders: &[Intruder],
+        out: &mut CycleOutput,
+    ) -> Result<(), DmsError> {
         self.validate(t_s, own, intruders)?;
+        if let Some(a) = airspeed_m_s {
+            let max = self.cfg.input.max_speed_m_s;
+            if !(a.is_finite() && a > 0.0 && a <= max) {
+                return Err(input_err(
+                    "ownship.airspeed_m_s",
+                    format!("{a} is not a plausible airspeed (0, {max}] m/s"),
+                ));
+            }
+        }
+        self.airspeed_m_s = airspeed_m_s;
         let mut picture = std::mem::take(&mut self.picture);
         let mut reports = std::mem::take(&mut self.reports);
         self.memory
@@ -630,7 +657,7 @@ impl Dms {
             _ => {}
         }
         let max_rate = {
-            let v = own.ground_speed_m_s();
+            let v = self.turn_speed_m_s(own);
             crate::aircraft::max_heading_rate_rad_s(v, self.cfg.ownship.limits.usable_bank_rad(v))
         };
         let gain = guidance::heading_gain_1_s(
@@ -735,6 +762,12 @@ impl Dms {
         }
     }
 
+    /// The speed of the turn performance (eq. 3-6): the airspeed when given, else the ground
+    /// speed.
+    fn turn_speed_m_s(&self, own: &AircraftState) -> f64 {
+        self.airspeed_m_s.unwrap_or_else(|| own.ground_speed_m_s())
+    }
+
     /// Starts the return onto the original track (true when it starts). The return waits,
     /// flying parallel to the track, while its path would come within the clearance `d_c` of any
     /// aircraft inside the AF1 volume and closer than flying on parallel would: the aircraft that
@@ -757,9 +790,15 @@ impl Dms {
         if wrap_pi(own.heading_rad() - psi0).abs() > RETURN_HEADING_TOLERANCE_RAD {
             return false;
         }
-        let rate = choose_turn(v, None, false, &self.cfg.ownship.limits, m)
-            .map(|t| t.heading_rate_rad_s)
-            .unwrap_or(0.0);
+        let rate = choose_turn(
+            self.turn_speed_m_s(own),
+            None,
+            false,
+            &self.cfg.ownship.limits,
+            m,
+        )
+        .map(|t| t.heading_rate_rad_s)
+        .unwrap_or(0.0);
         let Some(plan) = return_plan(e, v, rate, m) else {
             // already on the track: capture it (aligns the heading, then hands back)
             self.state = State::Capturing;

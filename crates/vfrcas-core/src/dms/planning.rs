@@ -14,6 +14,8 @@ use std::f64::consts::FRAC_PI_2;
 /// The plan for an advisory (Section 4.4): the head-on shape for head-on, overtaking and the
 /// last resort; for a give-way turn on a converging intruder, the circle when eq. 10 holds and
 /// otherwise RSL or RS-LS.
+///
+/// `turn_speed_m_s` is the speed of the turn performance (the airspeed when known).
 pub(super) fn plan(
     ra: Ra,
     rule: Rule,
@@ -21,17 +23,12 @@ pub(super) fn plan(
     own: &AircraftState,
     target: &AircraftState,
     cfg: &DmsConfig,
+    turn_speed_m_s: f64,
 ) -> Result<Plan, PlanError> {
     let m = &cfg.manoeuvre;
     let dir = ra.turn_sign();
     let tc = top.relative.time_to_collision_s();
-    let turn = choose_turn(
-        own.ground_speed_m_s(),
-        tc,
-        ra.is_double(),
-        &cfg.ownship.limits,
-        m,
-    )?;
+    let turn = choose_turn(turn_speed_m_s, tc, ra.is_double(), &cfg.ownship.limits, m)?;
     let converging = matches!(
         top.assessment.encounter,
         Encounter::ConvergingRight | Encounter::ConvergingLeft

@@ -263,7 +263,7 @@ impl Dms {
             return None;
         }
         let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
-        let turn = self.escape_turn(v)?;
+        let turn = self.escape_turn(self.turn_speed_m_s(own))?;
         let horizon = res.horizon_s;
         let volume = self.volume();
         let lr_volume = Volume::nmac_with_margin(res.last_resort_margin_m);
@@ -449,9 +449,15 @@ impl Dms {
         // two side by side.
         if threat.last_resort && preferred == Some(Side::Right) {
             let st = &intruders[threat.index].state;
-            if let Ok(p) =
-                super::planning::plan(Ra::RightRight, Rule::LastResort, top, own, st, &self.cfg)
-            {
+            if let Ok(p) = super::planning::plan(
+                Ra::RightRight,
+                Rule::LastResort,
+                top,
+                own,
+                st,
+                &self.cfg,
+                self.turn_speed_m_s(own),
+            ) {
                 let m = margin_of(&p, &mut path, delay);
                 if m >= 0.0 {
                     self.path_a = path;
@@ -561,7 +567,7 @@ impl Dms {
             return true;
         };
         let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
-        let Some(turn) = self.escape_turn(v) else {
+        let Some(turn) = self.escape_turn(self.turn_speed_m_s(own)) else {
             return true;
         };
         let horizon = self.cfg.resolution.horizon_s;

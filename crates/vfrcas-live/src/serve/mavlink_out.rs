@@ -166,6 +166,7 @@ mod tests {
         CycleInput {
             t_s: 12.0,
             ownship: AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]),
+            airspeed_m_s: None,
             intruders: vec![Intruder {
                 id: "4840D6".into(),
                 state: AircraftState::new([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]),
