@@ -54,6 +54,21 @@ impl Default for InputLimits {
 }
 
 impl InputLimits {
+    /// Checks an optional airspeed: in `(0, max_speed_m_s]`. The error names
+    /// `ownship.airspeed_m_s`.
+    pub fn check_airspeed(&self, airspeed_m_s: Option<f64>) -> Result<(), DmsError> {
+        match airspeed_m_s {
+            Some(a) if !(a.is_finite() && a > 0.0 && a <= self.max_speed_m_s) => Err(input_err(
+                "ownship.airspeed_m_s",
+                format!(
+                    "{a} is not a plausible airspeed (0, {}] m/s",
+                    self.max_speed_m_s
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// Checks a cycle time: finite and within [`InputLimits::max_time_s`]. The error names
     /// `t_s`.
     pub fn check_time(&self, t_s: f64) -> Result<(), DmsError> {

@@ -16,6 +16,7 @@ mod prediction;
 pub mod prioritise;
 pub mod profile;
 mod progress;
+mod side;
 pub mod tracking;
 pub mod verify;
 pub mod volume;
@@ -25,6 +26,7 @@ use config::input_err;
 pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig};
 use prediction::{min_sep_along, own_path};
 use progress::advance;
+pub use side::Side;
 pub use volume::{ResolutionConfig, Volume, WellClearDefinition};
 
 use crate::geometry::{right_unit, wrap_pi, Vec3};
@@ -157,45 +159,6 @@ pub struct CycleOutput {
     pub finished: Option<ManoeuvreKind>,
     /// The served intruder needed a manoeuvre that could not be planned (the advisory stands).
     pub plan_error: Option<PlanError>,
-}
-
-/// A side of the ownship: the side of a turn, of a beam.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Side {
-    /// To the left (a left turn, 9 o'clock).
-    Left,
-    /// To the right (a right turn, 3 o'clock).
-    Right,
-}
-
-impl Side {
-    /// The side of a sign: positive right, negative left, `None` for 0.
-    pub fn from_sign(sign: i8) -> Option<Side> {
-        match sign.signum() {
-            1 => Some(Side::Right),
-            -1 => Some(Side::Left),
-            _ => None,
-        }
-    }
-
-    /// The side an advisory turns to, `None` when it does not turn.
-    pub fn of(ra: Ra) -> Option<Side> {
-        Side::from_sign(ra.turn_sign())
-    }
-
-    /// +1 right, -1 left.
-    pub fn sign(self) -> i8 {
-        match self {
-            Side::Left => -1,
-            Side::Right => 1,
-        }
-    }
-
-    /// +1.0 right, -1.0 left.
-    pub fn factor(self) -> f64 {
-        f64::from(self.sign())
-    }
 }
 
 /// The phases of the DMS state machine, see [`Dms::phase`].
@@ -410,15 +373,7 @@ impl Dms {
         out: &mut CycleOutput,
     ) -> Result<(), DmsError> {
         self.validate(t_s, own, intruders)?;
-        if let Some(a) = airspeed_m_s {
-            let max = self.cfg.input.max_speed_m_s;
-            if !(a.is_finite() && a > 0.0 && a <= max) {
-                return Err(input_err(
-                    "ownship.airspeed_m_s",
-                    format!("{a} is not a plausible airspeed (0, {max}] m/s"),
-                ));
-            }
-        }
+        self.cfg.input.check_airspeed(airspeed_m_s)?;
         self.airspeed_m_s = airspeed_m_s;
         let mut picture = std::mem::take(&mut self.picture);
         let mut reports = std::mem::take(&mut self.reports);

@@ -686,7 +686,10 @@ mod tests {
         let want = (600.0 - x) / 200.0;
         let got = p.loss_s.expect("lost");
         // the loss time is the first sample or closest point inside: within one step
-        assert!(got >= want - 1e-9 && got <= want + 1.0, "{got} vs {want}");
+        assert!(
+            got >= want - 1e-9 && got <= want + VERIFY_STEP_S,
+            "{got} vs {want}"
+        );
     }
 
     #[test]
@@ -701,7 +704,7 @@ mod tests {
     fn inside_the_volume_an_opening_path_is_kept() {
         // 60 m apart and opening at 5 m/s: more than the recovery rate, so kept
         let path: Vec<Vec3> = (0..=10)
-            .map(|k| Vec3::new(0.0, -5.0 * k as f64, 0.0))
+            .map(|k| Vec3::new(0.0, -5.0 * VERIFY_STEP_S * k as f64, 0.0))
             .collect();
         let intr = AircraftState::new([0.0, 60.0, 0.0], [0.0, 0.0, 0.0]);
         assert_eq!(predict(&path, &intr, &req(600.0, 60.0)).loss_s, None);
