@@ -264,6 +264,8 @@ pub struct Dms {
     last_resort_hint: std::cell::Cell<Option<(Side, usize)>>,
     /// The ownship's airspeed this cycle, when the input gives it (eq. 3-6).
     airspeed_m_s: Option<f64>,
+    /// The measured turn rate of each intruder of the picture, rad/s (dms/verify.rs).
+    turns: Vec<f64>,
 }
 
 impl Dms {
@@ -304,6 +306,7 @@ impl Dms {
             reports: Vec::new(),
             last_resort_hint: std::cell::Cell::new(None),
             airspeed_m_s: None,
+            turns: Vec::new(),
         })
     }
 
@@ -379,6 +382,10 @@ impl Dms {
         let mut reports = std::mem::take(&mut self.reports);
         self.memory
             .picture(t_s, intruders, &self.cfg.tracking, &mut picture);
+        self.turns.clear();
+        let memory = &self.memory;
+        self.turns
+            .extend(picture.iter().map(|i| memory.turn_rate_rad_s(&i.id)));
         let cfg = &self.cfg;
         self.det.clear();
         self.rel.clear();

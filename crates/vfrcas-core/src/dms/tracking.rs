@@ -42,7 +42,18 @@ impl TrackingConfig {
 #[derive(Clone, Debug, Default)]
 pub(super) struct Memory {
     last: Vec<(Intruder, f64)>,
+    /// Per intruder: the time and track of the state the turn rate is measured from, and the
+    /// rate measured.
+    anchors: Vec<(String, f64, f64, f64)>,
 }
+
+/// The turn rate is measured over at least this baseline, s: long enough that sensor noise on
+/// the velocity (2 m/s on 50 m/s, 0.04 rad) makes less than 0.02 rad/s.
+const TURN_BASELINE_S: f64 = 4.0;
+/// Measured turn rates below this are taken as straight flight, rad/s (0.9 deg/s).
+const TURN_DEADBAND_RAD_S: f64 = 0.03;
+/// And above this as implausible for the traffic of this system, rad/s (6 deg/s).
+const TURN_MAX_RAD_S: f64 = 0.105;
 
 impl Memory {
     /// The cycle's picture into `out`: the input first (in its order, so that the input's
@@ -59,6 +70,9 @@ impl Memory {
         out.extend_from_slice(input);
         self.last
             .retain(|(_, seen)| t_s - *seen <= cfg.coast_time_s + 1e-9);
+        let last = &self.last;
+        self.anchors
+            .retain(|a| input.iter().any(|i| i.id == a.0) || last.iter().any(|l| l.0.id == a.0));
         for (intr, seen) in &self.last {
             if !input.iter().any(|i| i.id == intr.id) {
                 out.push(Intruder {
@@ -71,6 +85,17 @@ impl Memory {
             }
         }
         for i in input {
+            let heading = i.state.heading_rad();
+            let moving = i.state.ground_speed_m_s() >= 5.0;
+            match self.anchors.iter_mut().find(|a| a.0 == i.id) {
+                Some(a) if t_s - a.1 >= TURN_BASELINE_S => {
+                    let raw = crate::geometry::wrap_pi(heading - a.2) / (t_s - a.1);
+                    a.3 = if moving { raw } else { 0.0 };
+                    (a.1, a.2) = (t_s, heading);
+                }
+                Some(_) => {}
+                None => self.anchors.push((i.id.clone(), t_s, heading, 0.0)),
+            }
             match self.last.iter_mut().find(|(x, _)| x.id == i.id) {
                 Some(e) => {
                     e.0.clone_from(i);
@@ -81,8 +106,68 @@ impl Memory {
         }
     }
 
+    /// The intruder's measured turn rate, rad/s, positive right: 0 inside the dead band or
+    /// for an unknown id, at most 6 deg/s either way.
+    pub(super) fn turn_rate_rad_s(&self, id: &str) -> f64 {
+        let r = self.anchors.iter().find(|a| a.0 == id).map_or(0.0, |a| a.3);
+        if r.abs() < TURN_DEADBAND_RAD_S {
+            0.0
+        } else {
+            r.clamp(-TURN_MAX_RAD_S, TURN_MAX_RAD_S)
+        }
+    }
+
     /// Some intruder is being dead-reckoned (the memory holds local-frame positions).
     pub(super) fn coasting(&self, last_t_s: Option<f64>) -> bool {
         self.last.iter().any(|(_, seen)| Some(*seen) != last_t_s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::heading_unit;
+    use crate::traffic::Category;
+
+    fn seen(id: &str, heading: f64) -> Intruder {
+        Intruder {
+            id: id.into(),
+            state: AircraftState {
+                pos_m: crate::geometry::Vec3::ZERO,
+                vel_m_s: heading_unit(heading) * 50.0,
+            },
+            category: Category::Powered,
+        }
+    }
+
+    #[test]
+    fn a_turn_is_measured_over_the_baseline_and_noise_is_not_a_turn() {
+        let (mut m, cfg, mut out) = (Memory::default(), TrackingConfig::default(), Vec::new());
+        let rate = 3f64.to_radians();
+        // a 3 deg/s right turn and a straight track whose heading jitters by +-0.04 rad
+        for k in 0..=50 {
+            let t = k as f64 * 0.2;
+            let jitter = if k % 2 == 0 { 0.04 } else { -0.04 };
+            m.picture(
+                t,
+                &[seen("T", rate * t), seen("S", 1.0 + jitter)],
+                &cfg,
+                &mut out,
+            );
+        }
+        assert!(
+            (m.turn_rate_rad_s("T") - rate).abs() < 1e-9,
+            "{}",
+            m.turn_rate_rad_s("T")
+        );
+        assert_eq!(m.turn_rate_rad_s("S"), 0.0);
+        assert_eq!(m.turn_rate_rad_s("unknown"), 0.0);
+        // a left turn beyond what this traffic can fly is clamped
+        let mut m = Memory::default();
+        for k in 0..=50 {
+            let t = k as f64 * 0.2;
+            m.picture(t, &[seen("F", -0.5 * t)], &cfg, &mut out);
+        }
+        assert_eq!(m.turn_rate_rad_s("F"), -TURN_MAX_RAD_S);
     }
 }

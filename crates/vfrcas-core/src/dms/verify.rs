@@ -136,23 +136,60 @@ pub(super) struct Prediction {
 /// Flies `path` (positions every [`VERIFY_STEP_S`]) against `intr` flying straight. Between
 /// samples both move linearly, and the horizontal closest approach of each step is found
 /// exactly; a step counts when the vertical distance there is inside the volume.
-pub(super) fn predict(path: &[Vec3], intr: &AircraftState, req: &Requirement) -> Prediction {
-    predict_until(path, intr, req, false)
+pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Prediction {
+    let straight = predict_until(path, &intr.state, 0.0, req, false);
+    if intr.turn_rad_s == 0.0 {
+        return straight;
+    }
+    // a turning intruder may also roll out: both projections must keep the volume
+    let arc = predict_until(path, &intr.state, intr.turn_rad_s, req, false);
+    Prediction {
+        margin_m: straight.margin_m.min(arc.margin_m),
+        loss_s: match (straight.loss_s, arc.loss_s) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        },
+    }
 }
 
 /// True when `path` keeps `req` from `intr` (see [`predict`]; stops at the first loss).
-pub(super) fn keeps(path: &[Vec3], intr: &AircraftState, req: &Requirement) -> bool {
-    predict_until(path, intr, req, true).loss_s.is_none()
+pub(super) fn keeps(path: &[Vec3], intr: &Track, req: &Requirement) -> bool {
+    predict_until(path, &intr.state, 0.0, req, true)
+        .loss_s
+        .is_none()
+        && (intr.turn_rad_s == 0.0
+            || predict_until(path, &intr.state, intr.turn_rad_s, req, true)
+                .loss_s
+                .is_none())
 }
+
+/// An intruder as the verification projects it: its state, and its measured turn rate (0 for
+/// straight flight), with which it is also projected along an arc for at most
+/// [`TURN_HOLD_S`].
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Track {
+    pub state: AircraftState,
+    pub turn_rad_s: f64,
+}
+
+/// A turning intruder is projected turning for at most this long, then straight, s (a 90
+/// degree turn at 3 deg/s).
+const TURN_HOLD_S: f64 = 30.0;
 
 fn predict_until(
     path: &[Vec3],
     intr: &AircraftState,
+    turn_rad_s: f64,
     req: &Requirement,
     stop_at_loss: bool,
 ) -> Prediction {
     let dt = VERIFY_STEP_S;
-    let step = intr.vel_m_s * dt;
+    // the intruder's velocity over each step (turned at mid-step while it turns)
+    let (hs, hc) = (0.5 * turn_rad_s * dt).sin_cos();
+    let (ws, wc) = (turn_rad_s * dt).sin_cos();
+    let rot = |v: Vec3, (s, c): (f64, f64)| Vec3::new(v.x * c - v.y * s, v.x * s + v.y * c, v.z);
+    let mut vel = intr.vel_m_s;
+    let mut q = intr.pos_m;
     let mut out = Prediction {
         margin_m: f64::INFINITY,
         loss_s: None,
@@ -183,7 +220,13 @@ fn predict_until(
         if stop_at_loss && out.loss_s.is_some() {
             return out;
         }
-        let d1 = intr.pos_m + step * (k as f64 + 1.0) - w[1];
+        if turn_rad_s != 0.0 && (k as f64) * dt < TURN_HOLD_S {
+            q = q + rot(vel, (hs, hc)) * dt;
+            vel = rot(vel, (ws, wc));
+        } else {
+            q = q + vel * dt;
+        }
+        let d1 = q - w[1];
         let dd = d1 - d0;
         let a = dd.x * dd.x + dd.y * dd.y;
         let s = if a > 0.0 {
@@ -311,9 +354,9 @@ impl Dms {
             own_path(without.as_ref(), pos, psi, v, horizon, &mut path);
             climb(&mut path, own.vel_m_s.z);
             let kept = reports.iter().all(|r| {
-                let st = &intruders[r.index].state;
+                let tr = self.track_of(intruders, r.index);
                 let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
-                predict(&path, st, &req).loss_s.is_none()
+                predict(&path, &tr, &req).loss_s.is_none()
             });
             if kept {
                 self.path_a = path;
@@ -335,6 +378,7 @@ impl Dms {
         let mut scratch = std::mem::take(&mut self.path_b);
         for r in reports {
             let st = &intruders[r.index].state;
+            let tr = self.track_of(intruders, r.index);
             if r.relative.horizontal_range_m > reach(st) {
                 continue;
             }
@@ -352,7 +396,7 @@ impl Dms {
                 built = true;
             }
             let keep = Requirement::new(volume, None, now);
-            let p = predict(&path, st, &keep);
+            let p = predict(&path, &tr, &keep);
             current_margin = current_margin.min(p.margin_m);
             let Some(loss_s) = p.loss_s else { continue };
             if p.margin_m >= -KEEP_TOLERANCE * volume.horizontal_m {
@@ -369,9 +413,9 @@ impl Dms {
                 // holds while one of its manoeuvres, started after its delay and the slack,
                 // still keeps the last-resort volume
                 let lr = Requirement::new(lr_volume, None, now);
-                predict(&path, st, &lr).loss_s.is_some() && {
+                predict(&path, &tr, &lr).loss_s.is_some() && {
                     let wait = delay + res.last_resort_slack_s;
-                    !self.any_keeps(own, st, &lr, turn, wait, &mut scratch)
+                    !self.any_keeps(own, &tr, &lr, turn, wait, &mut scratch)
                 }
             } else {
                 loss_s <= due_s
@@ -399,9 +443,9 @@ impl Dms {
                 .active()
                 .is_some_and(|a| t_s - a.start_t_s < delay + res.last_resort_slack_s);
         if young {
-            let st = &intruders[threat.index].state;
+            let tr = self.track_of(intruders, threat.index);
             let lr = Requirement::new(lr_volume, None, top.relative.horizontal_range_m);
-            if keeps(&path, st, &lr) {
+            if keeps(&path, &tr, &lr) {
                 self.path_a = path;
                 return None;
             }
@@ -439,7 +483,7 @@ impl Dms {
                     } else {
                         Requirement::new(volume, Some(res), r.relative.horizontal_range_m)
                     };
-                    predict(path, &intruders[r.index].state, &req).margin_m
+                    predict(path, &self.track_of(intruders, r.index), &req).margin_m
                 })
                 .fold(f64::INFINITY, f64::min)
         };
@@ -590,9 +634,9 @@ impl Dms {
             reports
                 .iter()
                 .map(|r| {
-                    let st = &intruders[r.index].state;
+                    let tr = self.track_of(intruders, r.index);
                     let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
-                    predict(path, st, &req).margin_m
+                    predict(path, &tr, &req).margin_m
                 })
                 .fold(f64::INFINITY, f64::min)
         };
@@ -609,7 +653,7 @@ impl Dms {
     fn any_keeps(
         &self,
         own: &AircraftState,
-        intr: &AircraftState,
+        intr: &Track,
         req: &Requirement,
         turn: TurnChoice,
         wait_s: f64,
@@ -652,6 +696,14 @@ impl Dms {
         })
     }
 
+    /// Intruder `i` of the picture as the verification projects it (with its measured turn).
+    fn track_of(&self, intruders: &[Intruder], i: usize) -> Track {
+        Track {
+            state: intruders[i].state,
+            turn_rad_s: self.turns.get(i).copied().unwrap_or(0.0),
+        }
+    }
+
     /// The protection volume of the configuration.
     pub(super) fn volume(&self) -> Volume {
         self.cfg.well_clear.volume(self.cfg.manoeuvre.clearance_m)
@@ -661,6 +713,13 @@ impl Dms {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn straight(state: AircraftState) -> Track {
+        Track {
+            state,
+            turn_rad_s: 0.0,
+        }
+    }
 
     fn req(h: f64, now: f64) -> Requirement {
         Requirement::new(
@@ -679,7 +738,7 @@ mod tests {
         // point half-way between two samples
         let path = vec![Vec3::new(0.0, 0.0, 0.0); 11];
         let intr = AircraftState::new([-500.0 - 100.0, 50.0, 0.0], [200.0, 0.0, 0.0]);
-        let p = predict(&path, &intr, &req(100.0, 1e9));
+        let p = predict(&path, &straight(intr), &req(100.0, 1e9));
         assert!((p.margin_m - (50.0 - 100.0)).abs() < 1e-9, "{p:?}");
         // first below 100 m where x = -sqrt(100^2 - 50^2)
         let x = (100f64.powi(2) - 50f64.powi(2)).sqrt();
@@ -696,7 +755,7 @@ mod tests {
     fn vertically_separated_traffic_is_no_loss() {
         let path = vec![Vec3::new(0.0, 0.0, 0.0); 11];
         let intr = AircraftState::new([-600.0, 0.0, 150.0], [200.0, 0.0, 0.0]);
-        let p = predict(&path, &intr, &req(100.0, 1e9));
+        let p = predict(&path, &straight(intr), &req(100.0, 1e9));
         assert_eq!(p.loss_s, None);
     }
 
@@ -707,9 +766,14 @@ mod tests {
             .map(|k| Vec3::new(0.0, -5.0 * VERIFY_STEP_S * k as f64, 0.0))
             .collect();
         let intr = AircraftState::new([0.0, 60.0, 0.0], [0.0, 0.0, 0.0]);
-        assert_eq!(predict(&path, &intr, &req(600.0, 60.0)).loss_s, None);
+        assert_eq!(
+            predict(&path, &straight(intr), &req(600.0, 60.0)).loss_s,
+            None
+        );
         // holding station is not
         let still = vec![Vec3::new(0.0, 0.0, 0.0); 11];
-        assert!(predict(&still, &intr, &req(600.0, 60.0)).loss_s.is_some());
+        assert!(predict(&still, &straight(intr), &req(600.0, 60.0))
+            .loss_s
+            .is_some());
     }
 }
