@@ -126,6 +126,18 @@ pub fn wrap_pi(a_rad: f64) -> f64 {
     }
 }
 
+/// The parameter `s` in `[0, s_max]` at which `d0 + s * step` is horizontally closest to the
+/// origin (0 when `step` has no horizontal part): the closest approach of two aircraft moving
+/// linearly, with `d0` their separation and `step` its change per unit of `s`.
+pub fn horizontal_closest_s(d0: Vec3, step: Vec3, s_max: f64) -> f64 {
+    let a = step.x * step.x + step.y * step.y;
+    if a > 0.0 {
+        (-(d0.x * step.x + d0.y * step.y) / a).clamp(0.0, s_max)
+    } else {
+        0.0
+    }
+}
+
 /// Track angle of a horizontal velocity, from north towards east, in `[0, 2 pi)` (eq. 12).
 pub fn heading_of(v: Vec3) -> f64 {
     wrap_two_pi(v.y.atan2(v.x))

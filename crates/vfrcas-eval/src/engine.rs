@@ -419,11 +419,7 @@ impl Segment {
 
     /// `s` of the smallest horizontal distance.
     fn closest_horizontal(&self) -> f64 {
-        let a = Self::h2(self.step);
-        if a <= 0.0 {
-            return 0.0;
-        }
-        (-Self::hdot(self.d0, self.step) / a).clamp(0.0, 1.0)
+        vfrcas_core::geometry::horizontal_closest_s(self.d0, self.step, 1.0)
     }
 
     /// `s` of the smallest 3-D distance.

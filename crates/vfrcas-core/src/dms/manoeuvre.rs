@@ -385,6 +385,23 @@ pub struct TurnChoice {
     pub heading_change_rad: f64,
 }
 
+/// The maximum heading rate of eq. 4 at the usable bank (eq. 6), rad/s; an error when the
+/// aircraft cannot turn at this speed.
+pub fn usable_heading_rate_rad_s(
+    speed_m_s: f64,
+    limits: &AircraftLimits,
+) -> Result<f64, PlanError> {
+    let bank = limits.usable_bank_rad(speed_m_s);
+    // written so that a NaN speed or bank also refuses
+    if speed_m_s.is_nan() || speed_m_s <= 0.0 || bank.is_nan() || bank <= 1e-6 {
+        return Err(PlanError::CannotTurn {
+            speed_m_s,
+            bank_rad: bank,
+        });
+    }
+    Ok(max_heading_rate_rad_s(speed_m_s, bank))
+}
+
 /// Chooses style and rate (Section 5.2.1): the maximum heading rate of eq. 4 at the usable
 /// bank, times the style's fraction for a single or double advisory (or the override).
 pub fn choose_turn(
@@ -394,14 +411,7 @@ pub fn choose_turn(
     limits: &AircraftLimits,
     cfg: &ManoeuvreConfig,
 ) -> Result<TurnChoice, PlanError> {
-    let bank = limits.usable_bank_rad(speed_m_s);
-    // written so that a NaN speed or bank also refuses
-    if speed_m_s.is_nan() || speed_m_s <= 0.0 || bank.is_nan() || bank <= 1e-6 {
-        return Err(PlanError::CannotTurn {
-            speed_m_s,
-            bank_rad: bank,
-        });
-    }
+    let max_rate = usable_heading_rate_rad_s(speed_m_s, limits)?;
     let style = match cfg.style {
         StyleChoice::Average => Style::Average,
         StyleChoice::Exaggerated => Style::Exaggerated,
@@ -422,7 +432,7 @@ pub fn choose_turn(
         .unwrap_or(fractions[usize::from(double)]);
     Ok(TurnChoice {
         style,
-        heading_rate_rad_s: fraction * max_heading_rate_rad_s(speed_m_s, bank),
+        heading_rate_rad_s: fraction * max_rate,
         heading_change_rad: dpsi,
     })
 }

@@ -13,11 +13,11 @@ use super::advise::{Ra, Rule};
 use super::arbitrate::remaining;
 use super::arbitrate::Choice;
 use super::assess::{Encounter, RightOfWay};
-use super::manoeuvre::{escape_plan, Plan, Segment, Style, TurnChoice};
+use super::manoeuvre::{escape_plan, usable_heading_rate_rad_s, Plan, Segment, Style, TurnChoice};
 use super::prediction::own_path_every;
 use super::volume::{ResolutionConfig, Volume};
 use super::{Active, Advisory, Dms, IntruderReport, Side, State};
-use crate::geometry::{wrap_pi, Vec3};
+use crate::geometry::{horizontal_closest_s, wrap_pi, Vec3};
 use crate::traffic::{AircraftState, Intruder};
 
 /// The heading changes tried on each side, degrees, smallest first: the first that keeps the
@@ -37,16 +37,42 @@ const ESCAPE_HOLD_S: f64 = 30.0;
 /// metres of the arc.
 pub(super) const VERIFY_STEP_S: f64 = 2.0;
 
-/// The predicted path every [`VERIFY_STEP_S`].
+/// The predicted path every [`VERIFY_STEP_S`], climbing at the ownship's vertical speed
+/// `vz_m_s` (the plans are horizontal).
 fn own_path(
     plan: Option<&Plan>,
-    pos: Vec3,
-    heading: f64,
-    speed: f64,
+    (pos, heading, speed, vz_m_s): (Vec3, f64, f64, f64),
     horizon_s: f64,
     out: &mut Vec<Vec3>,
 ) {
     own_path_every(VERIFY_STEP_S, plan, pos, heading, speed, horizon_s, out);
+    if vz_m_s != 0.0 {
+        for (k, p) in out.iter_mut().enumerate() {
+            p.z += vz_m_s * VERIFY_STEP_S * k as f64;
+        }
+    }
+}
+
+/// A turn from `psi` onto `heading` at the candidates' rate after `wait_s`, then that heading
+/// (the parallel leg, the turn back).
+fn turn_onto(
+    heading: f64,
+    psi: f64,
+    turn: TurnChoice,
+    v: f64,
+    wait_s: f64,
+    horizon_s: f64,
+) -> Plan {
+    let d = wrap_pi(heading - psi);
+    escape_plan(
+        if d >= 0.0 { 1 } else { -1 },
+        d.abs(),
+        turn,
+        v,
+        wait_s,
+        horizon_s,
+        0.0,
+    )
 }
 
 /// Inside the volume already, a path must open the distance at least this fast, m/s.
@@ -207,7 +233,7 @@ fn predict_until(
         return out;
     };
     // vertically apart over the whole path: nothing to check
-    // (the own path climbs at a constant rate, see `climb`)
+    // (the own path climbs at a constant rate, see `own_path`)
     let dz0 = intr.pos_m.z - first.z;
     let span = (path.len() - 1) as f64 * dt;
     let own_dz = path.last().map_or(0.0, |l| l.z - first.z);
@@ -228,12 +254,7 @@ fn predict_until(
         }
         let d1 = q - w[1];
         let dd = d1 - d0;
-        let a = dd.x * dd.x + dd.y * dd.y;
-        let s = if a > 0.0 {
-            (-(d0.x * dd.x + d0.y * dd.y) / a).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let s = horizontal_closest_s(d0, dd, 1.0);
         let t0 = k as f64 * dt;
         if s > 0.0 && s < 1.0 {
             note(t0 + s * dt, d0 + dd * s, &mut out);
@@ -252,22 +273,8 @@ fn straight_closest_m(own: &AircraftState, intr: &AircraftState, horizon_s: f64)
     if d.z.abs() - dv.z.abs() * horizon_s >= 500.0 * crate::geometry::FT_M {
         return f64::INFINITY;
     }
-    let a = dv.x * dv.x + dv.y * dv.y;
-    let t = if a > 0.0 {
-        (-(d.x * dv.x + d.y * dv.y) / a).clamp(0.0, horizon_s)
-    } else {
-        0.0
-    };
+    let t = horizontal_closest_s(d, dv, horizon_s);
     ((d.x + dv.x * t).powi(2) + (d.y + dv.y * t).powi(2)).sqrt()
-}
-
-/// Adds the ownship's vertical speed to a predicted path (the plans are horizontal).
-fn climb(path: &mut [Vec3], vz_m_s: f64) {
-    if vz_m_s != 0.0 {
-        for (k, p) in path.iter_mut().enumerate() {
-            p.z += vz_m_s * VERIFY_STEP_S * k as f64;
-        }
-    }
 }
 
 /// One candidate and how it does.
@@ -305,7 +312,12 @@ impl Dms {
         if !res.enabled || !self.cfg.manoeuvre.enabled {
             return None;
         }
-        let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
+        let (pos, psi, v, vz) = (
+            own.pos_m,
+            own.heading_rad(),
+            own.ground_speed_m_s(),
+            own.vel_m_s.z,
+        );
         let turn = self.escape_turn(self.turn_speed_m_s(own))?;
         let horizon = res.horizon_s;
         let volume = self.volume();
@@ -324,11 +336,9 @@ impl Dms {
                 from_psi = heading;
                 Some(plan)
             }
-            (None, State::AwaitingReturn | State::Capturing) => self.track.map(|(_, track)| {
-                let d = wrap_pi(track - psi);
-                let side = if d >= 0.0 { 1 } else { -1 };
-                escape_plan(side, d.abs(), turn, v, 0.0, horizon, 0.0)
-            }),
+            (None, State::AwaitingReturn | State::Capturing) => self
+                .track
+                .map(|(_, track)| turn_onto(track, psi, turn, v, 0.0, horizon)),
             (None, State::Idle | State::Holding) => None,
         };
         let mut path = std::mem::take(&mut self.path_a);
@@ -337,22 +347,12 @@ impl Dms {
         // advisory stands as it is and no manoeuvre is flown.
         if let Some(c) = choice.filter(|c| c.plan.is_some()) {
             let without = match &self.state {
-                State::AwaitingReturn | State::Capturing => self.track.map(|(_, track)| {
-                    let d = wrap_pi(track - psi);
-                    escape_plan(
-                        if d >= 0.0 { 1 } else { -1 },
-                        d.abs(),
-                        turn,
-                        v,
-                        0.0,
-                        horizon,
-                        0.0,
-                    )
-                }),
+                State::AwaitingReturn | State::Capturing => self
+                    .track
+                    .map(|(_, track)| turn_onto(track, psi, turn, v, 0.0, horizon)),
                 _ => None,
             };
-            own_path(without.as_ref(), pos, psi, v, horizon, &mut path);
-            climb(&mut path, own.vel_m_s.z);
+            own_path(without.as_ref(), (pos, psi, v, vz), horizon, &mut path);
             let kept = reports.iter().all(|r| {
                 let tr = self.track_of(intruders, r.index);
                 let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
@@ -391,8 +391,7 @@ impl Dms {
                 }
             }
             if !built {
-                own_path(current.as_ref(), pos, from_psi, v, horizon, &mut path);
-                climb(&mut path, own.vel_m_s.z);
+                own_path(current.as_ref(), (pos, from_psi, v, vz), horizon, &mut path);
                 built = true;
             }
             let keep = Requirement::new(volume, None, now);
@@ -470,8 +469,7 @@ impl Dms {
             if wait > 0.0 {
                 flown.segments.insert(0, Segment::wait(wait));
             }
-            own_path(Some(&flown), pos, psi, v, horizon, path);
-            climb(path, own.vel_m_s.z);
+            own_path(Some(&flown), (pos, psi, v, vz), horizon, path);
             reports
                 .iter()
                 .filter(|r| r.relative.horizontal_range_m <= reach(&intruders[r.index].state))
@@ -616,21 +614,17 @@ impl Dms {
         };
         let horizon = self.cfg.resolution.horizon_s;
         let volume = self.volume();
-        let d = wrap_pi(track - psi);
-        let side = if d >= 0.0 { 1 } else { -1 };
-        let back = escape_plan(
-            side,
-            d.abs(),
+        let back = turn_onto(
+            track,
+            psi,
             turn,
             v,
             self.cfg.ownship.response_delay_s,
             horizon,
-            0.0,
         );
         let mut path = std::mem::take(&mut self.path_b);
         let worst = |plan: Option<&Plan>, path: &mut Vec<Vec3>| {
-            own_path(plan, pos, psi, v, horizon, path);
-            climb(path, own.vel_m_s.z);
+            own_path(plan, (pos, psi, v, own.vel_m_s.z), horizon, path);
             reports
                 .iter()
                 .map(|r| {
@@ -664,8 +658,12 @@ impl Dms {
         let mut try_one = |(side, k): (Side, usize)| {
             let deg = HEADING_CHANGES_DEG[k];
             let plan = escape_plan(side.sign(), deg.to_radians(), turn, v, wait_s, horizon, 0.0);
-            own_path(Some(&plan), pos, psi, v, horizon + wait_s, path);
-            climb(path, own.vel_m_s.z);
+            own_path(
+                Some(&plan),
+                (pos, psi, v, own.vel_m_s.z),
+                horizon + wait_s,
+                path,
+            );
             keeps(path, intr, req)
         };
         // the one that worked last cycle first: it usually still does
@@ -684,14 +682,10 @@ impl Dms {
     /// The turn of the resolution candidates: the double advisory's rate of the exaggerated
     /// style, at the usable bank (eq. 4-6).
     fn escape_turn(&self, speed_m_s: f64) -> Option<TurnChoice> {
-        let bank = self.cfg.ownship.limits.usable_bank_rad(speed_m_s);
-        if speed_m_s.is_nan() || speed_m_s <= 0.0 || bank.is_nan() || bank <= 1e-6 {
-            return None;
-        }
-        let fraction = self.cfg.manoeuvre.exaggerated_rate_fraction[1];
+        let max_rate = usable_heading_rate_rad_s(speed_m_s, &self.cfg.ownship.limits).ok()?;
         Some(TurnChoice {
             style: Style::Exaggerated,
-            heading_rate_rad_s: fraction * crate::aircraft::max_heading_rate_rad_s(speed_m_s, bank),
+            heading_rate_rad_s: self.cfg.manoeuvre.exaggerated_rate_fraction[1] * max_rate,
             heading_change_rad: std::f64::consts::PI,
         })
     }

@@ -6,7 +6,7 @@
 #![allow(dead_code)]
 
 use vfrcas_core::dms::{CycleOutput, Dms};
-use vfrcas_core::geometry::{heading_unit, Vec3};
+use vfrcas_core::geometry::{heading_unit, horizontal_closest_s, Vec3};
 use vfrcas_core::traffic::{AircraftState, Intruder};
 
 /// The step of the flyer and the DMS period, s.
@@ -15,13 +15,7 @@ pub const DT_S: f64 = 0.2;
 /// Minimum horizontal distance from the origin of the segment `a`-`b`.
 pub fn segment_min(a: Vec3, b: Vec3) -> f64 {
     let d = b - a;
-    let dd = d.x * d.x + d.y * d.y;
-    let s = if dd > 0.0 {
-        (-(a.x * d.x + a.y * d.y) / dd).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + d * s).horizontal_norm()
+    (a + d * horizontal_closest_s(a, d, 1.0)).horizontal_norm()
 }
 
 /// The ownship at one cycle: its state and its heading, continuous (not wrapped).
