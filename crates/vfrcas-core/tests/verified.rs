@@ -122,3 +122,68 @@ fn the_airspeed_sets_the_turn_rate() {
     dms.step_into_with_airspeed(0.0, &own, Some(45.0), &[int], &mut out)
         .unwrap();
 }
+
+/// The stand-on aircraft's last resort keeps the protection volume by default
+/// (`resolution.last_resort_keeps = "well_clear"`): against an unequipped give-way intruder
+/// converging from the left, or overtaking it, it holds, then acts at the last point where it
+/// can still stay well clear alone, and passes outside the small-UAS volume (2000 ft). With
+/// `last_resort_keeps = "nmac"` the same flight holds longer and passes inside it, outside the
+/// NMAC volume.
+#[test]
+fn a_stand_on_aircraft_stays_well_clear_alone() {
+    use vfrcas_core::dms::LastResortKeeps;
+    let small_uas_m = 2000.0 * vfrcas_core::geometry::FT_M;
+    // (intruder heading, speed): converging from the left at 45, 90 and 120 degrees, and an
+    // overtaker from dead astern
+    for (heading_deg, v_int) in [(45.0, 40.0), (90.0, 40.0), (120.0, 30.0), (0.0, 75.0)] {
+        let heading = f64::to_radians(heading_deg);
+        let fly = |keeps: LastResortKeeps| {
+            let mut cfg = DmsConfig::default();
+            cfg.resolution.last_resort_keeps = keeps;
+            let mut dms = Dms::new(cfg).unwrap();
+            let int = intruder(50.0, heading, v_int, 70.0, 0.0);
+            let mut first = None;
+            let mut acted_s = None;
+            let sep = fly_loop(
+                &mut dms,
+                (Vec3::new(0.0, 0.0, 1000.0), 0.0, 50.0),
+                &[int],
+                130.0,
+                |t| {
+                    vec![Intruder {
+                        id: "T".into(),
+                        state: AircraftState {
+                            pos_m: int.projected_m(t),
+                            vel_m_s: int.vel_m_s,
+                        },
+                        category: Category::Powered,
+                    }]
+                },
+                |own, _, out, _| {
+                    let adv = out.advisory;
+                    if adv.ra != Ra::None {
+                        first.get_or_insert(adv.ra);
+                    }
+                    if adv.rule == Rule::LastResort {
+                        acted_s.get_or_insert(own.t_s);
+                    }
+                },
+            );
+            (sep[0], first, acted_s)
+        };
+        let (wc, wc_first, wc_acted) = fly(LastResortKeeps::WellClear);
+        let (nmac, _, nmac_acted) = fly(LastResortKeeps::Nmac);
+        let case = format!("intruder {heading_deg} deg at {v_int} m/s");
+        assert_eq!(wc_first, Some(Ra::Hold), "{case}: stands on first");
+        let (wc_acted, nmac_acted) = (
+            wc_acted.expect("a last resort"),
+            nmac_acted.expect("a last resort"),
+        );
+        assert!(wc > small_uas_m, "{case}: passed at {wc:.0} m");
+        assert!(
+            nmac_acted > wc_acted && nmac < small_uas_m && nmac > NMAC_HORIZONTAL_M,
+            "{case}: the NMAC last resort acts at {nmac_acted} s (well clear {wc_acted} s), \
+             passes at {nmac:.0} m"
+        );
+    }
+}

@@ -10,7 +10,7 @@ use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::traffic::Category;
 
 /// The scenarios shipped in `scenarios/`, built into the binary for `vfrcas demo`.
-pub const SHIPPED: [(&str, &str); 9] = [
+pub const SHIPPED: [(&str, &str); 10] = [
     (
         "paper-6-1-rsl.toml",
         include_str!("../../../scenarios/paper-6-1-rsl.toml"),
@@ -26,6 +26,10 @@ pub const SHIPPED: [(&str, &str); 9] = [
     (
         "converging-left.toml",
         include_str!("../../../scenarios/converging-left.toml"),
+    ),
+    (
+        "converging-left-well-clear.toml",
+        include_str!("../../../scenarios/converging-left-well-clear.toml"),
     ),
     (
         "converging-left-both-equipped.toml",

@@ -6,7 +6,7 @@ use vfrcas_sim::{output, run};
 
 #[test]
 fn every_shipped_scenario_meets_its_expectations() {
-    assert_eq!(SHIPPED.len(), 9);
+    assert_eq!(SHIPPED.len(), 10);
     for (name, text) in SHIPPED {
         let s = parse(text, name).unwrap_or_else(|e| panic!("{e}"));
         let r = run::run(&s).unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -47,9 +47,98 @@ pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> 
     }
 }
 
+/// The guidance rates published over the last response delay: what a rate follower `tau`
+/// behind has still to fly. Its heading when the command published now takes effect is the
+/// heading now plus the integral of these rates over the last `tau` (each held until the next
+/// cycle's). The parallel leg's feedback compares the track heading with that predicted heading
+/// (a Smith predictor), so that it can use the nominal gain behind any delay: a large heading
+/// error left by a resolution is turned out at the usable rate, not at the capped gain's
+/// `1 / (4 tau)` (a 50 s time constant behind 12.5 s).
+#[derive(Clone, Debug, Default)]
+pub(super) struct PublishedRates {
+    /// (cycle time, s; published guidance rate, rad/s), oldest first.
+    rates: std::collections::VecDeque<(f64, f64)>,
+}
+
+impl PublishedRates {
+    /// Records the rate published at `t_s` (0 without a command), keeping what lies within
+    /// `delay_s` of it.
+    pub(super) fn push(&mut self, t_s: f64, rate_rad_s: f64, delay_s: f64) {
+        self.rates.push_back((t_s, rate_rad_s));
+        // the oldest entry still in the window starts at or before `t_s - delay_s`
+        while self.rates.len() > 1 && self.rates[1].0 <= t_s - delay_s {
+            self.rates.pop_front();
+        }
+    }
+
+    /// The heading change a follower `delay_s` behind has still to fly at `t_s` (before this
+    /// cycle's command is recorded), rad.
+    pub(super) fn pending_rad(&self, t_s: f64, delay_s: f64) -> f64 {
+        if delay_s <= 0.0 {
+            return 0.0;
+        }
+        let from = t_s - delay_s;
+        let mut sum = 0.0;
+        for (k, &(t, r)) in self.rates.iter().enumerate() {
+            let end = self.rates.get(k + 1).map_or(t_s, |e| e.0).min(t_s);
+            let start = t.max(from);
+            if end > start {
+                sum += r * (end - start);
+            }
+        }
+        sum
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A follower that flies each published rate `tau` later, held for its cycle: from now to
+    /// `tau` ahead it flies the rates published over the last `tau`, so its heading then is
+    /// the heading now plus the pending change; with an irregular cycle the pending change
+    /// still counts each rate for the time it is held.
+    #[test]
+    fn the_pending_change_is_what_the_follower_still_flies() {
+        let (tau, dt): (f64, f64) = (5.0, 0.2);
+        let lag = (tau / dt).round() as usize;
+        let rate_at = |k: usize| {
+            if (20..60).contains(&k) {
+                0.1
+            } else {
+                -0.03 * (k % 3) as f64
+            }
+        };
+        let mut p = PublishedRates::default();
+        let mut follower_psi = vec![0.0];
+        for k in 0..200 {
+            let t = k as f64 * dt;
+            // from step k to k + 1 the follower flies the rate published at step k - lag
+            let flown = if k >= lag { rate_at(k - lag) } else { 0.0 };
+            follower_psi.push(follower_psi[k] + flown * dt);
+            if k >= lag && k + lag < 200 {
+                let pending = p.pending_rad(t, tau);
+                // simulate on to k + lag with what is published already
+                let mut psi = follower_psi[k];
+                for j in k..k + lag {
+                    psi += rate_at(j - lag) * dt;
+                }
+                let ahead = psi - follower_psi[k];
+                assert!(
+                    (pending - ahead).abs() < 1e-9,
+                    "step {k}: {pending} vs {ahead}"
+                );
+            }
+            p.push(t, rate_at(k), tau);
+        }
+        assert!(p.rates.len() <= lag + 2, "kept {}", p.rates.len());
+        assert_eq!(p.pending_rad(10.0, 0.0), 0.0);
+        // a rate held over a long cycle counts for the part of it inside the window
+        let mut q = PublishedRates::default();
+        q.push(0.0, 0.2, 5.0);
+        q.push(4.0, 0.0, 5.0);
+        assert!((q.pending_rad(6.0, 5.0) - 0.2 * 3.0).abs() < 1e-12);
+    }
 
     /// The closed loop `e' = -K e(t - tau)` flown by Euler at a fine step from a unit heading
     /// error: the largest |e| after `after_s` (no test of the formula itself: the loop is

@@ -29,7 +29,7 @@ pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig
 use prediction::{min_sep_along, own_path};
 use progress::advance;
 pub use side::Side;
-pub use volume::{ResolutionConfig, Volume, WellClearDefinition};
+pub use volume::{LastResortKeeps, ResolutionConfig, Volume, WellClearDefinition};
 
 use crate::geometry::{right_unit, wrap_pi, Vec3};
 use crate::traffic::{AircraftState, Intruder, Relative};
@@ -204,6 +204,9 @@ pub struct Dms {
     airspeed_m_s: Option<f64>,
     /// The measured turn rate of each intruder of the picture, rad/s (dms/verify.rs).
     turns: Vec<f64>,
+    /// The guidance rates published over the last response delay (the parallel leg's
+    /// predictor).
+    published: guidance::PublishedRates,
 }
 
 impl Dms {
@@ -245,6 +248,7 @@ impl Dms {
             last_resort_hint: std::cell::Cell::new(None),
             airspeed_m_s: None,
             turns: Vec::new(),
+            published: guidance::PublishedRates::default(),
         })
     }
 
@@ -614,10 +618,20 @@ impl Dms {
             (&self.state, self.track)
         {
             let e = (own.pos_m - origin).dot(right_unit(track_heading));
+            // behind a delay, the feedback on the heading the follower will have when this
+            // command reaches it, at the nominal gain (guidance::PublishedRates)
+            let delay = self.cfg.ownship.response_delay_s;
+            let rate = if delay > 0.0 {
+                let ahead = own.heading_rad() + self.published.pending_rad(t_s, delay);
+                (self.cfg.manoeuvre.heading_gain_1_s * wrap_pi(track_heading - ahead))
+                    .clamp(-max_rate, max_rate)
+            } else {
+                guidance(0.0, track_heading)
+            };
             out.command = Some(Command::steady(
                 Guidance::Parallel,
                 track_heading,
-                guidance(0.0, track_heading),
+                rate,
                 track_heading,
                 e,
             ));
@@ -648,6 +662,11 @@ impl Dms {
         } else {
             out.command = None;
         }
+        self.published.push(
+            t_s,
+            out.command.map_or(0.0, |c| c.guidance_rate_rad_s),
+            self.cfg.ownship.response_delay_s,
+        );
         // an advisory serves an intruder of the input (a dead-reckoned one is not indexed)
         if out.advisory.intruder.is_some_and(|i| i >= seen) {
             out.advisory.intruder = None;

@@ -15,7 +15,7 @@ use super::arbitrate::Choice;
 use super::assess::{Encounter, RightOfWay};
 use super::manoeuvre::{escape_plan, usable_heading_rate_rad_s, Plan, Segment, Style, TurnChoice};
 use super::prediction::own_path_every;
-use super::volume::{ResolutionConfig, Volume};
+use super::volume::{LastResortKeeps, ResolutionConfig, Volume};
 use super::{Active, Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{horizontal_closest_s, wrap_pi, Vec3};
 use crate::traffic::{AircraftState, Intruder};
@@ -291,8 +291,8 @@ struct Candidate {
 struct Threat {
     index: usize,
     loss_s: f64,
-    /// The ownship stands on: the last resort keeps the NMAC volume plus the margin.
-    last_resort: bool,
+    /// The ownship stands on and has reached its last resort, which keeps this volume.
+    last_resort: Option<LastResortKeeps>,
 }
 
 impl Dms {
@@ -321,7 +321,8 @@ impl Dms {
         let turn = self.escape_turn(self.turn_speed_m_s(own))?;
         let horizon = res.horizon_s;
         let volume = self.volume();
-        let lr_volume = Volume::nmac_with_margin(res.last_resort_margin_m);
+        // what a young plan must lose before it is replaced: a near collision
+        let young_volume = Volume::nmac_with_margin(res.last_resort_margin_m);
         let delay = self.cfg.ownship.response_delay_s;
         let due_s = res.alerting_time_s + delay + self.cfg.well_clear.alerting_time_s();
         // the path to be flown
@@ -408,22 +409,17 @@ impl Dms {
                 || self.state.active().is_some_and(|a| {
                     a.rule == Rule::LastResort && a.target_id == intruders[r.index].id
                 });
-            let due = if stand_on {
-                // holds while one of its manoeuvres, started after its delay and the slack,
-                // still keeps the last-resort volume
-                let lr = Requirement::new(lr_volume, None, now);
-                predict(&path, &tr, &lr).loss_s.is_some() && {
-                    let wait = delay + res.last_resort_slack_s;
-                    !self.any_keeps(own, &tr, &lr, turn, wait, &mut scratch)
-                }
+            let (due, last_resort) = if stand_on {
+                let tier = self.last_resort_due(own, &path, &tr, now, turn, &mut scratch);
+                (tier.is_some(), tier)
             } else {
-                loss_s <= due_s
+                (loss_s <= due_s, None)
             };
             if due && threat.is_none_or(|t| loss_s < t.loss_s) {
                 threat = Some(Threat {
                     index: r.index,
                     loss_s,
-                    last_resort: stand_on,
+                    last_resort,
                 });
             }
         }
@@ -443,13 +439,13 @@ impl Dms {
                 .is_some_and(|a| t_s - a.start_t_s < delay + res.last_resort_slack_s);
         if young {
             let tr = self.track_of(intruders, threat.index);
-            let lr = Requirement::new(lr_volume, None, top.relative.horizontal_range_m);
+            let lr = Requirement::new(young_volume, None, top.relative.horizontal_range_m);
             if keeps(&path, &tr, &lr) {
                 self.path_a = path;
                 return None;
             }
         }
-        let (preferred, rule) = if threat.last_resort {
+        let (preferred, rule) = if threat.last_resort.is_some() {
             let side = match top.assessment.encounter {
                 // a stand-on aircraft does not turn towards traffic on its side: right
                 Encounter::ConvergingLeft | Encounter::ConvergingRight => Some(Side::Right),
@@ -474,12 +470,12 @@ impl Dms {
                 .iter()
                 .filter(|r| r.relative.horizontal_range_m <= reach(&intruders[r.index].state))
                 .map(|r| {
-                    // the last-resort volume has its margin already: no buffer on it, as in
-                    // the check that found the last-resort point
-                    let req = if threat.last_resort && r.index == threat.index {
-                        Requirement::new(lr_volume, None, r.relative.horizontal_range_m)
-                    } else {
-                        Requirement::new(volume, Some(res), r.relative.horizontal_range_m)
+                    // the last-resort volume as in the check that found the last-resort point
+                    let req = match threat.last_resort.filter(|_| r.index == threat.index) {
+                        Some(tier) => {
+                            self.last_resort_requirement(tier, r.relative.horizontal_range_m)
+                        }
+                        None => Requirement::new(volume, Some(res), r.relative.horizontal_range_m),
                     };
                     predict(path, &self.track_of(intruders, r.index), &req).margin_m
                 })
@@ -489,7 +485,7 @@ impl Dms {
         // from the left, the pass-behind turn for traffic from the right): it lets the other
         // pass and comes back to the heading flown, where a heading change alone may leave the
         // two side by side.
-        if threat.last_resort && preferred == Some(Side::Right) {
+        if threat.last_resort.is_some() && preferred == Some(Side::Right) {
             let st = &intruders[threat.index].state;
             if let Ok(p) = super::planning::plan(
                 Ra::RightRight,
@@ -641,6 +637,60 @@ impl Dms {
             back_m >= -KEEP_TOLERANCE * volume.horizontal_m || back_m >= worst(None, &mut path);
         self.path_b = path;
         clear
+    }
+
+    /// What the stand-on aircraft's last resort keeps of a volume: the protection volume with
+    /// the buffer of the intruder's errors, as every resolution, or the NMAC volume grown by
+    /// `last_resort_margin_m`, which has its margin already.
+    fn last_resort_requirement(&self, tier: LastResortKeeps, now_m: f64) -> Requirement {
+        let res = &self.cfg.resolution;
+        match tier {
+            LastResortKeeps::WellClear => Requirement::new(self.volume(), Some(res), now_m),
+            LastResortKeeps::Nmac => Requirement::new(
+                Volume::nmac_with_margin(res.last_resort_margin_m),
+                None,
+                now_m,
+            ),
+        }
+    }
+
+    /// The stand-on aircraft's last-resort point against `intr` (its path ahead `path`): it
+    /// holds while one of its own manoeuvres, started after its response delay and the slack,
+    /// still keeps the last-resort volume, and acts at the last cycle where that is true. Under
+    /// `well_clear` the protection volume is tried first; when even acting now (after the
+    /// delay) could not keep it, that point has passed, and the aircraft holds on until the
+    /// NMAC tier's point, so that a give-way aircraft that is acting is not met by a late
+    /// turn. Returns the tier whose point it is, or `None` to hold.
+    fn last_resort_due(
+        &self,
+        own: &AircraftState,
+        path: &[Vec3],
+        intr: &Track,
+        now_m: f64,
+        turn: TurnChoice,
+        scratch: &mut Vec<Vec3>,
+    ) -> Option<LastResortKeeps> {
+        let res = &self.cfg.resolution;
+        let delay = self.cfg.ownship.response_delay_s;
+        let tiers: &[LastResortKeeps] = match res.last_resort_keeps {
+            LastResortKeeps::WellClear => &[LastResortKeeps::WellClear, LastResortKeeps::Nmac],
+            LastResortKeeps::Nmac => &[LastResortKeeps::Nmac],
+        };
+        for &tier in tiers {
+            let req = self.last_resort_requirement(tier, now_m);
+            if predict(path, intr, &req).loss_s.is_none() {
+                continue;
+            }
+            let wait = delay + res.last_resort_slack_s;
+            if self.any_keeps(own, intr, &req, turn, wait, scratch) {
+                return None;
+            }
+            let last_tier = tier == LastResortKeeps::Nmac;
+            if last_tier || self.any_keeps(own, intr, &req, turn, delay, scratch) {
+                return Some(tier);
+            }
+        }
+        None
     }
 
     /// True when some manoeuvre started `wait_s` from now keeps `req` from `intr`.

@@ -80,6 +80,31 @@ impl Volume {
     }
 }
 
+/// What the stand-on aircraft's last resort keeps: it holds while one of its manoeuvres,
+/// started after its response delay and the slack, still keeps this volume, and acts at the
+/// last cycle where that is true.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LastResortKeeps {
+    /// The protection volume (`well_clear`): the stand-on aircraft acts at the last point where
+    /// it can still stay well clear alone. The default.
+    #[default]
+    WellClear,
+    /// The NMAC volume grown by `last_resort_margin_m`: the stand-on aircraft holds longer and
+    /// acts only to avoid a near collision, accepting the loss of well clear.
+    Nmac,
+}
+
+impl LastResortKeeps {
+    /// The volume kept, with `protection` the protection volume of `well_clear`.
+    pub fn volume(self, protection: Volume, margin_m: f64) -> Volume {
+        match self {
+            LastResortKeeps::WellClear => protection,
+            LastResortKeeps::Nmac => Volume::nmac_with_margin(margin_m),
+        }
+    }
+}
+
 /// Settings of the verified resolution (`dms/verify.rs`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -98,7 +123,10 @@ pub struct ResolutionConfig {
     /// A resolution is due when the volume would be lost within this time plus the response
     /// delay (and DO-365's alerting time), s.
     pub alerting_time_s: f64,
-    /// The stand-on aircraft's last resort keeps the NMAC volume grown by this, m (see
+    /// What the stand-on aircraft's last resort keeps: `well_clear` (the protection volume,
+    /// the default) or `nmac` (the NMAC volume grown by `last_resort_margin_m`).
+    pub last_resort_keeps: LastResortKeeps,
+    /// Under `last_resort_keeps = "nmac"`, the NMAC volume is grown by this, m (see
     /// [`Volume::nmac_with_margin`]).
     pub last_resort_margin_m: f64,
     /// The stand-on aircraft acts when waiting this much longer (plus its response delay)
@@ -116,8 +144,9 @@ impl Default for ResolutionConfig {
             uncertainty_growth_m_s: 2.0,
             uncertainty_cap_m: 150.0,
             alerting_time_s: 40.0,
+            last_resort_keeps: LastResortKeeps::WellClear,
             last_resort_margin_m: 150.0,
-            last_resort_slack_s: 3.0,
+            last_resort_slack_s: 6.0,
             horizon_s: 75.0,
         }
     }
