@@ -176,9 +176,13 @@ pub struct Tally {
     /// ... of those, the ones whose first advisory turned right ...
     #[serde(default)]
     pub give_way_first_right: u64,
-    /// ... and the ones that turned left by the DMS's head-on offset rule (counted apart).
+    /// ... and the ones that turned left by the DMS's head-on offset rule (counted apart) ...
     #[serde(default)]
     pub give_way_first_head_on_offset: u64,
+    /// ... and the ones that turned left to pass behind traffic from the left that has the
+    /// right of way by category (the DMS's `give_way_left`, counted apart).
+    #[serde(default)]
+    pub give_way_first_behind_left: u64,
     /// The encounters whose first advisory came when the ownship stood on ...
     #[serde(default)]
     pub stand_on_first: u64,
@@ -225,6 +229,9 @@ impl Tally {
                 self.give_way_first_right += u64::from(right);
                 self.give_way_first_head_on_offset +=
                     u64::from(!right && f.rule == Rule::HeadOnOffset);
+                self.give_way_first_behind_left += u64::from(
+                    !right && f.rule == Rule::GiveWayLeft && f.judged == rules::Judged::GiveWay,
+                );
             } else if f.judged.stands_on() {
                 self.stand_on_first += 1;
                 self.stand_on_first_hold += u64::from(f.ra == Ra::Hold);
@@ -267,6 +274,7 @@ impl Tally {
         self.give_way_first += o.give_way_first;
         self.give_way_first_right += o.give_way_first_right;
         self.give_way_first_head_on_offset += o.give_way_first_head_on_offset;
+        self.give_way_first_behind_left += o.give_way_first_behind_left;
         self.stand_on_first += o.stand_on_first;
         self.stand_on_first_hold += o.stand_on_first_hold;
         self.stand_on_first_last_resort += o.stand_on_first_last_resort;
@@ -459,6 +467,8 @@ pub fn report_json(cfg_names: &[String], r: &Results, seed: u64, meta: Value) ->
             let n = t.n.max(1) as f64;
             let rr_nmac = stats::risk_ratio(t.nmac, t.n, reference.nmac, reference.n);
             let rr_lowc = stats::risk_ratio(t.lowc, t.n, reference.lowc, reference.n);
+            let rr_lowc_small =
+                stats::risk_ratio(t.lowc_small, t.n, reference.lowc_small, reference.n);
             let by_type: serde_json::Map<String, Value> = KINDS
                 .iter()
                 .zip(t.by_type.iter().chain(std::iter::repeat(&[0u64; 3])))
@@ -475,6 +485,7 @@ pub fn report_json(cfg_names: &[String], r: &Results, seed: u64, meta: Value) ->
                 "loss_of_well_clear_count": t.lowc, "loss_of_well_clear_probability": t.lowc as f64 / n,
                 "loss_of_small_uas_well_clear_count": t.lowc_small, "loss_of_small_uas_well_clear_probability": t.lowc_small as f64 / n,
                 "risk_ratio_nmac": rr_nmac, "risk_ratio_loss_of_well_clear": rr_lowc,
+                "risk_ratio_loss_of_small_uas_well_clear": rr_lowc_small,
                 "induced_nmac": t.induced_nmac,
                 "alert_rate": t.alerted as f64 / n,
                 "mean_alert_lead_s": if t.alerted > 0 { Some(t.alert_lead_ms as f64 / 1000.0 / t.alerted as f64) } else { None },
@@ -486,7 +497,12 @@ pub fn report_json(cfg_names: &[String], r: &Results, seed: u64, meta: Value) ->
                     "give_way_first": t.give_way_first,
                     "give_way_first_right": t.give_way_first_right,
                     "give_way_first_head_on_offset": t.give_way_first_head_on_offset,
+                    "give_way_first_behind_left": t.give_way_first_behind_left,
                     "give_way_right_share": share(t.give_way_first_right, t.give_way_first),
+                    "give_way_rules_share": share(
+                        t.give_way_first_right + t.give_way_first_head_on_offset + t.give_way_first_behind_left,
+                        t.give_way_first,
+                    ),
                     "stand_on_first": t.stand_on_first,
                     "stand_on_first_hold": t.stand_on_first_hold,
                     "stand_on_first_last_resort": t.stand_on_first_last_resort,

@@ -29,7 +29,7 @@ pub fn table(report: &Value) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<18} {:>7} {:>9} {:>22} {:>7} {:>9} {:>22} {:>6} {:>7} {:>7} {:>7} {:>8} {:>6} {:>8} {:>7}",
+        "{:<18} {:>7} {:>9} {:>22} {:>7} {:>9} {:>22} {:>22} {:>6} {:>7} {:>7} {:>7} {:>8} {:>6} {:>8} {:>8} {:>7}",
         "configuration",
         "NMAC",
         "P(NMAC)",
@@ -37,6 +37,7 @@ pub fn table(report: &Value) -> String {
         "LoWC",
         "P(LoWC)",
         "risk ratio [95% CI]",
+        "sUAS LoWC RR [95% CI]",
         "alert",
         "lead s",
         "rules",
@@ -44,6 +45,7 @@ pub fn table(report: &Value) -> String {
         "dev m",
         "RA",
         "gw right",
+        "gw rules",
         "so hold"
     );
     for c in report["configurations"].as_array().into_iter().flatten() {
@@ -53,7 +55,7 @@ pub fn table(report: &Value) -> String {
         };
         let _ = writeln!(
             s,
-            "{:<18} {:>7} {:>9} {:>22} {:>7} {:>9} {:>22} {:>6} {:>7} {:>7} {:>7} {:>8} {:>6} {:>8} {:>7}",
+            "{:<18} {:>7} {:>9} {:>22} {:>7} {:>9} {:>22} {:>22} {:>6} {:>7} {:>7} {:>7} {:>8} {:>6} {:>8} {:>8} {:>7}",
             c["name"].as_str().unwrap_or(""),
             c["nmac_count"].to_string(),
             f(&c["nmac_probability"], 5),
@@ -61,6 +63,7 @@ pub fn table(report: &Value) -> String {
             c["loss_of_well_clear_count"].to_string(),
             f(&c["loss_of_well_clear_probability"], 4),
             rr(&c["risk_ratio_loss_of_well_clear"]),
+            rr(&c["risk_ratio_loss_of_small_uas_well_clear"]),
             f(&c["alert_rate"], 3),
             f(&c["mean_alert_lead_s"], 1),
             f(&c["rules_of_the_air_compliance"], 3),
@@ -68,6 +71,7 @@ pub fn table(report: &Value) -> String {
             f(&c["mean_deviation_m"], 0),
             f(&c["resolution_rate"], 3),
             f(&c["rules_judged"]["give_way_right_share"], 3),
+            f(&c["rules_judged"]["give_way_rules_share"], 3),
             f(&c["rules_judged"]["stand_on_hold_share"], 3),
         );
     }

@@ -75,6 +75,10 @@ fn turn_onto(
     )
 }
 
+/// Where no rule of the air applies (rule `separation`), the right turn is flown unless the
+/// left one needs a heading change smaller by more than this, rad (45 degrees).
+const RIGHT_PREFERENCE_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
 /// Inside the volume already, a path must open the distance at least this fast, m/s.
 const RECOVERY_RATE_M_S: f64 = 3.0;
 
@@ -543,12 +547,16 @@ impl Dms {
         }
         self.path_a = path;
         let [right, left] = first_ok;
+        // no rule applies: the right turn (the rules' habit, head-on and overtaking pass right)
+        // unless the left one is smaller by more than RIGHT_PREFERENCE_RAD
         let by_size = |a: Option<Candidate>, b: Option<Candidate>| match (a, b) {
-            (Some(a), Some(b)) => Some(if b.plan.heading_change_rad < a.plan.heading_change_rad {
-                b
-            } else {
-                a
-            }),
+            (Some(a), Some(b)) => Some(
+                if b.plan.heading_change_rad + RIGHT_PREFERENCE_RAD < a.plan.heading_change_rad {
+                    b
+                } else {
+                    a
+                },
+            ),
             (a, b) => a.or(b),
         };
         let (chosen, rule) = match preferred {
