@@ -9,6 +9,7 @@ use super::advise::{Ra, Rule};
 use super::assess::{Assessment, Encounter, RightOfWay};
 use super::{IntruderReport, Side};
 use crate::traffic::Intruder;
+use std::collections::{BTreeMap, HashSet};
 
 /// What is kept for one intruder.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,12 +23,12 @@ struct Latch {
 /// The latched encounters, by intruder id.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Latches {
-    by_id: Vec<(String, Latch)>,
+    by_id: BTreeMap<String, Latch>,
 }
 
 impl Latches {
     fn get(&self, id: &str) -> Option<&Latch> {
-        self.by_id.iter().find(|(x, _)| x == id).map(|(_, l)| l)
+        self.by_id.get(id)
     }
 
     /// The assessment layer 3 works from: the fresh one, with the latched encounter type and
@@ -59,33 +60,31 @@ impl Latches {
     /// input): a latch is set at an intruder's first advisory, the side at its first turn, and
     /// cleared once it is resolved (RF while seen) or gone from the picture.
     pub(super) fn update(&mut self, picture: &[Intruder], seen: usize, reports: &[IntruderReport]) {
-        self.by_id
-            .retain(|(id, _)| picture.iter().any(|x| &x.id == id));
+        let ids: HashSet<&str> = picture.iter().map(|x| x.id.as_str()).collect();
+        self.by_id.retain(|id, _| ids.contains(id.as_str()));
         for r in reports {
             let id = &picture[r.index].id;
-            let k = self.by_id.iter().position(|(x, _)| x == id);
             if r.index < seen && r.assessment.rf {
-                if let Some(k) = k {
-                    self.by_id.swap_remove(k);
-                }
+                self.by_id.remove(id);
                 continue;
             }
             let turn = Side::of(r.ra).map(|s| (s, r.rule));
-            match k {
-                Some(k) => {
-                    let l = &mut self.by_id[k].1;
+            match self.by_id.get_mut(id) {
+                Some(l) => {
                     if l.turn.is_none() {
                         l.turn = turn;
                     }
                 }
-                None if r.ra != Ra::None => self.by_id.push((
-                    id.clone(),
-                    Latch {
-                        encounter: r.assessment.encounter,
-                        right_of_way: r.assessment.right_of_way,
-                        turn,
-                    },
-                )),
+                None if r.ra != Ra::None => {
+                    self.by_id.insert(
+                        id.clone(),
+                        Latch {
+                            encounter: r.assessment.encounter,
+                            right_of_way: r.assessment.right_of_way,
+                            turn,
+                        },
+                    );
+                }
                 None => {}
             }
         }

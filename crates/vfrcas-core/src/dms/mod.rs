@@ -416,11 +416,16 @@ impl Dms {
         if gs < lim.min_ownship_speed_m_s {
             return Err(input_err("ownship.vel_m_s", format!("ground speed {gs} m/s is below the minimum {} m/s: the ownship has no track to assess against", lim.min_ownship_speed_m_s)));
         }
+        let mut ids = std::collections::HashSet::with_capacity(intruders.len());
         for (k, intr) in intruders.iter().enumerate() {
             if intr.id.is_empty() {
                 return Err(input_err(format!("intruders[{k}].id"), "is empty"));
             }
-            if let Some(j) = intruders[..k].iter().position(|o| o.id == intr.id) {
+            if !ids.insert(intr.id.as_str()) {
+                let j = intruders[..k]
+                    .iter()
+                    .position(|o| o.id == intr.id)
+                    .unwrap_or(0);
                 return Err(input_err(
                     format!("intruders[{k}].id"),
                     format!("'{}' repeats intruders[{j}].id", intr.id),

@@ -5,6 +5,7 @@
 
 use crate::traffic::{AircraftState, Intruder};
 use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashSet};
 
 /// How long an intruder missing from the input is kept.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -38,13 +39,22 @@ impl TrackingConfig {
     }
 }
 
-/// The last state of every intruder seen within the coast time, and when it was seen.
+/// The last state of every intruder seen within the coast time, and when it was seen, by id
+/// (ordered maps: the picture's order of the dead-reckoned intruders is the same on every run).
 #[derive(Clone, Debug, Default)]
 pub(super) struct Memory {
-    last: Vec<(Intruder, f64)>,
+    last: BTreeMap<String, (Intruder, f64)>,
     /// Per intruder: the time and track of the state the turn rate is measured from, and the
     /// rate measured.
-    anchors: Vec<(String, f64, f64, f64)>,
+    anchors: BTreeMap<String, Anchor>,
+}
+
+/// Where an intruder's turn rate is measured from.
+#[derive(Clone, Copy, Debug)]
+struct Anchor {
+    t_s: f64,
+    heading_rad: f64,
+    rate_rad_s: f64,
 }
 
 /// The turn rate is measured over at least this baseline, s: long enough that sensor noise on
@@ -69,12 +79,10 @@ impl Memory {
         out.clear();
         out.extend_from_slice(input);
         self.last
-            .retain(|(_, seen)| t_s - *seen <= cfg.coast_time_s + 1e-9);
-        let last = &self.last;
-        self.anchors
-            .retain(|a| input.iter().any(|i| i.id == a.0) || last.iter().any(|l| l.0.id == a.0));
-        for (intr, seen) in &self.last {
-            if !input.iter().any(|i| i.id == intr.id) {
+            .retain(|_, (_, seen)| t_s - *seen <= cfg.coast_time_s + 1e-9);
+        let input_ids: HashSet<&str> = input.iter().map(|i| i.id.as_str()).collect();
+        for (id, (intr, seen)) in &self.last {
+            if !input_ids.contains(id.as_str()) {
                 out.push(Intruder {
                     state: AircraftState {
                         pos_m: intr.state.projected_m(t_s - seen),
@@ -87,29 +95,43 @@ impl Memory {
         for i in input {
             let heading = i.state.heading_rad();
             let moving = i.state.ground_speed_m_s() >= 5.0;
-            match self.anchors.iter_mut().find(|a| a.0 == i.id) {
-                Some(a) if t_s - a.1 >= TURN_BASELINE_S => {
-                    let raw = crate::geometry::wrap_pi(heading - a.2) / (t_s - a.1);
-                    a.3 = if moving { raw } else { 0.0 };
-                    (a.1, a.2) = (t_s, heading);
+            match self.anchors.get_mut(&i.id) {
+                Some(a) if t_s - a.t_s >= TURN_BASELINE_S => {
+                    let raw = crate::geometry::wrap_pi(heading - a.heading_rad) / (t_s - a.t_s);
+                    a.rate_rad_s = if moving { raw } else { 0.0 };
+                    (a.t_s, a.heading_rad) = (t_s, heading);
                 }
                 Some(_) => {}
-                None => self.anchors.push((i.id.clone(), t_s, heading, 0.0)),
+                None => {
+                    self.anchors.insert(
+                        i.id.clone(),
+                        Anchor {
+                            t_s,
+                            heading_rad: heading,
+                            rate_rad_s: 0.0,
+                        },
+                    );
+                }
             }
-            match self.last.iter_mut().find(|(x, _)| x.id == i.id) {
+            match self.last.get_mut(&i.id) {
                 Some(e) => {
                     e.0.clone_from(i);
                     e.1 = t_s;
                 }
-                None => self.last.push((i.clone(), t_s)),
+                None => {
+                    self.last.insert(i.id.clone(), (i.clone(), t_s));
+                }
             }
         }
+        // an anchor lives as long as its intruder is remembered (every input is, now)
+        let last = &self.last;
+        self.anchors.retain(|id, _| last.contains_key(id));
     }
 
     /// The intruder's measured turn rate, rad/s, positive right: 0 inside the dead band or
     /// for an unknown id, at most 6 deg/s either way.
     pub(super) fn turn_rate_rad_s(&self, id: &str) -> f64 {
-        let r = self.anchors.iter().find(|a| a.0 == id).map_or(0.0, |a| a.3);
+        let r = self.anchors.get(id).map_or(0.0, |a| a.rate_rad_s);
         if r.abs() < TURN_DEADBAND_RAD_S {
             0.0
         } else {
@@ -119,7 +141,7 @@ impl Memory {
 
     /// Some intruder is being dead-reckoned (the memory holds local-frame positions).
     pub(super) fn coasting(&self, last_t_s: Option<f64>) -> bool {
-        self.last.iter().any(|(_, seen)| Some(*seen) != last_t_s)
+        self.last.values().any(|(_, seen)| Some(*seen) != last_t_s)
     }
 }
 

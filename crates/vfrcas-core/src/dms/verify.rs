@@ -463,27 +463,35 @@ impl Dms {
                 _ => (None, Rule::Separation),
             }
         };
-        // every candidate against every intruder that counts, with the buffer
-        let margin_of = |plan: &Plan, path: &mut Vec<Vec3>, wait: f64| {
+        // every candidate against every intruder that counts, with the buffer, the threat
+        // first; the worst margin, or a value below `cutoff` as soon as it is known to be below
+        // it (the candidate is then of no use: not kept and not the best)
+        let margin_of = |plan: &Plan, path: &mut Vec<Vec3>, wait: f64, cutoff: f64| {
             let mut flown = plan.clone();
             if wait > 0.0 {
                 flown.segments.insert(0, Segment::wait(wait));
             }
             own_path(Some(&flown), (pos, psi, v, vz), horizon, path);
-            reports
+            let threat_first = reports
                 .iter()
-                .filter(|r| r.relative.horizontal_range_m <= reach(&intruders[r.index].state))
-                .map(|r| {
-                    // the last-resort volume as in the check that found the last-resort point
-                    let req = match threat.last_resort.filter(|_| r.index == threat.index) {
-                        Some(tier) => {
-                            self.last_resort_requirement(tier, r.relative.horizontal_range_m)
-                        }
-                        None => Requirement::new(volume, Some(res), r.relative.horizontal_range_m),
-                    };
-                    predict(path, &self.track_of(intruders, r.index), &req).margin_m
-                })
-                .fold(f64::INFINITY, f64::min)
+                .filter(|r| r.index == threat.index)
+                .chain(reports.iter().filter(|r| r.index != threat.index));
+            let mut worst = f64::INFINITY;
+            for r in threat_first {
+                if r.relative.horizontal_range_m > reach(&intruders[r.index].state) {
+                    continue;
+                }
+                // the last-resort volume as in the check that found the last-resort point
+                let req = match threat.last_resort.filter(|_| r.index == threat.index) {
+                    Some(tier) => self.last_resort_requirement(tier, r.relative.horizontal_range_m),
+                    None => Requirement::new(volume, Some(res), r.relative.horizontal_range_m),
+                };
+                worst = worst.min(predict(path, &self.track_of(intruders, r.index), &req).margin_m);
+                if worst < cutoff {
+                    break;
+                }
+            }
+            worst
         };
         // The stand-on aircraft's last resort by the rules first (the right orbit for traffic
         // from the left, the pass-behind turn for traffic from the right): it lets the other
@@ -500,7 +508,7 @@ impl Dms {
                 &self.cfg,
                 self.turn_speed_m_s(own),
             ) {
-                let m = margin_of(&p, &mut path, delay);
+                let m = margin_of(&p, &mut path, delay, f64::NEG_INFINITY);
                 if m >= 0.0 {
                     self.path_a = path;
                     return Some(Choice {
@@ -529,8 +537,12 @@ impl Dms {
                     ESCAPE_HOLD_S,
                     self.cfg.manoeuvre.max_resolve_wait_s,
                 );
-                // judged as flown: straight on for the response delay first
-                let margin = margin_of(&plan, &mut path, delay);
+                // judged as flown: straight on for the response delay first; of use only
+                // when kept (0) or better than the best so far
+                let cutoff = best
+                    .as_ref()
+                    .map_or(f64::NEG_INFINITY, |b| b.margin_m.min(0.0));
+                let margin = margin_of(&plan, &mut path, delay, cutoff);
                 let c = Candidate {
                     plan,
                     side,
