@@ -564,7 +564,7 @@ pub fn fly(
                         rule: adv.rule,
                     });
                 }
-                o.resolution |= out.alert_level() == AlertLevel::Resolution;
+                o.resolution |= out.alert_level() >= AlertLevel::Resolution;
                 if adv.ra != last_ra {
                     if adv.ra != Ra::None {
                         o.advisories += 1;

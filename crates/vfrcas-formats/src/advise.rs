@@ -225,6 +225,18 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
     if let Some(e) = &out.plan_error {
         answer["manoeuvre_error"] = Value::from(e.to_string());
     }
+    if let Some(n) = &out.not_flown {
+        answer["manoeuvre_not_flown"] = json!({
+            "guidance": match n.guidance {
+                Guidance::Plan => "plan",
+                Guidance::Parallel => "parallel",
+                Guidance::Capture => "capture",
+            },
+            "kind": n.kind.map(|k| k.name()),
+            "heading_error_rad": n.heading_error_rad,
+            "for_s": n.for_s,
+        });
+    }
     answer
 }
 

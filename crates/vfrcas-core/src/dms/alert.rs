@@ -4,11 +4,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::advise::Ra;
+use super::advise::{Ra, Rule};
 use super::{CycleOutput, Guidance};
 
-/// The alert level of a cycle's advisory.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// The alert level of a cycle's advisory, in increasing order of urgency.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum AlertLevel {
     /// No advisory.
@@ -22,6 +24,10 @@ pub enum AlertLevel {
     /// volume (CF), or a planned manoeuvre is being flown; a hold at this level is the
     /// stand-on aircraft's duty to keep its course.
     Resolution,
+    /// The last resort: the stand-on aircraft acting alone at its last-resort point (rule
+    /// `last_resort`), or a manoeuvre that keeps the protection volume no more but is the best
+    /// there is (rule `best_effort`). Act at once.
+    LastResort,
 }
 
 impl AlertLevel {
@@ -31,6 +37,7 @@ impl AlertLevel {
             AlertLevel::None => "none",
             AlertLevel::Traffic => "traffic",
             AlertLevel::Resolution => "resolution",
+            AlertLevel::LastResort => "last_resort",
         }
     }
 }
@@ -47,7 +54,11 @@ impl CycleOutput {
             .and_then(|i| self.intruders.iter().find(|r| r.index == i))
             .is_some_and(|r| r.detection.cf);
         let flying = self.command.is_some_and(|c| c.guidance == Guidance::Plan);
-        if collision || flying {
+        if matches!(self.advisory.rule, Rule::LastResort | Rule::BestEffort)
+            && self.advisory.ra != Ra::Hold
+        {
+            AlertLevel::LastResort
+        } else if collision || flying {
             AlertLevel::Resolution
         } else {
             AlertLevel::Traffic

@@ -355,6 +355,20 @@ impl DmsConfig {
             );
         }
         pos("manoeuvre.clearance_m", m.clearance_m)?;
+        let h = m.not_flown_heading_rad;
+        if !(h > 0.0 && h <= std::f64::consts::PI) {
+            return bad(
+                "manoeuvre.not_flown_heading_rad",
+                &format!("must be in (0, pi] rad, got {h}"),
+            );
+        }
+        within(
+            "manoeuvre.not_flown_time_s",
+            m.not_flown_time_s,
+            0.0,
+            MAX_PLAN_TIME_S,
+            true,
+        )?;
         let r = &self.resolution;
         for (f, v, hi) in [
             ("resolution.clearance_margin", r.clearance_margin, 2.0),

@@ -58,17 +58,36 @@ pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> 
 pub(super) struct PublishedRates {
     /// (cycle time, s; published guidance rate, rad/s), oldest first.
     rates: std::collections::VecDeque<(f64, f64)>,
+    /// The commanded heading published with each rate (`None`: no command), rad.
+    headings: std::collections::VecDeque<Option<f64>>,
 }
 
 impl PublishedRates {
-    /// Records the rate published at `t_s` (0 without a command), keeping what lies within
-    /// `delay_s` of it.
-    pub(super) fn push(&mut self, t_s: f64, rate_rad_s: f64, delay_s: f64) {
+    /// Records the rate published at `t_s` (0 without a command) and the commanded heading
+    /// published with it, keeping what lies within `delay_s` of it.
+    pub(super) fn push_command(
+        &mut self,
+        t_s: f64,
+        rate_rad_s: f64,
+        heading_rad: Option<f64>,
+        delay_s: f64,
+    ) {
         self.rates.push_back((t_s, rate_rad_s));
+        self.headings.push_back(heading_rad);
         // the oldest entry still in the window starts at or before `t_s - delay_s`
         while self.rates.len() > 1 && self.rates[1].0 <= t_s - delay_s {
             self.rates.pop_front();
+            self.headings.pop_front();
         }
+    }
+
+    /// The command that a follower `delay_s` behind flies at `t_s` (before this cycle's
+    /// command is recorded): the rate and commanded heading published at `t_s - delay_s`, or
+    /// the last ones without a delay. `None` when no command was in force then.
+    pub(super) fn flown(&self, t_s: f64, delay_s: f64) -> Option<(f64, f64)> {
+        let from = t_s - delay_s.max(0.0);
+        let k = self.rates.iter().rposition(|&(t, _)| t <= from)?;
+        self.headings[k].map(|h| (self.rates[k].1, h))
     }
 
     /// The heading change a follower `delay_s` behind has still to fly at `t_s` (before this
@@ -129,15 +148,18 @@ mod tests {
                     "step {k}: {pending} vs {ahead}"
                 );
             }
-            p.push(t, rate_at(k), tau);
+            p.push_command(t, rate_at(k), Some(0.0), tau);
         }
         assert!(p.rates.len() <= lag + 2, "kept {}", p.rates.len());
         assert_eq!(p.pending_rad(10.0, 0.0), 0.0);
         // a rate held over a long cycle counts for the part of it inside the window
         let mut q = PublishedRates::default();
-        q.push(0.0, 0.2, 5.0);
-        q.push(4.0, 0.0, 5.0);
+        q.push_command(0.0, 0.2, Some(1.0), 5.0);
+        q.push_command(4.0, 0.0, None, 5.0);
         assert!((q.pending_rad(6.0, 5.0) - 0.2 * 3.0).abs() < 1e-12);
+        // the heading flown 5 s behind at 6 s is the one published at 1 s, in force from 0 s
+        assert_eq!(q.flown(6.0, 5.0), Some((0.2, 1.0)));
+        assert_eq!(q.flown(9.5, 5.0), None);
     }
 
     /// The closed loop `e' = -K e(t - tau)` flown by Euler at a fine step from a unit heading

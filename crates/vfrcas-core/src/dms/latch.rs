@@ -70,11 +70,8 @@ impl Latches {
             }
             let turn = Side::of(r.ra).map(|s| (s, r.rule));
             match self.by_id.get_mut(id) {
-                Some(l) => {
-                    if l.turn.is_none() {
-                        l.turn = turn;
-                    }
-                }
+                Some(l) if l.turn.is_none() => l.turn = turn,
+                Some(_) => {}
                 None if r.ra != Ra::None => {
                     self.by_id.insert(
                         id.clone(),

@@ -127,6 +127,12 @@ pub struct ManoeuvreConfig {
     /// Gain of the guidance rate: `commanded rate = plan rate + K (planned heading - heading)`,
     /// so an autopilot that follows a heading rate stays on the plan, 1/s.
     pub heading_gain_1_s: f64,
+    /// The plan counts as not flown when the ownship's heading is this far from the commanded
+    /// heading of `response_delay_s` ago ... rad.
+    pub not_flown_heading_rad: f64,
+    /// ... for this long without a break, s: the plan is then dropped and the traffic judged
+    /// afresh from the present state.
+    pub not_flown_time_s: f64,
 }
 
 impl Default for ManoeuvreConfig {
@@ -151,6 +157,8 @@ impl Default for ManoeuvreConfig {
             return_tolerance_m: 5.0,
             sample_time_s: 0.2,
             heading_gain_1_s: 0.5,
+            not_flown_heading_rad: 0.6,
+            not_flown_time_s: 15.0,
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod assess;
 mod command;
 mod config;
 pub mod detect;
+mod following;
 mod guidance;
 mod latch;
 pub mod manoeuvre;
@@ -26,6 +27,7 @@ pub use alert::AlertLevel;
 pub use command::{Command, Guidance};
 use config::input_err;
 pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig};
+pub use following::NotFlown;
 use prediction::{min_sep_along, own_path};
 use progress::advance;
 pub use side::Side;
@@ -97,6 +99,8 @@ pub struct CycleOutput {
     pub finished: Option<ManoeuvreKind>,
     /// The served intruder needed a manoeuvre that could not be planned (the advisory stands).
     pub plan_error: Option<PlanError>,
+    /// The plan in progress was dropped this cycle: the ownship did not fly it.
+    pub not_flown: Option<NotFlown>,
 }
 
 /// The phases of the DMS state machine, see [`Dms::phase`].
@@ -207,6 +211,8 @@ pub struct Dms {
     /// The guidance rates published over the last response delay (the parallel leg's
     /// predictor).
     published: guidance::PublishedRates,
+    /// Whether the plan in progress is flown (dms/following.rs).
+    follow: following::FollowCheck,
 }
 
 impl Dms {
@@ -249,6 +255,7 @@ impl Dms {
             airspeed_m_s: None,
             turns: Vec::new(),
             published: guidance::PublishedRates::default(),
+            follow: following::FollowCheck::default(),
         })
     }
 
@@ -447,6 +454,7 @@ impl Dms {
         reports: &[IntruderReport],
         out: &mut CycleOutput,
     ) {
+        out.not_flown = self.drop_unflown(t_s, own);
         // A resolution sized by verification ends on RF only once turning back is clear.
         let hold_on = self.state.active().is_some_and(|a| {
             a.plan.kind == ManoeuvreKind::Escape
@@ -667,9 +675,10 @@ impl Dms {
         } else {
             out.command = None;
         }
-        self.published.push(
+        self.published.push_command(
             t_s,
             out.command.map_or(0.0, |c| c.guidance_rate_rad_s),
+            out.command.map(|c| c.heading_rad),
             self.cfg.ownship.response_delay_s,
         );
         // an advisory serves an intruder of the input (a dead-reckoned one is not indexed)

@@ -1,0 +1,135 @@
+//! Is the plan flown? In a replay the aircraft flies its recorded path, and a pilot may not
+//! follow an advisory: a plan that nobody flies must not be held for hours, its frame fixed,
+//! waiting for a return that never comes. The check keeps the heading a follower of the
+//! published commands would have: from the ownship's heading when the commands begin, each
+//! cycle it adds the guidance rate published `response_delay_s` earlier. A rate follower flies
+//! exactly that; one that steers to the commanded heading comes close, since the rate carries
+//! the heading feedback. The model runs across plan revisions, so that a chain of plans each
+//! started afresh from an aircraft that flies none of them is still seen. When the ownship's
+//! heading is off the model by more than `manoeuvre.not_flown_heading_rad` for
+//! `manoeuvre.not_flown_time_s` without a break, the plan is dropped and the traffic is judged
+//! afresh from the present state.
+
+use super::manoeuvre::ManoeuvreKind;
+use super::{Dms, Guidance, State};
+use crate::geometry::wrap_pi;
+use crate::traffic::AircraftState;
+
+/// A plan dropped because the ownship did not fly it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NotFlown {
+    /// What was being flown: a plan, the parallel leg or the track capture.
+    pub guidance: Guidance,
+    /// The manoeuvre dropped, when it was a plan.
+    pub kind: Option<ManoeuvreKind>,
+    /// The heading error when it was dropped, rad (heading less commanded, in (-pi, pi]).
+    pub heading_error_rad: f64,
+    /// How long the heading had been off, s.
+    pub for_s: f64,
+}
+
+/// The running check.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct FollowCheck {
+    /// The model follower's heading, rad, and the time and rate it was last advanced with.
+    model: Option<(f64, f64, f64)>,
+    off_since_s: Option<f64>,
+}
+
+impl FollowCheck {
+    /// Takes this cycle in: the ownship's heading, and the command a follower flies now (its
+    /// rate, published `response_delay_s` ago; `None` when none is in force). Returns the
+    /// heading error and how long it has been beyond `tolerance_rad` without a break.
+    pub(super) fn update(
+        &mut self,
+        t_s: f64,
+        heading_rad: f64,
+        flown_rate_rad_s: Option<f64>,
+        tolerance_rad: f64,
+    ) -> Option<(f64, f64)> {
+        let Some(rate) = flown_rate_rad_s else {
+            self.reset();
+            return None;
+        };
+        let (prev, prev_t, prev_rate) = *self.model.get_or_insert((heading_rad, t_s, rate));
+        let model = prev + prev_rate * (t_s - prev_t);
+        self.model = Some((model, t_s, rate));
+        let e = wrap_pi(heading_rad - model);
+        if e.abs() <= tolerance_rad {
+            self.off_since_s = None;
+            return None;
+        }
+        let since = *self.off_since_s.get_or_insert(t_s);
+        Some((e, t_s - since))
+    }
+
+    /// Starts afresh (no command in force, or a plan dropped).
+    pub(super) fn reset(&mut self) {
+        *self = Self::default();
+    }
+}
+
+impl Dms {
+    /// Drops the plan (or the parallel leg, or the capture) when the ownship has not flown it
+    /// for `manoeuvre.not_flown_time_s`: the phase goes back to idle and the original track is
+    /// forgotten, so the next judgement starts from the present state (and a live frame
+    /// re-anchors on the ownship).
+    pub(super) fn drop_unflown(&mut self, t_s: f64, own: &AircraftState) -> Option<NotFlown> {
+        let (guidance, kind) = match &self.state {
+            State::Avoiding(a) | State::Returning(a) => (Guidance::Plan, Some(a.plan.kind)),
+            State::AwaitingReturn => (Guidance::Parallel, None),
+            State::Capturing => (Guidance::Capture, None),
+            State::Idle | State::Holding => {
+                self.follow.reset();
+                return None;
+            }
+        };
+        let delay = self.cfg.ownship.response_delay_s;
+        let flown = self.published.flown(t_s, delay).map(|(rate, _)| rate);
+        let m = &self.cfg.manoeuvre;
+        let (error, off_s) =
+            self.follow
+                .update(t_s, own.heading_rad(), flown, m.not_flown_heading_rad)?;
+        if off_s < m.not_flown_time_s {
+            return None;
+        }
+        self.state = State::Idle;
+        self.track = None;
+        self.follow.reset();
+        Some(NotFlown {
+            guidance,
+            kind,
+            heading_error_rad: error,
+            for_s: off_s,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_model_follows_the_rates_and_only_an_unbroken_error_counts() {
+        let mut c = FollowCheck::default();
+        // a follower that turns at the published 0.1 rad/s: no error
+        for k in 0..100 {
+            let t = k as f64 * 0.2;
+            assert_eq!(c.update(t, 0.1 * t, Some(0.1), 0.6), None, "{t}");
+        }
+        // one that stays on 0 while 0.1 rad/s is published: off from 6 s on
+        let mut c = FollowCheck::default();
+        let mut first_off = None;
+        for k in 0..100 {
+            let t = k as f64 * 0.2;
+            if let Some((e, for_s)) = c.update(t, 0.0, Some(0.1), 0.6) {
+                let t0 = *first_off.get_or_insert(t);
+                assert!(e < -0.6 && (for_s - (t - t0)).abs() < 1e-9);
+            }
+        }
+        assert!((first_off.unwrap() - 6.2).abs() < 1e-9, "{first_off:?}");
+        // no command: the model starts again from the heading flown
+        assert_eq!(c.update(30.0, 2.0, None, 0.6), None);
+        assert_eq!(c.update(30.2, 2.0, Some(0.0), 0.6), None);
+    }
+}

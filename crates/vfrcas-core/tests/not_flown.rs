@@ -1,0 +1,97 @@
+//! A plan nobody flies is dropped (issue 11, "plans that are not flown"): in a replay the
+//! aircraft flies its recorded path, and a pilot may ignore the advisory. The DMS drops the
+//! plan once the heading has been off the commanded one for `manoeuvre.not_flown_time_s`,
+//! says so, judges afresh from the present state, and holds no manoeuvre past the encounter.
+//! A follower that flies the plan never has it dropped.
+
+mod common;
+
+use common::{fly_loop, DT_S};
+use vfrcas_core::dms::{Dms, DmsConfig, Guidance, Phase};
+use vfrcas_core::geometry::Vec3;
+use vfrcas_core::traffic::{AircraftState, Category, Intruder};
+
+fn head_on(t: f64) -> Vec<Intruder> {
+    let int = AircraftState::new([6000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]);
+    vec![Intruder {
+        id: "H".into(),
+        state: AircraftState {
+            pos_m: int.projected_m(t),
+            vel_m_s: int.vel_m_s,
+        },
+        category: Category::Powered,
+    }]
+}
+
+#[test]
+fn a_plan_that_is_not_flown_is_dropped_and_the_encounter_judged_afresh() {
+    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let own0 = AircraftState::new([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0]);
+    let (mut started, mut dropped) = (None, Vec::new());
+    let mut last_command_s = None;
+    // the ownship flies straight on whatever is commanded: the head-on meeting is at 60 s
+    for k in 0..(400.0 / DT_S) as usize {
+        let t = k as f64 * DT_S;
+        let own = AircraftState {
+            pos_m: own0.projected_m(t),
+            vel_m_s: own0.vel_m_s,
+        };
+        let out = dms.step(t, &own, &head_on(t)).unwrap();
+        if out.command.is_some_and(|c| c.guidance == Guidance::Plan) {
+            started.get_or_insert(t);
+        }
+        if out.command.is_some() {
+            last_command_s = Some(t);
+        }
+        if let Some(n) = out.not_flown {
+            assert!(n.for_s >= 15.0 - 1e-9, "{n:?}");
+            assert!(n.heading_error_rad.abs() > 0.6, "{n:?}");
+            // judged afresh at once: any plan now is a new one, from the present state
+            assert!(
+                out.command.is_none_or(|c| c.started && c.elapsed_s == 0.0),
+                "at {t}: {:?}",
+                out.command
+            );
+            dropped.push(t);
+        }
+    }
+    let started = started.expect("a manoeuvre is commanded for the head-on traffic");
+    let first = *dropped.first().expect("the unflown plan is dropped");
+    // the heading goes off the plan's within the turn's first seconds: dropped 15 s later
+    assert!(first - started < 25.0, "started {started}, dropped {first}");
+    // nothing is held past the encounter: no command once the intruder is long gone
+    let last = last_command_s.unwrap();
+    assert!(
+        last < 120.0,
+        "a command at {last} s, 60 s after the meeting"
+    );
+    assert_eq!(dms.phase(), Phase::Idle);
+}
+
+#[test]
+fn a_plan_that_is_flown_is_never_dropped() {
+    for delay_s in [0.0, 5.0, 12.5] {
+        let mut cfg = DmsConfig::default();
+        cfg.ownship.response_delay_s = delay_s;
+        let mut dms = Dms::new(cfg).unwrap();
+        let mut dropped = None;
+        let mut commanded = false;
+        // the shared flyer follows the rate at once: behind a delay the DMS's follower model
+        // is late, so the heading error seen is at most the plan's turn over the delay
+        fly_loop(
+            &mut dms,
+            (Vec3::new(0.0, 0.0, 1000.0), 0.0, 50.0),
+            &[],
+            300.0,
+            head_on,
+            |own, _, out, _| {
+                commanded |= out.command.is_some();
+                if out.not_flown.is_some() {
+                    dropped.get_or_insert(own.t_s);
+                }
+            },
+        );
+        assert!(commanded, "delay {delay_s}: a manoeuvre");
+        assert_eq!(dropped, None, "delay {delay_s}: dropped at {dropped:?}");
+    }
+}
