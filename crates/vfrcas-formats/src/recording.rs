@@ -8,7 +8,11 @@
 //!
 //! with `timestamp` in ms since the epoch, `altitude` in ft (barometric), `groundspeed` in kt,
 //! `track` in degrees true and `vertical_rate` in ft/min. Any of the measured fields may be
-//! null; a row is kept with what it has. A row without a position, or with an impossible value,
+//! null; a row is kept with what it has. A track outside [0, 360) (some decoders write -74 or
+//! 521) is wrapped into it and counted, not dropped. The aircraft type, when a row has one
+//! (`actype`, `typecode`, `aircraft_type` or `aircrafttype`: an ICAO type designator, a FLARM
+//! aircraft type number or name), gives the category for the rules of the air
+//! ([`category_of_type`]). A row without a position, or with an impossible value,
 //! is dropped and counted by reason; a row that is not a row (a missing `icao24`, a string
 //! where a number belongs) is an error that names the row.
 
@@ -17,6 +21,8 @@ use std::io::Read;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use vfrcas_core::geometry::{FT_M, KT_M_S};
+
+use vfrcas_core::traffic::Category;
 
 use crate::feed::{parse_icao, Update};
 use crate::feed::{MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
@@ -41,9 +47,11 @@ pub struct RecordingStats {
     pub used: u64,
     /// Rows without a latitude or longitude.
     pub no_position: u64,
-    /// Rows with a position off the earth, a negative or supersonic-plus ground speed, a track
-    /// outside [0, 360] or an impossible vertical rate.
+    /// Rows with a position off the earth, a negative or supersonic-plus ground speed, an
+    /// impossible altitude or vertical rate.
     pub impossible: u64,
+    /// Rows kept whose track was outside [0, 360] and was wrapped into [0, 360).
+    pub tracks_wrapped: u64,
     /// SBS-1 lines or Beast frames that could not be decoded (a bad field, a bad CRC, a
     /// message type that carries nothing used), or carried no time.
     pub undecoded: u64,
@@ -88,6 +96,70 @@ struct RawRow {
     vertical_rate: Option<f64>,
     #[serde(default)]
     onground: Option<bool>,
+    #[serde(default)]
+    actype: Option<AircraftType>,
+    #[serde(default)]
+    typecode: Option<AircraftType>,
+    #[serde(default)]
+    aircraft_type: Option<AircraftType>,
+    #[serde(default)]
+    aircrafttype: Option<AircraftType>,
+}
+
+/// An aircraft type as rows write it: a designator or name, or a FLARM type number.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum AircraftType {
+    Name(String),
+    Number(f64),
+}
+
+/// A short list of ICAO type designators (Doc 8643) of common sailplanes (touring motor
+/// gliders, which mostly fly under power, are left out), with `GLID`, the designator for a
+/// glider of no listed type. Extend it as real recordings show more.
+const GLIDER_DESIGNATORS: &[&str] = &[
+    "GLID", "AS21", "AS25", "AS28", "AS29", "AS31", "ARCP", "DISC", "DUOD", "DG80", "DG1T", "G102",
+    "G103", "JANU", "LS4", "LS6", "LS8", "NIMB", "VENT", "PIK2", "L13", "L23",
+];
+
+/// The category for the rules of the air of an aircraft type: a glider designator
+/// ([`GLIDER_DESIGNATORS`]) or FLARM aircraft type 1 (glider / motor glider), 6 (hang glider)
+/// or 7 (paraglider), or their names, is a glider; FLARM type 2 (tow plane, towing) a towing
+/// aircraft; `BALL` or FLARM type 11 a balloon; `SHIP` or FLARM type 12 an airship; any other
+/// type is powered. Names are matched without regard to case, spaces, `-` or `_`.
+pub fn category_of_type(t: &str) -> Category {
+    let key: String = t
+        .chars()
+        .filter(|c| !matches!(c, ' ' | '-' | '_'))
+        .collect::<String>()
+        .to_ascii_uppercase();
+    match key.as_str() {
+        "1" | "GLIDER" | "SAILPLANE" | "MOTORGLIDER" | "HANGGLIDER" | "PARAGLIDER" | "6" | "7" => {
+            Category::Glider
+        }
+        "2" | "TOWPLANE" | "TOW" | "TUG" | "TOWING" => Category::Towing,
+        "11" | "BALL" | "BALLOON" => Category::Balloon,
+        "12" | "SHIP" | "AIRSHIP" => Category::Airship,
+        k if GLIDER_DESIGNATORS.contains(&k) => Category::Glider,
+        _ => Category::Powered,
+    }
+}
+
+fn row_category(r: &RawRow, index: u64) -> Result<Option<Category>, String> {
+    let given = [&r.actype, &r.typecode, &r.aircraft_type, &r.aircrafttype]
+        .into_iter()
+        .find_map(Option::as_ref);
+    match given {
+        None => Ok(None),
+        Some(AircraftType::Name(s)) if s.trim().is_empty() => Ok(None),
+        Some(AircraftType::Name(s)) => Ok(Some(category_of_type(s.trim()))),
+        Some(AircraftType::Number(n)) if n.fract() == 0.0 && (0.0..=255.0).contains(n) => {
+            Ok(Some(category_of_type(&format!("{n:.0}"))))
+        }
+        Some(AircraftType::Number(n)) => Err(format!(
+            "row {index}: aircraft type {n} is not a FLARM aircraft type number"
+        )),
+    }
 }
 
 fn convert(r: RawRow, index: u64, stats: &mut RecordingStats) -> Result<Option<Row>, String> {
@@ -99,10 +171,13 @@ fn convert(r: RawRow, index: u64, stats: &mut RecordingStats) -> Result<Option<R
             r.timestamp
         ));
     }
+    let category = row_category(&r, index)?;
     let (Some(lat), Some(lon)) = (r.latitude, r.longitude) else {
         stats.no_position += 1;
         return Ok(None);
     };
+    // 360 is north, as often written: not counted.
+    let wrapped = r.track.is_some_and(|d| !(0.0..=360.0).contains(&d));
     let u = Update {
         icao,
         lat_lon_deg: Some((lat, lon)),
@@ -110,23 +185,28 @@ fn convert(r: RawRow, index: u64, stats: &mut RecordingStats) -> Result<Option<R
         altitude_m: r.altitude.map(|ft| ft * FT_M),
         altitude_is_geometric: false,
         ground_speed_m_s: r.groundspeed.map(|kt| kt * KT_M_S),
-        track_rad: r
-            .track
-            .map(|d| if d == 360.0 { 0.0 } else { d.to_radians() }),
+        // -74 is 286, 521 is 161; rem_euclid can round a tiny negative up to 360 itself.
+        track_rad: r.track.map(|d| {
+            let w = d.rem_euclid(360.0);
+            if w >= 360.0 {
+                0.0
+            } else {
+                w.to_radians()
+            }
+        }),
         vertical_rate_m_s: r.vertical_rate.map(|fpm| fpm * FT_M / 60.0),
         callsign: r
             .callsign
             .map(|c| c.trim().to_string())
             .filter(|c| !c.is_empty()),
         on_ground: r.onground,
-        category: None,
+        category,
     };
     let bad = |x: Option<f64>, lo: f64, hi: f64| x.is_some_and(|v| !(lo..=hi).contains(&v));
     if !(-90.0..=90.0).contains(&lat)
         || !(-180.0..=180.0).contains(&lon)
         || bad(u.altitude_m, -1000.0, 30_000.0)
         || bad(u.ground_speed_m_s, 0.0, MAX_GROUND_SPEED_M_S)
-        || bad(u.track_rad, 0.0, std::f64::consts::TAU)
         || bad(
             u.vertical_rate_m_s,
             -MAX_VERTICAL_RATE_M_S,
@@ -136,6 +216,7 @@ fn convert(r: RawRow, index: u64, stats: &mut RecordingStats) -> Result<Option<R
         stats.impossible += 1;
         return Ok(None);
     }
+    stats.tracks_wrapped += u64::from(wrapped);
     Ok(Some(Row {
         t_s: r.timestamp / 1000.0,
         update: u,
@@ -392,6 +473,7 @@ mod tests {
                 used: 1,
                 no_position: 1,
                 impossible: 1,
+                tracks_wrapped: 0,
                 undecoded: 0
             }
         );
@@ -404,6 +486,60 @@ mod tests {
         assert!((u.ground_speed_m_s.unwrap() - 51.444).abs() < 1e-3);
         assert_eq!(u.track_rad, Some(0.0));
         assert!((u.vertical_rate_m_s.unwrap() + 3.048).abs() < 1e-9);
+    }
+
+    #[test]
+    fn tracks_outside_0_360_are_wrapped_not_dropped() {
+        let text = r#"[
+          {"timestamp": 0, "icao24": "000001", "latitude": 47.0, "longitude": 8.0, "track": -74.0},
+          {"timestamp": 0, "icao24": "000002", "latitude": 47.0, "longitude": 8.0, "track": 521.0},
+          {"timestamp": 0, "icao24": "000003", "latitude": 47.0, "longitude": 8.0, "track": 359.5},
+          {"timestamp": 0, "icao24": "000004", "latitude": 47.0, "longitude": 8.0, "track": -1e-20}
+        ]"#;
+        let rec = read(text.as_bytes(), "t.json").unwrap();
+        assert_eq!((rec.stats.used, rec.stats.impossible), (4, 0));
+        assert_eq!(rec.stats.tracks_wrapped, 3);
+        let deg: Vec<f64> = rec
+            .rows
+            .iter()
+            .map(|r| r.update.track_rad.unwrap().to_degrees())
+            .collect();
+        for (got, want) in deg.iter().zip([286.0, 161.0, 359.5, 0.0]) {
+            assert!((got - want).abs() < 1e-9, "{deg:?}");
+        }
+        assert!(deg.iter().all(|d| (0.0..360.0).contains(d)));
+        // The position of such a row is kept.
+        assert_eq!(rec.rows[0].update.lat_lon_deg, Some((47.0, 8.0)));
+    }
+
+    #[test]
+    fn the_aircraft_type_gives_the_category() {
+        let row = |field: &str, v: &str| {
+            format!(
+                r#"[{{"timestamp": 0, "icao24": "4b1234", "latitude": 47.0, "longitude": 8.0, "{field}": {v}}}]"#
+            )
+        };
+        let cat = |text: String| read(text.as_bytes(), "t.json").map(|r| r.rows[0].update.category);
+        let cases = [
+            ("actype", r#""glider""#, Some(Category::Glider)),
+            ("actype", "1", Some(Category::Glider)),
+            ("actype", "2", Some(Category::Towing)),
+            ("aircraft_type", r#""Tow plane""#, Some(Category::Towing)),
+            ("typecode", r#""DUOD""#, Some(Category::Glider)),
+            ("typecode", r#""ls8""#, Some(Category::Glider)),
+            ("typecode", r#""BALL""#, Some(Category::Balloon)),
+            ("aircrafttype", "12", Some(Category::Airship)),
+            ("typecode", r#""C172""#, Some(Category::Powered)),
+            ("actype", "8", Some(Category::Powered)),
+            ("typecode", r#""""#, None),
+            ("typecode", "null", None),
+            ("squawk", r#""7000""#, None),
+        ];
+        for (field, v, want) in cases {
+            assert_eq!(cat(row(field, v)).unwrap(), want, "{field}: {v}");
+        }
+        let e = cat(row("actype", "1.5")).unwrap_err().to_string();
+        assert!(e.contains("row 0: aircraft type 1.5"), "{e}");
     }
 
     #[test]

@@ -64,7 +64,8 @@ pub enum MarkerShape {
     Triangle,
 }
 
-/// A labelled point symbol in data coordinates.
+/// A labelled point symbol in data coordinates. A label that would overlap a label drawn
+/// before it is left out (the symbol is still drawn), so that labels never pile up.
 #[derive(Clone, Debug)]
 pub struct Marker {
     /// X position (data units).
@@ -153,6 +154,10 @@ pub struct Chart {
     pub circles: Vec<Circle>,
     /// Annotated thin lines.
     pub segments: Vec<Segment>,
+    /// Numbered notes listed beside the plot, under the legend (e.g. what each numbered marker
+    /// is): the place for long labels, which never pile up there. Those that do not fit the
+    /// panel's height are cut off with a count of how many were left out.
+    pub notes: Vec<String>,
     /// One data unit has the same pixel length on both axes.
     pub equal_aspect: bool,
     /// Width in pixels (non-positive or non-finite: 800; at least 120).

@@ -267,6 +267,80 @@ mod tests {
         assert_eq!(d.split('"').next().unwrap().matches('M').count(), 2, "{d}");
     }
 
+    /// The label boxes (translucent white rects) of an SVG, `(x, y, w, h)`.
+    fn label_boxes(svg: &str) -> Vec<[f64; 4]> {
+        svg.lines()
+            .filter(|l| l.starts_with("<rect") && l.contains("fill-opacity=\"0.6\""))
+            .map(|l| {
+                let num = |k: &str| -> f64 {
+                    let at = l.find(&format!(" {k}=\"")).unwrap() + k.len() + 3;
+                    l[at..].split('"').next().unwrap().parse().unwrap()
+                };
+                [num("x"), num("y"), num("width"), num("height")]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn marker_labels_never_overlap() {
+        // 300 labelled markers along a short track, as a whole day of advisories would be.
+        let mut c = Chart::new("pile", "x", "y");
+        c.series
+            .push(Series::new("", vec![(0.0, 0.0), (1000.0, 1000.0)]));
+        for k in 0..300 {
+            let x = (k % 17) as f64 * 3.0;
+            c.markers.push(Marker::new(
+                x,
+                x,
+                format!("{} right", k + 1),
+                MarkerShape::Triangle,
+            ));
+        }
+        let svg = c.to_svg();
+        check_well_formed(&svg).unwrap();
+        let boxes = label_boxes(&svg);
+        assert!(!boxes.is_empty() && boxes.len() < 300, "{}", boxes.len());
+        for (i, a) in boxes.iter().enumerate() {
+            for b in &boxes[i + 1..] {
+                let apart = a[0] + a[2] <= b[0]
+                    || b[0] + b[2] <= a[0]
+                    || a[1] + a[3] <= b[1]
+                    || b[1] + b[3] <= a[1];
+                assert!(apart, "{a:?} overlaps {b:?}");
+            }
+        }
+        // Every marker is still drawn.
+        assert_eq!(svg.matches("<polygon").count(), 300);
+    }
+
+    #[test]
+    fn notes_are_listed_beside_the_plot_and_cut_with_a_count() {
+        let mut c = Chart::new("notes", "x", "y");
+        c.series
+            .push(Series::new("a", vec![(0.0, 0.0), (1.0, 1.0)]));
+        c.notes = (1..=100).map(|k| format!("{k}: note number {k}")).collect();
+        c.height_px = 400.0;
+        let svg = c.to_svg();
+        check_well_formed(&svg).unwrap();
+        assert!(svg.contains(">1: note number 1<"));
+        assert!(!svg.contains(">100: note number 100<"));
+        let shown = (1..=100)
+            .filter(|k| svg.contains(&format!(">{k}: note number {k}<")))
+            .count();
+        assert!(shown > 10, "{shown}");
+        assert!(svg.contains(&format!("... {} more", 100 - shown)), "{svg}");
+        // Beside the plot, in the right half of the 800 px chart.
+        let x: f64 = svg
+            .split(">1: note number 1<")
+            .next()
+            .and_then(|h| h.rsplit("<text x=\"").next())
+            .and_then(|t| t.split('"').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(x > 400.0, "{x}");
+    }
+
     #[test]
     fn degenerate_charts_render() {
         let empty = Chart::default();

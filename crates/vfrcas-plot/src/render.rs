@@ -12,6 +12,8 @@ pub(crate) const PALETTE: [&str; 9] = [
     "#F0E442",
 ];
 pub(crate) const LEGEND_CHARS: usize = 30;
+/// Longest note shown beside a plot, characters.
+pub(crate) const NOTE_CHARS: usize = 44;
 pub(crate) const MIN_PX: f64 = 120.0;
 
 impl Chart {
@@ -145,9 +147,14 @@ pub(crate) fn margins(chart: &Chart, w: f64, h: f64, show_x: bool) -> Margins {
     } else {
         30.0
     };
+    let notes = chart
+        .notes
+        .iter()
+        .map(|n| n.chars().count().min(NOTE_CHARS));
     let chars = legend_entries(chart)
         .iter()
         .map(|e| e.2.chars().count())
+        .chain(notes)
         .max();
     let right = chars.map_or(24.0, |n| (46.0 + n as f64 * CHAR_W).min(w * 0.4) + 22.0);
     // Width of the y tick labels, estimated from a preliminary layout.
@@ -298,14 +305,23 @@ pub(crate) fn marker_svg(out: &mut String, shape: MarkerShape, x: f64, y: f64) {
     out.push('\n');
 }
 
+/// A pixel box `(x, y, w, h)`.
+pub(crate) type Rect = (f64, f64, f64, f64);
+
+fn overlaps(a: &Rect, b: &Rect) -> bool {
+    a.0 < b.0 + b.2 && b.0 < a.0 + a.2 && a.1 < b.1 + b.3 && b.1 < a.1 + a.3
+}
+
 /// A small label on a translucent white box, offset by `(ox, oy)` pixels from the
-/// point `(x, y)` and kept inside the plot area.
+/// point `(x, y)` and kept inside the plot area; left out when its box would overlap one of
+/// `placed` (the boxes drawn before it), to which it is added otherwise.
 pub(crate) fn annotation(
     out: &mut String,
     ax: &Axes,
     (x, y): (f64, f64),
     (ox, oy): (f64, f64),
     s: &str,
+    placed: &mut Vec<Rect>,
 ) {
     if s.trim().is_empty() {
         return;
@@ -324,8 +340,13 @@ pub(crate) fn annotation(
     let bx = bx.clamp(ax.left + 2.0, (right - tw - 2.0).max(ax.left + 2.0));
     let base = y + oy + [0.0, 4.0, 10.0][(oy >= -2.0) as usize + (oy > 2.0) as usize];
     let base = base.clamp(ax.top + 12.0, (bottom - 4.0).max(ax.top + 12.0));
+    let b = (bx - 2.0, base - 11.0, tw + 4.0, 14.0);
+    if placed.iter().any(|p| overlaps(p, &b)) {
+        return;
+    }
+    placed.push(b);
     let style = "fill=\"white\" fill-opacity=\"0.6\"";
-    rect(out, (bx - 2.0, base - 11.0, tw + 4.0, 14.0), style);
+    rect(out, b, style);
     text(out, (bx, base), NOTE, &s);
 }
 
@@ -383,16 +404,18 @@ pub(crate) fn render_panel(
     for mk in c.markers.iter().filter(|m| usable(m.x) && usable(m.y)) {
         marker_svg(out, mk.shape, ax.sx(mk.x), ax.sy(mk.y));
     }
+    let mut placed = Vec::new();
     for s in c.segments.iter().filter(|s| segment_ok(s)) {
         let (a, z) = (
             (ax.sx(s.from.0), ax.sy(s.from.1)),
             (ax.sx(s.to.0), ax.sy(s.to.1)),
         );
         let (at, offset) = segment_label_at(a, z);
-        annotation(out, &ax, at, offset, &s.label);
+        annotation(out, &ax, at, offset, &s.label, &mut placed);
     }
     for mk in c.markers.iter().filter(|m| usable(m.x) && usable(m.y)) {
-        annotation(out, &ax, (ax.sx(mk.x), ax.sy(mk.y)), (7.0, -7.0), &mk.label);
+        let at = (ax.sx(mk.x), ax.sy(mk.y));
+        annotation(out, &ax, at, (7.0, -7.0), &mk.label, &mut placed);
     }
     rect(out, plot, FRAME);
     for (v, lab) in xt.iter().zip(tick_labels(&xt)) {
@@ -408,7 +431,24 @@ pub(crate) fn render_panel(
     let rotated = format!("{AXIS_LABEL} transform=\"rotate(-90 {yx} {yy})\"");
     text(out, (frame.0 + 16.0, t + ax.h / 2.0), &rotated, &c.y_label);
     text(out, (l + ax.w / 2.0, frame.1 + 24.0), TITLE, &c.title);
-    legend(out, c, (r + 12.0, t, m.right - 22.0));
+    let below = legend(out, c, (r + 12.0, t, m.right - 22.0));
+    notes(out, c, (r + 12.0, below, b));
+}
+
+/// The chart's notes, one a line from `y` down to `bottom` at `x`; when they do not all fit,
+/// the last line says how many were left out.
+pub(crate) fn notes(out: &mut String, c: &Chart, (x, y, bottom): (f64, f64, f64)) {
+    let fit = ((bottom - y) / 14.0).floor().max(0.0) as usize;
+    let n = c.notes.len();
+    let shown = if n > fit { fit.saturating_sub(1) } else { n };
+    for (k, note) in c.notes.iter().take(shown).enumerate() {
+        let ty = y + 12.0 + k as f64 * 14.0;
+        text(out, (x, ty), NOTE, &truncate(note, NOTE_CHARS));
+    }
+    if shown < n && fit > 0 {
+        let ty = y + 12.0 + shown as f64 * 14.0;
+        text(out, (x, ty), NOTE, &format!("... {} more", n - shown));
+    }
 }
 
 /// Circles, series and segments, in data coordinates (drawn inside the clip path).
@@ -450,11 +490,12 @@ pub(crate) fn render_data(out: &mut String, c: &Chart, ax: &Axes) {
     }
 }
 
-/// The legend box at `(x, y)` with width `w`, right of the plot area.
-pub(crate) fn legend(out: &mut String, c: &Chart, (x, y, w): (f64, f64, f64)) {
+/// The legend box at `(x, y)` with width `w`, right of the plot area; returns the y of its
+/// bottom edge (`y` when there is no legend).
+pub(crate) fn legend(out: &mut String, c: &Chart, (x, y, w): (f64, f64, f64)) -> f64 {
     let entries = legend_entries(c);
     if entries.is_empty() {
-        return;
+        return y;
     }
     let style = "rx=\"3\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#aaa\"";
     let longest = entries
@@ -483,4 +524,5 @@ pub(crate) fn legend(out: &mut String, c: &Chart, (x, y, w): (f64, f64, f64)) {
         }
         text(out, (x + 38.0, ey + 4.0), NOTE, &truncate(label, max_chars));
     }
+    y + entries.len() as f64 * 18.0 + 8.0 + 6.0
 }
