@@ -10,16 +10,21 @@
 //! fixed while it does, as in `serve`.
 //!
 //! The parts: [`timeline`] (the replay itself, and `.daa` files as rows), [`pairs`] (the
-//! close-pair search) and [`output`] (the files a replay writes). The cycle itself is
+//! encounter episodes of pairs), [`window`] (a time window of a recording), [`plot`] (the
+//! plots) and [`output`] (the files a replay writes). The cycle itself is
 //! [`crate::cycle`], in the frame of [`crate::frame`], as in `serve`.
 
 pub mod output;
 pub mod pairs;
+pub mod plot;
 pub mod timeline;
+pub mod window;
 
-pub use output::{timeline_csv, timeline_summary, traffic_svg, write_timeline};
+pub use output::{timeline_csv, timeline_summary, write_timeline};
+pub use plot::{advisory_episodes, episode_svgs, traffic_svg, Episode, PlotConfig};
+pub use window::{cut, parse_time};
 pub use pairs::{advise_pairs, find_pairs, pairs_table, Pair, PairConfig, SideReport};
 pub use timeline::{
-    daa_rows, find_aircraft, replay, AdvisoryEvent, CycleRecord, ReplayConfig, ReplayError,
-    Skipped, Timeline,
+    daa_rows, find_aircraft, replay, AdvisoryEvent, CycleRecord, PathPoint, ReplayConfig,
+    ReplayError, Skipped, Timeline,
 };

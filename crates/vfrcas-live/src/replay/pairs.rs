@@ -20,6 +20,9 @@ pub struct PairConfig {
     pub before_s: f64,
     /// …to this long after it, s.
     pub after_s: f64,
+    /// A pair that comes within the distances again after having been apart (or out of
+    /// sight) for longer than this starts a new episode, s.
+    pub apart_s: f64,
 }
 
 impl Default for PairConfig {
@@ -29,6 +32,7 @@ impl Default for PairConfig {
             vertical_m: 1500.0 * vfrcas_core::geometry::FT_M,
             before_s: 180.0,
             after_s: 30.0,
+            apart_s: 120.0,
         }
     }
 }
@@ -52,14 +56,18 @@ pub struct SideReport {
     pub changes: Vec<(f64, String)>,
 }
 
-/// A pair of aircraft that came within the distances.
+/// One airborne encounter episode of a pair of aircraft: a time they came within the
+/// distances (a pair may have several).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Pair {
     /// The two aircraft (ids in order).
     pub a: String,
     /// The second aircraft.
     pub b: String,
-    /// Their callsigns, when known.
+    /// Which episode of this pair it is, from 1.
+    pub episode: u32,
+    /// Their callsigns at the closest approach (the last one each sent by then, or the first
+    /// one after it when it had sent none), when known.
     pub callsigns: (Option<String>, Option<String>),
     /// ICAO addresses.
     #[serde(skip)]
@@ -76,15 +84,21 @@ pub struct Pair {
     pub advised: Vec<SideReport>,
 }
 
-/// Every pair of airborne aircraft that reported, in the same second, positions closer than
-/// `horizontal_m` and altitudes closer than `vertical_m`: the geometry only (see
-/// [`advise_pairs`]). Sorted by the time of closest approach. Times are taken to the whole
-/// second (each aircraft's first position report in it), so that recordings timed to the
+/// Every airborne encounter episode: two aircraft, both airborne, that reported in the same
+/// second positions within `horizontal_m` and altitudes within `vertical_m` (both limits
+/// included); a new episode of a pair starts when it comes within them again after
+/// `apart_s` without. The geometry only (see [`advise_pairs`]). Sorted by the time of closest
+/// approach. An aircraft is on the ground from a row saying `onground` true until one saying
+/// false (a row that says nothing keeps the last word). Times are taken to the whole second
+/// (each aircraft's first position report in it), so that recordings timed to the
 /// millisecond (SBS-1 logs, Beast captures) pair up too; the OpenSky rows are timed to the
 /// second already. Within a second an aircraft at 250 m/s moves up to 250 m.
 pub fn find_pairs(rows: &[Row], cfg: &PairConfig, names: &HashMap<u32, String>) -> Vec<Pair> {
-    let mut found: HashMap<(u32, u32), Pair> = HashMap::new();
-    let mut callsign: HashMap<u32, String> = HashMap::new();
+    let mut open: HashMap<(u32, u32), Pair> = HashMap::new();
+    let mut done: Vec<Pair> = Vec::new();
+    let mut episodes: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut callsigns: HashMap<u32, Vec<(f64, String)>> = HashMap::new();
+    let mut on_ground: HashMap<u32, bool> = HashMap::new();
     let mut i = 0;
     let mut now: Vec<(u32, Geodetic)> = Vec::new();
     while i < rows.len() {
@@ -93,11 +107,16 @@ pub fn find_pairs(rows: &[Row], cfg: &PairConfig, names: &HashMap<u32, String>) 
         while i < rows.len() && rows[i].t_s.floor() == t {
             let u = &rows[i].update;
             if let Some(c) = &u.callsign {
-                callsign.insert(u.icao, c.clone());
+                let seen = callsigns.entry(u.icao).or_default();
+                if seen.last().map(|(_, s)| s) != Some(c) {
+                    seen.push((t, c.clone()));
+                }
             }
-            if let (Some((lat, lon)), Some(alt), false) =
-                (u.lat_lon_deg, u.altitude_m, u.on_ground.unwrap_or(false))
-            {
+            if let Some(g) = u.on_ground {
+                on_ground.insert(u.icao, g);
+            }
+            let airborne = !on_ground.get(&u.icao).copied().unwrap_or(false);
+            if let (Some((lat, lon)), Some(alt), true) = (u.lat_lon_deg, u.altitude_m, airborne) {
                 // One position per aircraft per second: a duplicated row counts once.
                 if !now.iter().any(|(icao, _)| *icao == u.icao) {
                     now.push((
@@ -116,24 +135,35 @@ pub fn find_pairs(rows: &[Row], cfg: &PairConfig, names: &HashMap<u32, String>) 
             for (ib, gb) in &now[k + 1..] {
                 let dv = (ga.alt_m - gb.alt_m).abs();
                 // Altitudes come in 25 ft steps: a difference equal to the limit (1500 ft) is
-                // not within it, whichever way the ft-to-m conversion rounds.
-                if dv + 1e-6 >= cfg.vertical_m {
+                // within it, whichever way the ft-to-m conversion rounds.
+                if dv > cfg.vertical_m + 1e-6 {
                     continue;
                 }
                 let d = gb.to_local(*ga);
                 let dh = d[0].hypot(d[1]);
-                if dh >= cfg.horizontal_m {
+                if dh > cfg.horizontal_m {
                     continue;
                 }
                 let key = if ia < ib { (*ia, *ib) } else { (*ib, *ia) };
-                let p = found.entry(key).or_insert_with(|| Pair {
-                    a: display_id(key.0, names),
-                    b: display_id(key.1, names),
-                    icao: key,
-                    t_cpa_s: t,
-                    horizontal_m: f64::INFINITY,
-                    within_s: (t, t),
-                    ..Pair::default()
+                if open
+                    .get(&key)
+                    .is_some_and(|p| t - p.within_s.1 > cfg.apart_s)
+                {
+                    done.extend(open.remove(&key));
+                }
+                let p = open.entry(key).or_insert_with(|| {
+                    let n = episodes.entry(key).or_insert(0);
+                    *n += 1;
+                    Pair {
+                        a: display_id(key.0, names),
+                        b: display_id(key.1, names),
+                        episode: *n,
+                        icao: key,
+                        t_cpa_s: t,
+                        horizontal_m: f64::INFINITY,
+                        within_s: (t, t),
+                        ..Pair::default()
+                    }
                 });
                 p.within_s.1 = t;
                 if dh < p.horizontal_m {
@@ -142,18 +172,22 @@ pub fn find_pairs(rows: &[Row], cfg: &PairConfig, names: &HashMap<u32, String>) 
             }
         }
     }
-    let mut pairs: Vec<Pair> = found
-        .into_values()
-        .map(|mut p| {
-            p.callsigns = (
-                callsign.get(&p.icao.0).cloned(),
-                callsign.get(&p.icao.1).cloned(),
-            );
-            p
-        })
-        .collect();
-    pairs.sort_by(|x, y| x.t_cpa_s.total_cmp(&y.t_cpa_s).then(x.a.cmp(&y.a)));
-    pairs
+    done.extend(open.into_values());
+    let at = |icao: u32, t: f64| {
+        let seen = callsigns.get(&icao)?;
+        let k = seen.partition_point(|(ts, _)| *ts <= t);
+        seen.get(k.saturating_sub(1)).map(|(_, c)| c.clone())
+    };
+    for p in &mut done {
+        p.callsigns = (at(p.icao.0, p.t_cpa_s), at(p.icao.1, p.t_cpa_s));
+    }
+    done.sort_by(|x, y| {
+        x.t_cpa_s
+            .total_cmp(&y.t_cpa_s)
+            .then(x.a.cmp(&y.a))
+            .then(x.b.cmp(&y.b))
+    });
+    done
 }
 
 /// Runs each aircraft's DMS over the pair's window with the other aircraft as its only
@@ -199,8 +233,8 @@ pub fn advise_pairs(
 /// A table of the pairs, for the terminal.
 pub fn pairs_table(pairs: &[Pair]) -> String {
     let mut out = format!(
-        "{:<8} {:<8} {:>10} {:>8} {:>7}  {:<42} {:<42}\n",
-        "a", "b", "t_cpa_s", "hmd_m", "vmd_m", "a advised (lead s)", "b advised (lead s)"
+        "{:<8} {:<8} {:>3} {:>10} {:>8} {:>7}  {:<42} {:<42}\n",
+        "a", "b", "ep", "t_cpa_s", "hmd_m", "vmd_m", "a advised (lead s)", "b advised (lead s)"
     );
     let side = |s: Option<&SideReport>| match s {
         Some(SideReport {
@@ -218,9 +252,10 @@ pub fn pairs_table(pairs: &[Pair]) -> String {
     };
     for p in pairs {
         out += &format!(
-            "{:<8} {:<8} {:>10.0} {:>8.0} {:>7.0}  {:<42} {:<42}\n",
+            "{:<8} {:<8} {:>3} {:>10.0} {:>8.0} {:>7.0}  {:<42} {:<42}\n",
             p.a,
             p.b,
+            p.episode,
             p.t_cpa_s,
             p.horizontal_m,
             p.vertical_m,

@@ -53,6 +53,22 @@ pub struct AdvisoryEvent {
     pub time_to_collision_s: Option<f64>,
     /// The ownship's position in the plot frame (north, east about its first position), m.
     pub ownship_north_east_m: (f64, f64),
+    /// The intruder's position in the plot frame, m (null when `ra` is `none`).
+    pub intruder_north_east_m: Option<(f64, f64)>,
+}
+
+/// A point of a path in the plot frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathPoint {
+    /// Time, s.
+    pub t_s: f64,
+    /// North of the ownship's first position, m.
+    pub north_m: f64,
+    /// East of it, m.
+    pub east_m: f64,
+    /// Which flight of the aircraft it belongs to: counts up each time it was seen on the
+    /// ground between two points (the ownship; intruders on the ground are not traffic).
+    pub flight: u32,
 }
 
 /// Cycles that could not run, by reason.
@@ -85,10 +101,10 @@ pub struct Timeline {
     pub implausible_intruders: u64,
     /// The track table's counters.
     pub tracks: TrackStats,
-    /// The ownship's path in the plot frame, (north, east) m.
-    pub ownship_path: Vec<(f64, f64)>,
-    /// Each intruder's path while within the plot radius, (north, east) m, by id.
-    pub traffic_paths: BTreeMap<String, Vec<(f64, f64)>>,
+    /// The ownship's path in the plot frame, one point a cycle.
+    pub ownship_path: Vec<PathPoint>,
+    /// Each intruder's path while within the plot radius, by id.
+    pub traffic_paths: BTreeMap<String, Vec<PathPoint>>,
 }
 
 /// One cycle of a replay, typed.
@@ -111,13 +127,24 @@ pub enum ReplayError {
         /// Some of the ids present.
         some: String,
     },
+    /// The ownship's name is the callsign of more than one aircraft.
+    #[error("ownship '{wanted}' is the callsign of {count} aircraft: {candidates}; give one ICAO address")]
+    AmbiguousOwnship {
+        /// What was asked for.
+        wanted: String,
+        /// How many aircraft used that callsign.
+        count: usize,
+        /// Their ICAO addresses, each with the callsigns it used.
+        candidates: String,
+    },
     /// The DMS configuration is wrong.
     #[error(transparent)]
     Dms(#[from] DmsError),
 }
 
 /// Finds the ownship by ICAO address (hex) or callsign (case-insensitive), or by the name
-/// that `names` gives it.
+/// that `names` gives it. A callsign that more than one aircraft used (`Glider`, say) is
+/// refused with the list of them.
 pub fn find_aircraft(
     rows: &[Row],
     wanted: &str,
@@ -132,13 +159,33 @@ pub fn find_aircraft(
             return Ok(icao);
         }
     }
-    if let Some(r) = rows.iter().find(|r| {
-        r.update
-            .callsign
-            .as_deref()
-            .is_some_and(|c| c.eq_ignore_ascii_case(w))
-    }) {
-        return Ok(r.update.icao);
+    let mut used: BTreeMap<u32, Vec<&str>> = BTreeMap::new();
+    for r in rows {
+        if let Some(c) = r.update.callsign.as_deref() {
+            let seen = used.entry(r.update.icao).or_default();
+            if !seen.contains(&c) {
+                seen.push(c);
+            }
+        }
+    }
+    let matching: Vec<(&u32, &Vec<&str>)> = used
+        .iter()
+        .filter(|(_, cs)| cs.iter().any(|c| c.eq_ignore_ascii_case(w)))
+        .collect();
+    match matching[..] {
+        [(icao, _)] => return Ok(*icao),
+        [] => {}
+        _ => {
+            let candidates: Vec<String> = matching
+                .iter()
+                .map(|(icao, cs)| format!("{} ({})", display_id(**icao, names), cs.join(", ")))
+                .collect();
+            return Err(ReplayError::AmbiguousOwnship {
+                wanted: w.into(),
+                count: candidates.len(),
+                candidates: candidates.join("; "),
+            });
+        }
     }
     let mut ids: Vec<String> = rows
         .iter()
@@ -166,7 +213,18 @@ pub fn replay(
     names: &HashMap<u32, String>,
     cfg: &ReplayConfig,
 ) -> Result<Timeline, ReplayError> {
-    let mut engine = Engine::new(cfg.dms.clone())?;
+    let mut dms = cfg.dms.clone();
+    // The ownship's category, when its rows tell it (the aircraft type).
+    if let Some(c) = rows
+        .iter()
+        .find(|r| r.update.icao == ownship && r.update.category.is_some())
+        .and_then(|r| r.update.category)
+    {
+        dms.ownship.category = c;
+    }
+    let mut engine = Engine::new(dms)?;
+    let mut flight = 0;
+    let mut was_on_ground = false;
     let mut table = TrackTable::new(TrackConfig {
         ownship_icao: Some(ownship),
         ..cfg.tracks.clone()
@@ -199,7 +257,11 @@ pub fn replay(
         };
         if own.on_ground {
             tl.skipped.on_ground += 1;
+            was_on_ground = true;
             continue;
+        }
+        if std::mem::take(&mut was_on_ground) && !tl.ownship_path.is_empty() {
+            flight += 1;
         }
         let Some((reference, vel)) = own.position_at(t, cfg.tracks.stale_after_s) else {
             tl.skipped.incomplete += 1;
@@ -217,15 +279,24 @@ pub fn replay(
             }
         }
         let here = plot.to_local(reference);
-        tl.ownship_path.push(here.north_east_m());
+        let point = |(north_m, east_m): (f64, f64), flight| PathPoint {
+            t_s: t,
+            north_m,
+            east_m,
+            flight,
+        };
+        tl.ownship_path.push(point(here.north_east_m(), flight));
         let own_local = frame.to_local(reference);
+        let mut placed: HashMap<&str, (f64, f64)> = HashMap::new();
         for x in &input.intruders {
             let p = Local::new(x.state.pos_m.to_array());
+            let at = plot.place(frame, p).north_east_m();
+            placed.insert(&x.id, at);
             if p.horizontal_distance_m(own_local) <= cfg.plot_radius_m {
                 tl.traffic_paths
                     .entry(x.id.clone())
                     .or_default()
-                    .push(plot.place(frame, p).north_east_m());
+                    .push(point(at, 0));
             }
         }
         let answer = engine.run(&input);
@@ -244,6 +315,10 @@ pub fn replay(
                         range_m: report.and_then(Report::range_m),
                         time_to_collision_s: report.and_then(Report::time_to_collision_s),
                         ownship_north_east_m: here.north_east_m(),
+                        intruder_north_east_m: a
+                            .intruder
+                            .as_deref()
+                            .and_then(|id| placed.get(id).copied()),
                     });
                 }
                 last = Some(now);
