@@ -177,9 +177,21 @@ struct ReplayArgs {
     /// The equipped aircraft: ICAO address (hex), callsign, or .daa name (default for .daa: its first aircraft).
     #[arg(long, value_name = "ID")]
     ownship: Option<String>,
-    /// Find every pair that came within --horizontal-m and --vertical-m, and what each aircraft's DMS would have advised.
+    /// List every airborne encounter episode of a pair (within --horizontal-m and --vertical-m, both included; a new episode after --apart-s apart), what each aircraft's DMS would have advised, and one plot per episode.
     #[arg(long)]
     pairs: bool,
+    /// Pair search: a pair within the distances again after this long apart is a new episode, s.
+    #[arg(long, default_value_t = 120.0)]
+    apart_s: f64,
+    /// Replay only from this time: seconds on the recording's clock (since the epoch for JSON rows and SBS-1 logs) or an ISO 8601 UTC time (2021-10-07T12:00:00Z).
+    #[arg(long, value_name = "TIME")]
+    from: Option<String>,
+    /// Replay only up to this time (as --from).
+    #[arg(long, value_name = "TIME")]
+    to: Option<String>,
+    /// Plots: a path breaks where its aircraft was not heard for longer than this, s.
+    #[arg(long, default_value_t = 20.0)]
+    gap_s: f64,
     /// Pair search: horizontal distance, m (default 3 NM).
     #[arg(long, default_value_t = 5556.0)]
     horizontal_m: f64,
@@ -208,6 +220,8 @@ fn replay(a: ReplayArgs) -> Result<()> {
         ("--vertical-m", a.vertical_m),
         ("--before-s", a.before_s),
         ("--stale-s", a.stale_s),
+        ("--apart-s", a.apart_s),
+        ("--gap-s", a.gap_s),
     ] {
         anyhow::ensure!(
             v.is_finite() && v > 0.0,
@@ -216,12 +230,13 @@ fn replay(a: ReplayArgs) -> Result<()> {
     }
     let path = a.file.display().to_string();
     let bytes = std::fs::read(&a.file).with_context(|| path.clone())?;
-    let (rows, names, default_ownship) = if vfrcas_formats::recording::sniff(&bytes).is_some() {
+    let (all_rows, names, default_ownship) = if vfrcas_formats::recording::sniff(&bytes).is_some()
+    {
         let (format, rec) = vfrcas_formats::recording::read_any(&bytes, &path)?;
         let s = rec.stats;
         eprintln!(
-            "{path} ({format:?}): {} rows, {} used, {} without a position, {} with an impossible value, {} not decoded",
-            s.rows, s.used, s.no_position, s.impossible, s.undecoded
+            "{path} ({format:?}): {} rows, {} used, {} without a position, {} with an impossible value, {} tracks wrapped into [0, 360), {} not decoded",
+            s.rows, s.used, s.no_position, s.impossible, s.tracks_wrapped, s.undecoded
         );
         (rec.rows, HashMap::new(), None)
     } else {
@@ -229,6 +244,19 @@ fn replay(a: ReplayArgs) -> Result<()> {
         let first = file.ownship().map(|t| t.name.clone());
         let (rows, names) = replay::daa_rows(&file);
         (rows, names, first)
+    };
+    let time = |flag: &str, v: &Option<String>| {
+        v.as_deref()
+            .map(replay::parse_time)
+            .transpose()
+            .map_err(|e| anyhow::anyhow!("{flag}: {e}"))
+    };
+    let (from, to) = (time("--from", &a.from)?, time("--to", &a.to)?);
+    let rows = replay::cut(&all_rows, from, to).map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+    let plots = replay::PlotConfig {
+        gap_s: a.gap_s,
+        apart_s: a.apart_s,
+        ..replay::PlotConfig::default()
     };
     let cfg = ReplayConfig {
         tracks: vfrcas_live::track::TrackConfig {
@@ -244,19 +272,32 @@ fn replay(a: ReplayArgs) -> Result<()> {
             horizontal_m: a.horizontal_m,
             vertical_m: a.vertical_m,
             before_s: a.before_s,
+            apart_s: a.apart_s,
             ..PairConfig::default()
         };
-        let mut pairs = replay::find_pairs(&rows, &pc, &names);
-        replay::advise_pairs(&rows, &mut pairs, &pc, &cfg, &names)?;
+        let mut pairs = replay::find_pairs(rows, &pc, &names);
+        replay::advise_pairs(rows, &mut pairs, &pc, &cfg, &names)?;
         let file = a.out.join("pairs.json");
         std::fs::write(&file, serde_json::to_string_pretty(&pairs)? + "\n")?;
+        let plot_dir = a.out.join("pairs");
+        std::fs::create_dir_all(&plot_dir).with_context(|| format!("{}", plot_dir.display()))?;
+        for (k, p) in pairs.iter().enumerate() {
+            let svg = replay::pair_svg(rows, p, &pc, &cfg, &names, &plots)?;
+            let name = format!("{:03}-{}-{}-{}.svg", k + 1, p.a, p.b, p.episode);
+            std::fs::write(plot_dir.join(&name), svg)
+                .with_context(|| format!("writing {}", plot_dir.join(&name).display()))?;
+        }
         say_inline!("{}", replay::pairs_table(&pairs));
+        let distinct: std::collections::HashSet<_> = pairs.iter().map(|p| (&p.a, &p.b)).collect();
         say!(
-            "{} pairs within {:.0} m and {:.0} m; wrote {}",
+            "{} encounter episodes of {} pairs within {:.0} m and {:.0} m; wrote {} and {} plots in {}",
             pairs.len(),
+            distinct.len(),
             a.horizontal_m,
             a.vertical_m,
-            file.display()
+            file.display(),
+            pairs.len(),
+            plot_dir.display()
         );
         return Ok(());
     }
@@ -264,18 +305,19 @@ fn replay(a: ReplayArgs) -> Result<()> {
         .ownship
         .or(default_ownship)
         .context("give --ownship ID (ICAO hex, callsign or .daa name) or --pairs")?;
-    let own = replay::find_aircraft(&rows, &wanted, &names)?;
-    let tl = replay::replay(&rows, own, &names, &cfg)?;
-    replay::write_timeline(&tl, &path, &a.out)
+    let own = replay::find_aircraft(rows, &wanted, &names)?;
+    let tl = replay::replay(rows, own, &names, &cfg)?;
+    let episodes = replay::write_timeline(&tl, &path, &a.out, &plots)
         .with_context(|| format!("writing {}", a.out.display()))?;
     say!(
-        "{}: {} cycles ({} on the ground, {} without a fresh state, {} refused), {} advisory changes",
+        "{}: {} cycles ({} on the ground, {} without a fresh state, {} refused), {} advisory changes in {} episodes (episode-NN.svg)",
         tl.ownship,
         tl.cycles,
         tl.skipped.on_ground,
         tl.skipped.incomplete,
         tl.skipped.dms_error,
-        tl.events.len()
+        tl.events.len(),
+        episodes
     );
     for e in &tl.events {
         say!(

@@ -7,7 +7,8 @@ use serde::Serialize;
 use vfrcas_formats::recording::Row;
 
 use crate::geodesy::Geodetic;
-use crate::replay::timeline::{display_id, replay, ReplayConfig, ReplayError};
+use crate::replay::plot::{encounter_svg, PlotConfig};
+use crate::replay::timeline::{display_id, replay, ReplayConfig, ReplayError, Timeline};
 
 /// Close-pair search settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -190,6 +191,46 @@ pub fn find_pairs(rows: &[Row], cfg: &PairConfig, names: &HashMap<u32, String>) 
     done
 }
 
+/// The rows of the two aircraft of `p` from `before_s` before its closest approach to
+/// `after_s` after it.
+fn window_rows(rows: &[Row], p: &Pair, cfg: &PairConfig) -> Vec<Row> {
+    let (lo, hi) = (p.t_cpa_s - cfg.before_s, p.t_cpa_s + cfg.after_s);
+    let start = rows.partition_point(|r| r.t_s < lo);
+    let end = rows.partition_point(|r| r.t_s <= hi);
+    rows[start..end]
+        .iter()
+        .filter(|r| r.update.icao == p.icao.0 || r.update.icao == p.icao.1)
+        .cloned()
+        .collect()
+}
+
+/// The plot of one encounter episode, seen from its first aircraft (`a`) with the other as
+/// its only traffic, over the window [`advise_pairs`] replays.
+pub fn pair_svg(
+    rows: &[Row],
+    p: &Pair,
+    cfg: &PairConfig,
+    replay_cfg: &ReplayConfig,
+    names: &HashMap<u32, String>,
+    plots: &PlotConfig,
+) -> Result<String, ReplayError> {
+    let window = window_rows(rows, p, cfg);
+    let tl: Timeline = replay(&window, p.icao.0, names, replay_cfg)?;
+    let head = format!(
+        "{} ({}) and {} ({}), episode {}: closest {:.0} m / {:.0} m at t {:.0} s",
+        p.a,
+        p.callsigns.0.as_deref().unwrap_or("-"),
+        p.b,
+        p.callsigns.1.as_deref().unwrap_or("-"),
+        p.episode,
+        p.horizontal_m,
+        p.vertical_m,
+        p.t_cpa_s
+    );
+    let span = (p.t_cpa_s - cfg.before_s, p.t_cpa_s + cfg.after_s);
+    Ok(encounter_svg(&tl, span, &head, plots))
+}
+
 /// Runs each aircraft's DMS over the pair's window with the other aircraft as its only
 /// traffic, and fills in [`Pair::advised`].
 pub fn advise_pairs(
@@ -200,14 +241,7 @@ pub fn advise_pairs(
     names: &HashMap<u32, String>,
 ) -> Result<(), ReplayError> {
     for p in pairs.iter_mut() {
-        let (lo, hi) = (p.t_cpa_s - cfg.before_s, p.t_cpa_s + cfg.after_s);
-        let start = rows.partition_point(|r| r.t_s < lo);
-        let end = rows.partition_point(|r| r.t_s <= hi);
-        let window: Vec<Row> = rows[start..end]
-            .iter()
-            .filter(|r| r.update.icao == p.icao.0 || r.update.icao == p.icao.1)
-            .cloned()
-            .collect();
+        let window = window_rows(rows, p, cfg);
         p.advised.clear();
         for (own, other) in [(p.icao.0, p.icao.1), (p.icao.1, p.icao.0)] {
             let tl = replay(&window, own, names, replay_cfg)?;

@@ -249,6 +249,36 @@ fn window_svg(
     grid(head, &[map, range], 1, 900.0, 560.0)
 }
 
+/// One time window `[t0, t1]` of the replay (an encounter of `--pairs`), each advisory change
+/// in it numbered.
+pub fn encounter_svg(tl: &Timeline, (t0, t1): (f64, f64), head: &str, cfg: &PlotConfig) -> String {
+    let marks: Vec<Mark> = tl
+        .events
+        .iter()
+        .filter(|e| e.t_s >= t0 && e.t_s <= t1)
+        .enumerate()
+        .map(|(j, e)| Mark {
+            number: j + 1,
+            event: e,
+            note: change_note(j + 1, e, t0),
+        })
+        .collect();
+    window_svg(tl, (t0, t1), &marks, head, cfg)
+}
+
+fn change_note(number: usize, e: &AdvisoryEvent, t0: f64) -> String {
+    let what = match &e.intruder {
+        Some(who) => format!(
+            "{} {who} {}{}",
+            e.ra,
+            e.encounter.as_deref().unwrap_or(""),
+            e.range_m.map_or(String::new(), |r| format!(" {r:.0} m"))
+        ),
+        None => "clear".into(),
+    };
+    format!("{number}: t+{:.0} s {what}", e.t_s - t0)
+}
+
 /// One plot per advisory episode: `(episode, svg)`, its advisory changes numbered.
 pub fn episode_svgs(tl: &Timeline, title: &str, cfg: &PlotConfig) -> Vec<(Episode, String)> {
     let first_t = tl.records.first().map_or(0.0, |c| c.t_s);
@@ -262,22 +292,10 @@ pub fn episode_svgs(tl: &Timeline, title: &str, cfg: &PlotConfig) -> Vec<(Episod
                 .events
                 .iter()
                 .enumerate()
-                .map(|(j, &i)| {
-                    let e = &tl.events[i];
-                    let what = match &e.intruder {
-                        Some(who) => format!(
-                            "{} {who} {}{}",
-                            e.ra,
-                            e.encounter.as_deref().unwrap_or(""),
-                            e.range_m.map_or(String::new(), |r| format!(" {r:.0} m"))
-                        ),
-                        None => "clear".into(),
-                    };
-                    Mark {
-                        number: j + 1,
-                        event: e,
-                        note: format!("{}: t+{:.0} s {what}", j + 1, e.t_s - t0),
-                    }
+                .map(|(j, &i)| Mark {
+                    number: j + 1,
+                    event: &tl.events[i],
+                    note: change_note(j + 1, &tl.events[i], t0),
                 })
                 .collect();
             let head = format!(
