@@ -230,8 +230,7 @@ fn replay(a: ReplayArgs) -> Result<()> {
     }
     let path = a.file.display().to_string();
     let bytes = std::fs::read(&a.file).with_context(|| path.clone())?;
-    let (all_rows, names, default_ownship) = if vfrcas_formats::recording::sniff(&bytes).is_some()
-    {
+    let (all_rows, names, default_ownship) = if vfrcas_formats::recording::sniff(&bytes).is_some() {
         let (format, rec) = vfrcas_formats::recording::read_any(&bytes, &path)?;
         let s = rec.stats;
         eprintln!(
@@ -330,7 +329,7 @@ fn replay(a: ReplayArgs) -> Result<()> {
         );
     }
     say!(
-        "wrote advisories.jsonl, advisories.csv, traffic.svg and summary.json in {}",
+        "wrote advisories.jsonl, advisories.csv, traffic.svg, episode-NN.svg and summary.json in {}",
         a.out.display()
     );
     Ok(())

@@ -26,7 +26,8 @@ fn recording() -> Recording {
 }
 
 /// Pairs by brute force: `(a, b)` (lower-case hex, a < b) -> the smallest horizontal distance
-/// (m) while within both distances, and its time (ms).
+/// (m) while within both distances (limits included), and its time (ms), over the whole
+/// recording: the smallest of the pair's episodes.
 fn independent_pairs(h_m: f64, v_ft: f64) -> BTreeMap<(String, String), (f64, i64)> {
     let mut text = String::new();
     flate2::read::GzDecoder::new(&bytes()[..])
@@ -59,7 +60,7 @@ fn independent_pairs(h_m: f64, v_ft: f64) -> BTreeMap<(String, String), (f64, i6
     for (t, now) in &by_time {
         for (i, a) in now.iter().enumerate() {
             for b in &now[i + 1..] {
-                if a.0 == b.0 || (a.3 - b.3).abs() >= v_ft {
+                if a.0 == b.0 || (a.3 - b.3).abs() > v_ft {
                     continue;
                 }
                 let (p1, p2) = (a.1.to_radians(), b.1.to_radians());
@@ -67,7 +68,7 @@ fn independent_pairs(h_m: f64, v_ft: f64) -> BTreeMap<(String, String), (f64, i6
                 let h = ((p2 - p1) / 2.0).sin().powi(2)
                     + p1.cos() * p2.cos() * (dl / 2.0).sin().powi(2);
                 let d = 2.0 * radius_m * h.sqrt().asin();
-                if d >= h_m {
+                if d > h_m {
                     continue;
                 }
                 let key = if a.0 < b.0 {
@@ -94,10 +95,15 @@ fn the_pairs_agree_with_a_brute_force_haversine_count() {
     // The sphere and the ellipsoid differ by up to 0.5 %: only a pair whose closest approach
     // lies that close to the 3 NM line may be in one list and not the other.
     let borderline = |d: f64| (d - cfg.horizontal_m).abs() < 0.006 * cfg.horizontal_m;
-    let ours: BTreeMap<(String, String), &replay::Pair> = pairs
-        .iter()
-        .map(|p| ((p.a.to_lowercase(), p.b.to_lowercase()), p))
-        .collect();
+    // A pair's episodes: its closest one is the brute force's.
+    let mut ours: BTreeMap<(String, String), &replay::Pair> = BTreeMap::new();
+    for p in &pairs {
+        let key = (p.a.to_lowercase(), p.b.to_lowercase());
+        let e = ours.entry(key).or_insert(p);
+        if p.horizontal_m < e.horizontal_m {
+            *e = p;
+        }
+    }
     for (key, (d, t_ms)) in &truth {
         match ours.get(key) {
             Some(p) => {
@@ -200,7 +206,7 @@ fn the_recording_replays_end_to_end_and_never_advises_on_a_stale_track() {
     // The outputs.
     let csv = replay::timeline_csv(&tl);
     assert_eq!(csv.lines().count() as u64, tl.cycles + 1);
-    let svg = replay::traffic_svg(&tl, "quickstart");
+    let svg = replay::traffic_svg(&tl, "quickstart", &replay::PlotConfig::default());
     assert!(svg.starts_with("<svg") && svg.contains("3E3AB8"));
 }
 
@@ -236,7 +242,7 @@ fn each_pair_reports_what_both_aircraft_would_have_been_advised() {
     // both 20 s before the closest approach.
     let p = pairs
         .iter()
-        .find(|p| (p.a.as_str(), p.b.as_str()) == ("3985A6", "46AD61"))
+        .find(|p| (p.a.as_str(), p.b.as_str(), p.episode) == ("3985A6", "46AD61", 1))
         .unwrap();
     let got: Vec<_> = p
         .advised

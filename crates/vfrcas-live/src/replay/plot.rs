@@ -199,8 +199,12 @@ fn window_svg(
         }
     }
     if let Some(p) = tl.ownship_path.iter().find(|p| p.t_s >= t0 && p.t_s <= t1) {
-        map.markers
-            .push(Marker::new(p.east_m, p.north_m, "start", MarkerShape::Square));
+        map.markers.push(Marker::new(
+            p.east_m,
+            p.north_m,
+            "start",
+            MarkerShape::Square,
+        ));
     }
     let mut range = Chart::new(
         "range to each intruder that drew an advisory (numbered as beside the map)",

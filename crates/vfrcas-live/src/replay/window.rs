@@ -57,7 +57,13 @@ mod tests {
         assert_eq!(parse_time("12.5"), Ok(12.5));
         assert_eq!(parse_time("2021-10-07T12:00:00Z"), Ok(1_633_608_000.0));
         assert_eq!(parse_time("2021-10-07 12:00:01.5"), Ok(1_633_608_001.5));
-        for bad in ["", "noon", "2021-13-07T12:00:00Z", "inf", "2021/10/07T12:00:00"] {
+        for bad in [
+            "",
+            "noon",
+            "2021-13-07T12:00:00Z",
+            "inf",
+            "2021/10/07T12:00:00",
+        ] {
             assert!(parse_time(bad).is_err(), "{bad}");
         }
     }
@@ -77,7 +83,9 @@ mod tests {
         assert_eq!(w.iter().map(|r| r.t_s).collect::<Vec<_>>(), [2.0, 3.0, 4.0]);
         assert_eq!(cut(&rows, None, Some(0.5)).unwrap().len(), 1);
         assert_eq!(cut(&rows, None, None).unwrap().len(), 10);
-        assert!(cut(&rows, Some(5.0), Some(1.0)).unwrap_err().contains("after"));
+        assert!(cut(&rows, Some(5.0), Some(1.0))
+            .unwrap_err()
+            .contains("after"));
         let e = cut(&rows, Some(20.0), None).unwrap_err();
         assert!(e.contains("spans 0 to 9 s"), "{e}");
     }
