@@ -36,6 +36,12 @@ pub fn turn_stall_speed_m_s(level_stall_speed_m_s: f64, bank_rad: f64) -> f64 {
     level_stall_speed_m_s / bank_rad.cos().sqrt()
 }
 
+/// The default level-flight stall speed, m/s: a small fixed-wing UAS (the paper's class). A
+/// glider stalls at about 16-18 m/s, a Cessna 172 at about 24; set the aircraft's own. Below
+/// it no coordinated turn is planned (a `manoeuvre_error` says so) instead of a turn of
+/// centimetres at a taxiing speed.
+pub const DEFAULT_STALL_SPEED_M_S: f64 = 12.0;
+
 /// The performance limits of an aircraft flying the geometric manoeuvres.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -56,7 +62,7 @@ impl Default for AircraftLimits {
             max_bank_rad: PI / 3.0,
             max_bank_rate_rad_s: 0.7,
             bank_time_constant_s: 0.3,
-            stall_speed_m_s: 0.0,
+            stall_speed_m_s: DEFAULT_STALL_SPEED_M_S,
         }
     }
 }

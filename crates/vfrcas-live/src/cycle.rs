@@ -33,7 +33,7 @@ pub fn cycle_input(
     limits: &InputLimits,
 ) -> (CycleInput, u64) {
     let own = AircraftState::new(frame.to_local(ownship).to_array(), vel_m_s);
-    let mut intruders = table.intruders_with(t_s, frame.origin(), pressure_offset_m);
+    let mut intruders = table.intruders_near(t_s, frame.origin(), own.pos_m, pressure_offset_m);
     let before = intruders.len();
     intruders.retain(|x| validate_state(&x.id, &x.state, limits).is_ok());
     let implausible = (before - intruders.len()) as u64;

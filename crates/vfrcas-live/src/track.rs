@@ -24,6 +24,7 @@
 use std::collections::HashMap;
 
 use crate::geodesy::Geodetic;
+use vfrcas_core::geometry::Vec3;
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 use vfrcas_formats::feed::{icao_id, Update, MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
 
@@ -365,6 +366,20 @@ impl TrackTable {
         reference: Geodetic,
         pressure_to_ownship_m: f64,
     ) -> Vec<Intruder> {
+        self.intruders_near(t_s, reference, Vec3::ZERO, pressure_to_ownship_m)
+    }
+
+    /// [`TrackTable::intruders_with`], keeping the tracks within `max_range_m` of `centre_m`
+    /// (local, about `reference`) rather than of the reference itself: the ownship's position,
+    /// so that no traffic near the aircraft is dropped because the frame is anchored elsewhere
+    /// (a frame held fixed during a manoeuvre).
+    pub fn intruders_near(
+        &self,
+        t_s: f64,
+        reference: Geodetic,
+        centre_m: Vec3,
+        pressure_to_ownship_m: f64,
+    ) -> Vec<Intruder> {
         let mut out: Vec<(u32, Intruder)> = self
             .tracks
             .values()
@@ -374,7 +389,7 @@ impl TrackTable {
                 if !t.altitude_is_geometric {
                     state.pos_m.z += pressure_to_ownship_m;
                 }
-                let d = state.pos_m;
+                let d = state.pos_m - centre_m;
                 if d.x.hypot(d.y) > self.config.max_range_m {
                     return None;
                 }
@@ -487,6 +502,23 @@ mod tests {
         let p = i[0].state.pos_m;
         assert!((p.x - 2950.0).abs() < 1e-3 && p.y.abs() < 1e-3, "{p:?}");
         assert!((i[0].state.vel_m_s.x + 50.0).abs() < 1e-9);
+    }
+
+    /// Issue 11: a real 80 m pass of two circling gliders drew no advisory because the frame,
+    /// held fixed during a manoeuvre that was never flown, was more than 50 km away. The range
+    /// limit is taken from the ownship, not from the frame's origin.
+    #[test]
+    fn traffic_near_the_ownship_is_kept_wherever_the_frame_is() {
+        let mut tt = TrackTable::new(TrackConfig::default());
+        let far = TrackConfig::default().max_range_m + 10_000.0;
+        tt.update(&report(0x4B0001, far + 80.0, 0.0), 0.0).unwrap();
+        // about the frame's origin the track is beyond the range limit...
+        assert!(tt.intruders_with(0.0, REF, 0.0).is_empty());
+        // ... but 80 m from an ownship that has flown there, it is traffic
+        let own = Vec3::new(far, 0.0, 1000.0);
+        let near = tt.intruders_near(0.0, REF, own, 0.0);
+        assert_eq!(near.len(), 1);
+        assert!((near[0].state.pos_m - own).horizontal_norm() < 100.0);
     }
 
     #[test]
