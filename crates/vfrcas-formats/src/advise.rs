@@ -20,6 +20,10 @@ pub struct CycleInput {
     pub airspeed_m_s: Option<f64>,
     /// The intruders.
     pub intruders: Vec<Intruder>,
+    /// The ids of the intruders the ownship flies in formation with (`ownship.formation_with`,
+    /// optional): its tug or glider on the rope, a wingman. They are reported but are no
+    /// threat and draw no advisory.
+    pub formation_with: Vec<String>,
 }
 
 /// A line that cannot be used: what is wrong and where, and the time when it is known.
@@ -106,6 +110,24 @@ pub fn parse_line(line: &str) -> Result<CycleInput, LineError> {
         None | Some(Value::Null) => None,
         Some(a) => Some(number(a, "ownship.airspeed_m_s").map_err(e)?),
     };
+    let formation_with = match own_v.get("formation_with") {
+        None | Some(Value::Null) => Vec::new(),
+        Some(Value::Array(ids)) => ids
+            .iter()
+            .enumerate()
+            .map(|(k, id)| match id.as_str() {
+                Some(s) if !s.is_empty() => Ok(s.to_string()),
+                _ => Err(e(format!(
+                    "ownship.formation_with[{k}]: must be a non-empty intruder id string"
+                ))),
+            })
+            .collect::<Result<_, _>>()?,
+        Some(_) => {
+            return Err(e(
+                "ownship.formation_with: must be a list of intruder ids".to_string()
+            ))
+        }
+    };
     let list = field(obj, "intruders", "").map_err(e)?;
     let list = list
         .as_array()
@@ -152,6 +174,7 @@ pub fn parse_line(line: &str) -> Result<CycleInput, LineError> {
         ownship,
         airspeed_m_s,
         intruders,
+        formation_with,
     })
 }
 
@@ -181,6 +204,8 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
                 "time_to_cpa_s": r.relative.t_cpa_s,
                 "right_of_way": a.right_of_way,
                 "ra": r.ra.name(),
+                "formation_partner": r.partner,
+                "formation_matching": r.matching,
             })
         })
         .collect();
@@ -293,13 +318,20 @@ impl Session {
     /// Runs one cycle on a parsed input; its output is then [`Session::output`]. After an
     /// error the output and the DMS state are those of the last good cycle.
     pub fn step(&mut self, input: &CycleInput) -> Result<(), DmsError> {
-        self.dms.step_into_with_airspeed(
+        let before = self.dms.declared_formation();
+        self.dms.declare_formation(&input.formation_with);
+        let r = self.dms.step_into_with_airspeed(
             input.t_s,
             &input.ownship,
             input.airspeed_m_s,
             &input.intruders,
             &mut self.out,
-        )
+        );
+        if r.is_err() {
+            // a bad line changes nothing
+            self.dms.declare_formation(&before);
+        }
+        r
     }
 
     /// The last cycle's output (after an error, the output of the last good cycle).

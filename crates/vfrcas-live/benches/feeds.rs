@@ -127,6 +127,7 @@ fn serve_cycle(c: &mut Criterion) {
                 ownship,
                 airspeed_m_s: None,
                 intruders,
+                formation_with: Vec::new(),
             };
             black_box(engine.run(&input).line.to_string().len())
         })

@@ -44,6 +44,7 @@ pub fn cycle_input(
             // the live feeds give the ground track; the airspeed is not read yet
             airspeed_m_s: None,
             intruders,
+            formation_with: Vec::new(),
         },
         implausible,
     )
@@ -236,6 +237,7 @@ mod tests {
                 state: AircraftState::new([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]),
                 category: Category::Powered,
             }],
+            formation_with: Vec::new(),
         }
     }
 

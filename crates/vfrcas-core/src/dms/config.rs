@@ -123,6 +123,8 @@ pub struct DmsConfig {
     pub input: InputLimits,
     /// Intruders missing from the input (dms/tracking.rs).
     pub tracking: super::tracking::TrackingConfig,
+    /// Formation partners and tows (dms/formation.rs).
+    pub formation: super::formation::FormationConfig,
     /// The protection volume every resolution keeps, by name: `small_uas` (2000 ft / 250 ft,
     /// the default), `do365` (4000 ft / 450 ft, 35 s) or `paper` (the 500 m clearance of
     /// Section 5). The plans' clearance `manoeuvre.clearance_m` is raised to the volume's

@@ -8,7 +8,7 @@
 use super::advise::{Ra, Rule};
 use super::assess::{Assessment, Encounter, RightOfWay};
 use super::{IntruderReport, Side};
-use crate::traffic::Intruder;
+use crate::traffic::{Category, Intruder};
 use std::collections::{BTreeMap, HashSet};
 
 /// What is kept for one intruder.
@@ -18,6 +18,9 @@ struct Latch {
     right_of_way: RightOfWay,
     /// The side and the rule of the first turn given for it.
     turn: Option<(Side, Rule)>,
+    /// The ownship's and the intruder's categories for the rules when it was latched: when
+    /// either changes (a tow is recognised, or breaks up), the right of way is judged afresh.
+    categories: (Category, Category),
 }
 
 /// The latched encounters, by intruder id.
@@ -34,13 +37,20 @@ impl Latches {
     /// The assessment layer 3 works from: the fresh one, with the latched encounter type and
     /// right of way while the intruder is in conflict (a fresh `Encounter::None`, not closing,
     /// stays: there is nothing to advise against).
-    pub(super) fn assessment(&self, id: &str, fresh: Assessment) -> Assessment {
+    pub(super) fn assessment(
+        &self,
+        id: &str,
+        fresh: Assessment,
+        categories: (Category, Category),
+    ) -> Assessment {
         match self.get(id) {
-            Some(l) if fresh.encounter != Encounter::None => Assessment {
-                encounter: l.encounter,
-                right_of_way: l.right_of_way,
-                ..fresh
-            },
+            Some(l) if fresh.encounter != Encounter::None && l.categories == categories => {
+                Assessment {
+                    encounter: l.encounter,
+                    right_of_way: l.right_of_way,
+                    ..fresh
+                }
+            }
             _ => fresh,
         }
     }
@@ -59,7 +69,14 @@ impl Latches {
     /// Takes the cycle's layers 1-3 in (`picture` is the cycle's picture, its first `seen` the
     /// input): a latch is set at an intruder's first advisory, the side at its first turn, and
     /// cleared once it is resolved (RF while seen) or gone from the picture.
-    pub(super) fn update(&mut self, picture: &[Intruder], seen: usize, reports: &[IntruderReport]) {
+    /// `categories` are the ownship's category for the rules and each picture intruder's.
+    pub(super) fn update(
+        &mut self,
+        picture: &[Intruder],
+        seen: usize,
+        reports: &[IntruderReport],
+        (own, categories): (Category, &[Category]),
+    ) {
         let ids: HashSet<&str> = picture.iter().map(|x| x.id.as_str()).collect();
         self.by_id.retain(|id, _| ids.contains(id.as_str()));
         for r in reports {
@@ -69,18 +86,20 @@ impl Latches {
                 continue;
             }
             let turn = Side::of(r.ra).map(|s| (s, r.rule));
+            let cats = (own, categories[r.index]);
+            let latch = Latch {
+                encounter: r.assessment.encounter,
+                right_of_way: r.assessment.right_of_way,
+                turn,
+                categories: cats,
+            };
             match self.by_id.get_mut(id) {
+                // the categories changed: the duty is the fresh one, latched again
+                Some(l) if l.categories != cats => *l = latch,
                 Some(l) if l.turn.is_none() => l.turn = turn,
                 Some(_) => {}
                 None if r.ra != Ra::None => {
-                    self.by_id.insert(
-                        id.clone(),
-                        Latch {
-                            encounter: r.assessment.encounter,
-                            right_of_way: r.assessment.right_of_way,
-                            turn,
-                        },
-                    );
+                    self.by_id.insert(id.clone(), latch);
                 }
                 None => {}
             }

@@ -10,6 +10,7 @@ mod command;
 mod config;
 pub mod detect;
 mod following;
+mod formation;
 mod guidance;
 mod latch;
 pub mod manoeuvre;
@@ -28,6 +29,7 @@ pub use command::{Command, Guidance};
 use config::input_err;
 pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig};
 pub use following::NotFlown;
+pub use formation::FormationConfig;
 use prediction::{min_sep_along, own_path};
 use progress::advance;
 pub use side::Side;
@@ -64,6 +66,11 @@ pub struct IntruderReport {
     pub ra: Ra,
     /// The rule it follows.
     pub rule: Rule,
+    /// A formation partner of the ownship (or its tug or glider on the rope): no threat to it,
+    /// no advisory (dms/formation.rs).
+    pub partner: bool,
+    /// Matched with the ownship as in a formation, not yet confirmed: no advisory meanwhile.
+    pub matching: bool,
 }
 
 /// The advisory of the cycle.
@@ -213,6 +220,8 @@ pub struct Dms {
     published: guidance::PublishedRates,
     /// Whether the plan in progress is flown (dms/following.rs).
     follow: following::FollowCheck,
+    /// Formation partners and tows (dms/formation.rs).
+    formations: formation::Formations,
 }
 
 impl Dms {
@@ -220,6 +229,7 @@ impl Dms {
     pub fn new(mut cfg: DmsConfig) -> Result<Self, DmsError> {
         cfg.validate()?;
         cfg.tracking.validate()?;
+        cfg.formation.validate()?;
         // the plans aim outside the named volume (the paper's volume is their own clearance)
         let aim = cfg
             .well_clear
@@ -256,6 +266,7 @@ impl Dms {
             turns: Vec::new(),
             published: guidance::PublishedRates::default(),
             follow: following::FollowCheck::default(),
+            formations: formation::Formations::default(),
         })
     }
 
@@ -336,6 +347,7 @@ impl Dms {
         self.turns
             .extend(picture.iter().map(|i| memory.turn_rate_rad_s(&i.id)));
         let cfg = &self.cfg;
+        let fp = (self.formations).update(t_s, own, cfg.ownship.category, &picture, &cfg.formation);
         self.det.clear();
         self.rel.clear();
         for intr in &picture {
@@ -358,15 +370,19 @@ impl Dms {
             let intr = &picture[i];
             let fresh = assess(
                 own,
-                cfg.ownship.category,
+                fp.ownship_category,
                 &intr.state,
-                intr.category,
+                fp.category[i],
                 &self.rel[i],
                 &cfg.assessment,
             );
             // the encounter being resolved, not the one the swung nose makes of it
-            let a = self.latches.assessment(&intr.id, fresh);
-            let (ra, rule) = advise(&self.det[i], &a, &self.rel[i], own, &cfg.advisory);
+            let cats = (fp.ownship_category, fp.category[i]);
+            let a = self.latches.assessment(&intr.id, fresh, cats);
+            let (ra, rule) = match fp.partner[i] || fp.matching[i] {
+                true => (Ra::None, Rule::NoConflict),
+                false => advise(&self.det[i], &a, &self.rel[i], own, &cfg.advisory),
+            };
             let (ra, rule) = self.latches.advisory(&intr.id, ra, rule);
             reports.push(IntruderReport {
                 index: i,
@@ -377,10 +393,17 @@ impl Dms {
                 fresh,
                 ra,
                 rule,
+                partner: fp.partner[i],
+                matching: fp.matching[i],
             });
         }
         let seen = intruders.len();
-        self.latches.update(&picture, seen, &reports);
+        (self.latches).update(
+            &picture,
+            seen,
+            &reports,
+            (fp.ownship_category, &fp.category),
+        );
         // the output reports the input's intruders only (their indices are the input's)
         out.intruders.clear();
         out.intruders
@@ -395,6 +418,8 @@ impl Dms {
                     }),
             );
         self.last_t_s = Some(t_s);
+        // formation partners are reported, but judged no further
+        reports.retain(|r| !r.partner && !r.matching);
         self.run_manoeuvre(t_s, own, &picture, seen, &reports, out);
         (self.picture, self.reports) = (picture, reports);
         Ok(())

@@ -172,6 +172,7 @@ mod tests {
                 state: AircraftState::new([3000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]),
                 category: Category::Powered,
             }],
+            formation_with: Vec::new(),
         }
     }
 
