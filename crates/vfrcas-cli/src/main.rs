@@ -153,6 +153,11 @@ struct ServeArgs {
     /// A track (or the ownship) not heard for this long is stale: never used, then removed, s.
     #[arg(long, default_value_t = 6.0)]
     stale_s: f64,
+    /// Elevation of the field the traffic flies from, m, in the altitudes' datum: traffic that
+    /// never reports whether it is on the ground counts as on the ground while within 15 m of
+    /// it and slower than 25 m/s (FLARM, MAVLink and many JSON sources have no flag).
+    #[arg(long)]
+    field_elevation_m: Option<f64>,
     /// The most tracks held; new aircraft beyond it are refused and counted.
     #[arg(long, default_value_t = 4096)]
     max_tracks: usize,
@@ -204,6 +209,11 @@ struct ReplayArgs {
     /// A track not heard for this long is stale and not used, s.
     #[arg(long, default_value_t = 6.0)]
     stale_s: f64,
+    /// Elevation of the field the traffic flies from, m, in the altitudes' datum: traffic that
+    /// never reports whether it is on the ground counts as on the ground while within 15 m of
+    /// it and slower than 25 m/s (FLARM, MAVLink and many JSON sources have no flag).
+    #[arg(long)]
+    field_elevation_m: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "out/replay")]
     out: PathBuf,
@@ -260,6 +270,7 @@ fn replay(a: ReplayArgs) -> Result<()> {
     let cfg = ReplayConfig {
         tracks: vfrcas_live::track::TrackConfig {
             stale_after_s: a.stale_s,
+            field_elevation_m: field_elevation(a.field_elevation_m)?,
             ..Default::default()
         },
         dms: load_config(a.config.as_ref())?,
@@ -362,6 +373,7 @@ fn serve(a: ServeArgs) -> Result<()> {
             stale_after_s: a.stale_s,
             max_tracks: a.max_tracks,
             ownship_icao,
+            field_elevation_m: field_elevation(a.field_elevation_m)?,
             ..Default::default()
         },
         dms: load_config(a.config.as_ref())?,
@@ -685,5 +697,16 @@ fn main() -> ExitCode {
             eprintln!("vfrcas: error: {e:#}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// `--field-elevation-m`, checked: a finite height between the Dead Sea shore and the highest
+/// airfields.
+fn field_elevation(v: Option<f64>) -> anyhow::Result<Option<f64>> {
+    match v {
+        Some(h) if !(h.is_finite() && (-500.0..=6000.0).contains(&h)) => {
+            anyhow::bail!("--field-elevation-m: must be a height in [-500, 6000] m, got {h}")
+        }
+        v => Ok(v),
     }
 }

@@ -39,6 +39,16 @@ pub struct TrackConfig {
     pub ownship_icao: Option<u32>,
     /// Intruders farther than this from the ownship are not given to the DMS, m.
     pub max_range_m: f64,
+    /// The elevation of the field the traffic flies from, m (the altitudes' datum): a track that
+    /// has never said whether it is on the ground (FLARM, MAVLink, many JSON sources) counts as
+    /// on the ground while it is within [`TrackConfig::ground_height_m`] of it and slower than
+    /// [`TrackConfig::ground_speed_m_s`]. `None`: only the on-ground flags count.
+    pub field_elevation_m: Option<f64>,
+    /// See `field_elevation_m`, m (default 15 m, 50 ft).
+    pub ground_height_m: f64,
+    /// See `field_elevation_m`, m/s (default 25 m/s, about 49 kt: taxiing and the take-off
+    /// roll).
+    pub ground_speed_m_s: f64,
 }
 
 impl Default for TrackConfig {
@@ -48,6 +58,9 @@ impl Default for TrackConfig {
             max_tracks: 4096,
             ownship_icao: None,
             max_range_m: 50_000.0,
+            field_elevation_m: None,
+            ground_height_m: 15.0,
+            ground_speed_m_s: 25.0,
         }
     }
 }
@@ -98,8 +111,11 @@ pub struct Track {
     pub velocity: Option<(f64, f64, f64)>,
     /// Vertical rate, m/s, once heard.
     pub vertical_rate_m_s: Option<f64>,
-    /// Reported on the ground.
+    /// Reported on the ground (or, without any flag from its source, low and slow near the
+    /// configured field elevation).
     pub on_ground: bool,
+    /// Some report of it has said whether it is on the ground.
+    pub ground_flag_seen: bool,
     /// When the track was last heard, s.
     pub last_heard_s: f64,
     last_update: Update,
@@ -257,6 +273,7 @@ impl TrackTable {
             velocity: None,
             vertical_rate_m_s: None,
             on_ground: false,
+            ground_flag_seen: false,
             last_heard_s: t_s,
             last_update: Update::default(),
             pending_position: None,
@@ -320,6 +337,16 @@ impl TrackTable {
         }
         if let Some(g) = u.on_ground {
             t.on_ground = g;
+            t.ground_flag_seen = true;
+        } else if let (false, Some(field)) = (t.ground_flag_seen, self.config.field_elevation_m) {
+            // no flag from this source: on the ground when low and slow near the field
+            let low = t
+                .altitude
+                .is_some_and(|(a, _)| (a - field).abs() <= self.config.ground_height_m);
+            let slow = t
+                .velocity
+                .is_some_and(|(gs, _, _)| gs <= self.config.ground_speed_m_s);
+            t.on_ground = low && slow;
         }
         if let Some(c) = u.category {
             t.category = c;
@@ -502,6 +529,53 @@ mod tests {
         let p = i[0].state.pos_m;
         assert!((p.x - 2950.0).abs() < 1e-3 && p.y.abs() < 1e-3, "{p:?}");
         assert!((i[0].state.vel_m_s.x + 50.0).abs() < 1e-9);
+    }
+
+    /// Issue 11: parked and taxiing aircraft without an on-ground flag (FLARM) were advised and
+    /// were intruders. With the field elevation known, a track that never says is on the
+    /// ground while low and slow; a flag, once heard, decides instead.
+    #[test]
+    fn low_and_slow_near_the_field_is_on_the_ground_without_a_flag() {
+        let mut tt = TrackTable::new(TrackConfig {
+            field_elevation_m: Some(990.0),
+            ..TrackConfig::default()
+        });
+        let taxi = Update {
+            ground_speed_m_s: Some(1.8),
+            ..report(0x4B0002, 2000.0, 90.0)
+        };
+        tt.update(&taxi, 0.0).unwrap();
+        assert!(tt.get(0x4B0002).unwrap().on_ground);
+        assert!(
+            tt.intruders(0.0, REF).is_empty(),
+            "a taxiing glider is no intruder"
+        );
+        // airborne: 50 m/s at the same height (a low pass) is flying
+        let pass = Update {
+            ground_speed_m_s: Some(50.0),
+            ..report(0x4B0002, 2100.0, 90.0)
+        };
+        tt.update(&pass, 2.0).unwrap();
+        assert!(!tt.get(0x4B0002).unwrap().on_ground);
+        assert_eq!(tt.intruders(2.0, REF).len(), 1);
+        // a source with flags: a slow aircraft that says it is airborne (a hovering
+        // helicopter) is airborne
+        let hover = Update {
+            ground_speed_m_s: Some(0.5),
+            on_ground: Some(false),
+            ..report(0x4B0003, 1500.0, 0.0)
+        };
+        tt.update(&hover, 2.0).unwrap();
+        let hover2 = Update {
+            on_ground: None,
+            ..hover
+        };
+        tt.update(&hover2, 3.0).unwrap();
+        assert!(!tt.get(0x4B0003).unwrap().on_ground);
+        // without a field elevation nothing is guessed
+        let mut plain = TrackTable::new(TrackConfig::default());
+        plain.update(&taxi, 0.0).unwrap();
+        assert!(!plain.get(0x4B0002).unwrap().on_ground);
     }
 
     /// Issue 11: a real 80 m pass of two circling gliders drew no advisory because the frame,
