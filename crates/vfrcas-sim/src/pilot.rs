@@ -50,6 +50,11 @@ impl Pilot {
                 c.ownship.limits.max_bank_rad = params.bank_max_rad;
                 c.ownship.limits.max_bank_rate_rad_s = params.bank_rate_max_rad_s;
                 c.ownship.limits.stall_speed_m_s = params.stall_speed_m_s();
+                // the planner flies the DMS's manoeuvre as a path to track around its own
+                // obstacles, not as a heading to hold: its heading departs from the plan's
+                // by design, so the check for a plan nobody flies (dms/following.rs) waits as
+                // long as a plan may last
+                c.manoeuvre.not_flown_time_s = vfrcas_core::dms::MAX_PLAN_TIME_S;
                 let ts = c.manoeuvre.sample_time_s;
                 (Some(Dms::new(c).map_err(|e| format!("dms: {e}"))?), ts)
             }
