@@ -128,3 +128,59 @@ fn other_traffic_gives_way_to_the_tow_and_a_rope_break_ends_it() {
         .map(|(t, _)| *t);
     assert!(ended.is_some_and(|t| t <= 32.6), "{partner_after_break:?}");
 }
+
+/// Gliders circling together in a thermal (issue 11: a real 80 m / 427 ft pass of two circling
+/// gliders drew no advisory). Circling the same way at 25 m/s on 90 m circles, half a turn
+/// apart and 130 m (427 ft) apart vertically, their velocities differ by the circle: they are
+/// never taken for a formation, each is reported to the other inside AF1 and AF2 whenever they
+/// are close, and, outside the small-UAS volume vertically (250 ft) and holding their distance
+/// (the range does not close: no encounter), neither is told to manoeuvre.
+#[test]
+fn gliders_circling_in_one_thermal_are_traffic_not_partners() {
+    let (r, v) = (90.0, 25.0);
+    let w = v / r;
+    let glider = |t: f64, phase: f64, z: f64| {
+        let a = w * t + phase;
+        AircraftState::new(
+            [r * a.cos(), r * a.sin(), z],
+            [-v * a.sin(), v * a.cos(), 0.0],
+        )
+    };
+    let mut d = dms(Category::Glider);
+    let (mut flagged_cycles, mut close_cycles) = (0, 0);
+    for k in 0..(120.0 / 0.2) as usize {
+        let t = k as f64 * 0.2;
+        let own = glider(t, 0.0, 1200.0);
+        let other = glider(t, 2.4, 1330.0);
+        let out = d
+            .step(
+                t,
+                &own,
+                &[Intruder {
+                    id: "G2".into(),
+                    state: other,
+                    category: Category::Glider,
+                }],
+            )
+            .unwrap();
+        let rep = &out.intruders[0];
+        assert!(
+            !rep.partner && !rep.matching,
+            "at {t}: taken for a formation"
+        );
+        assert!(
+            out.alert_level() <= AlertLevel::Traffic,
+            "at {t}: {:?}",
+            out.advisory
+        );
+        if (other.pos_m - own.pos_m).horizontal_norm() < 200.0 {
+            close_cycles += 1;
+            flagged_cycles += usize::from(rep.detection.af1 && rep.detection.af2);
+        }
+    }
+    assert!(close_cycles > 0);
+    assert_eq!(
+        flagged_cycles, close_cycles,
+        "reported inside AF1 and AF2 whenever close"
+    );
+}

@@ -27,7 +27,9 @@ pub mod volume;
 pub use alert::AlertLevel;
 pub use command::{Command, Guidance};
 use config::input_err;
-pub use config::{validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig, MAX_PLAN_TIME_S};
+pub use config::{
+    validate_state, DmsConfig, DmsError, InputLimits, OwnshipConfig, MAX_PLAN_TIME_S,
+};
 pub use following::NotFlown;
 pub use formation::FormationConfig;
 use prediction::{min_sep_along, own_path};
