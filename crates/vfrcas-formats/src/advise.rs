@@ -210,8 +210,10 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
         })
         .collect();
     let adv = out.advisory;
+    // a dead-reckoned target (missing from this line) is named too, and said to be coasting
     let advisory = json!({
-        "intruder": adv.intruder.map(|i| input.intruders[i].id.clone()),
+        "intruder": adv.intruder.map(|i| input.intruders[i].id.clone()).or(out.coasting_target.clone()),
+        "intruder_coasting": out.coasting_target.is_some(),
         "ra": adv.ra.name(),
         "encounter": adv.encounter.name(),
         "rule": adv.rule.name(),
@@ -354,6 +356,22 @@ mod tests {
     }
 
     const HEAD_ON: &str = r#"{"t_s": 12.0, "ownship": {"pos_m": [0, 0, 1000], "vel_m_s": [50, 0, 0]}, "intruders": [{"id": "N123", "pos_m": [3000, 0, 1000], "vel_m_s": [-50, 0, 0], "category": "powered"}]}"#;
+
+    /// Issue 11: 43 cycles gave a turn advisory with `advisory.intruder` null: the target had
+    /// dropped out of the input and was being dead-reckoned. The advisory names it, and says it
+    /// is coasting.
+    #[test]
+    fn a_turn_for_a_coasting_target_names_it() {
+        let mut s = session();
+        let a = s.answer(HEAD_ON).unwrap();
+        assert_eq!(a["advisory"]["intruder"], "N123");
+        assert_eq!(a["advisory"]["intruder_coasting"], false);
+        let gap = r#"{"t_s": 13.0, "ownship": {"pos_m": [50, 0, 1000], "vel_m_s": [50, 0, 0]}, "intruders": []}"#;
+        let b = s.answer(gap).unwrap();
+        assert_ne!(b["advisory"]["ra"], "none", "{b}");
+        assert_eq!(b["advisory"]["intruder"], "N123", "{b}");
+        assert_eq!(b["advisory"]["intruder_coasting"], true);
+    }
 
     #[test]
     fn the_contract_example() {

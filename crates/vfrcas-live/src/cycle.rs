@@ -144,7 +144,11 @@ impl Advice {
         Self {
             t_s: out.t_s,
             ra: out.advisory.ra,
-            intruder: out.advisory.intruder.map(|i| input.intruders[i].id.clone()),
+            intruder: out
+                .advisory
+                .intruder
+                .map(|i| input.intruders[i].id.clone())
+                .or(out.coasting_target.clone()),
             reports,
             command: out.command,
             manoeuvre,

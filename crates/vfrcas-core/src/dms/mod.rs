@@ -110,6 +110,10 @@ pub struct CycleOutput {
     pub plan_error: Option<PlanError>,
     /// The plan in progress was dropped this cycle: the ownship did not fly it.
     pub not_flown: Option<NotFlown>,
+    /// The id of the intruder the advisory serves when it is missing from the input
+    /// (dead-reckoned, or gone while the manoeuvre against it ends): `advisory.intruder`
+    /// indexes the input only, so it is `None` then.
+    pub coasting_target: Option<String>,
 }
 
 /// The phases of the DMS state machine, see [`Dms::phase`].
@@ -367,6 +371,7 @@ impl Dms {
         out.t_s = t_s;
         out.finished = None;
         out.plan_error = None;
+        out.coasting_target = None;
         reports.clear();
         for (rank, &i) in self.order.iter().enumerate() {
             let intr = &picture[i];
@@ -614,6 +619,9 @@ impl Dms {
         if let Some(a) = self.state.active() {
             if a.plan.kind != ManoeuvreKind::Return {
                 let idx = intruders[..seen].iter().position(|x| x.id == a.target_id);
+                if idx.is_none() {
+                    out.coasting_target = Some(a.target_id.clone());
+                }
                 out.advisory = Advisory {
                     intruder: idx,
                     ra: a.ra,
@@ -708,8 +716,10 @@ impl Dms {
             out.command.map(|c| c.heading_rad),
             self.cfg.ownship.response_delay_s,
         );
-        // an advisory serves an intruder of the input (a dead-reckoned one is not indexed)
-        if out.advisory.intruder.is_some_and(|i| i >= seen) {
+        // an advisory serves an intruder of the input (a dead-reckoned one is not indexed, but
+        // named)
+        if let Some(i) = out.advisory.intruder.filter(|&i| i >= seen) {
+            out.coasting_target = Some(intruders[i].id.clone());
             out.advisory.intruder = None;
         }
         // with no manoeuvre flown and nothing to return to, an advisory in force holds
