@@ -2,6 +2,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::manoeuvre::{Event, ManoeuvreKind};
+use super::{guidance, verify, Advisory, CycleOutput, Dms, State};
+use super::{CAPTURE_HEADING_TOLERANCE_RAD, CAPTURE_LOOKAHEAD_S};
+use crate::geometry::{right_unit, wrap_pi};
+use crate::traffic::{AircraftState, Intruder};
+
 /// What the manoeuvre in progress commands this cycle (its plan is [`Dms::plan`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Command {
@@ -64,4 +70,132 @@ pub enum Guidance {
     /// `track - atan(e / (V t_L))`, `t_L` = 8 s) until within the return tolerance and aligned,
     /// so that an autopilot that only follows the commands ends on the track.
     Capture,
+}
+
+impl Dms {
+    /// This cycle's command (`out.command`) from the phase: the plan's heading and rate with
+    /// the heading feedback, the parallel leg, or the track capture (which ends here once
+    /// aligned); the served advisory while a plan is flown. The command is recorded for the
+    /// delayed follower's model (`guidance::PublishedRates`).
+    pub(super) fn publish_command(
+        &mut self,
+        t_s: f64,
+        own: &AircraftState,
+        intruders: &[Intruder],
+        seen: usize,
+        started: bool,
+        out: &mut CycleOutput,
+    ) {
+        let max_rate = {
+            let v = self.turn_speed_m_s(own);
+            crate::aircraft::max_heading_rate_rad_s(v, self.cfg.ownship.limits.usable_bank_rad(v))
+        };
+        let gain = guidance::heading_gain_1_s(
+            self.cfg.manoeuvre.heading_gain_1_s,
+            self.cfg.ownship.response_delay_s,
+        );
+        let guidance = |rate: f64, heading: f64| {
+            (rate + gain * wrap_pi(heading - own.heading_rad())).clamp(-max_rate, max_rate)
+        };
+        if let Some(a) = self.state.active() {
+            if a.plan.kind != ManoeuvreKind::Return {
+                let idx = intruders[..seen].iter().position(|x| x.id == a.target_id);
+                if idx.is_none() {
+                    out.coasting_target = Some(a.target_id.clone());
+                }
+                out.advisory = Advisory {
+                    intruder: idx,
+                    ra: a.ra,
+                    rule: a.rule,
+                    encounter: a.encounter,
+                };
+            }
+            let seg = a.plan.segments[a.segment];
+            let dt = t_s - a.segment_start_t_s;
+            let (origin, track_heading) = self.track.unwrap_or((own.pos_m, own.heading_rad()));
+            // T4 is flown "parallel to the global trajectory" (Section 5.1.1): on the final leg
+            // the original track's heading, even for a manoeuvre that began during a return
+            let final_leg = seg.until == Some(Event::Resolved)
+                && a.segment + 1 == a.plan.segments.len()
+                && a.plan.kind != ManoeuvreKind::Escape;
+            let heading = if final_leg && self.track.is_some() {
+                track_heading
+            } else {
+                a.segment_start_heading_rad + seg.heading_rate_rad_s * dt
+            };
+            // Behind a known delay the feedback compares the heading with the plan's of that
+            // long ago, which is what the follower is flying now (a Smith predictor): the
+            // error the delay itself makes is not fed back, so it cannot overshoot.
+            let delay = self.cfg.ownship.response_delay_s;
+            let reference = if delay > 0.0 && !final_leg {
+                verify::followed(a, t_s, delay, own.ground_speed_m_s()).1
+            } else {
+                heading
+            };
+            out.command = Some(Command {
+                segment: a.segment,
+                heading_rate_rad_s: seg.heading_rate_rad_s,
+                guidance_rate_rad_s: guidance(seg.heading_rate_rad_s, reference),
+                heading_rad: crate::geometry::wrap_two_pi(heading),
+                elapsed_s: t_s - a.start_t_s,
+                started,
+                track_heading_rad: track_heading,
+                cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
+                guidance: Guidance::Plan,
+            });
+        } else if let (State::AwaitingReturn, Some((origin, track_heading))) =
+            (&self.state, self.track)
+        {
+            let e = (own.pos_m - origin).dot(right_unit(track_heading));
+            // behind a delay, the feedback on the heading the follower will have when this
+            // command reaches it, at the nominal gain (guidance::PublishedRates)
+            let delay = self.cfg.ownship.response_delay_s;
+            let rate = if delay > 0.0 {
+                let ahead = own.heading_rad() + self.published.pending_rad(t_s, delay);
+                (self.cfg.manoeuvre.heading_gain_1_s * wrap_pi(track_heading - ahead))
+                    .clamp(-max_rate, max_rate)
+            } else {
+                guidance(0.0, track_heading)
+            };
+            out.command = Some(Command::steady(
+                Guidance::Parallel,
+                track_heading,
+                rate,
+                track_heading,
+                e,
+            ));
+        } else if let (State::Capturing, Some((origin, track_heading))) = (&self.state, self.track)
+        {
+            let e = (own.pos_m - origin).dot(right_unit(track_heading));
+            let v = own.ground_speed_m_s().max(1.0);
+            let lookahead_s = guidance::capture_lookahead_s(
+                CAPTURE_LOOKAHEAD_S,
+                self.cfg.ownship.response_delay_s,
+            );
+            let heading = track_heading - (e / (v * lookahead_s)).atan();
+            let aligned =
+                wrap_pi(own.heading_rad() - track_heading).abs() < CAPTURE_HEADING_TOLERANCE_RAD;
+            if e.abs() < self.cfg.manoeuvre.return_tolerance_m && aligned {
+                self.state = State::Idle;
+                self.track = None;
+                out.command = None;
+            } else {
+                out.command = Some(Command::steady(
+                    Guidance::Capture,
+                    heading,
+                    guidance(0.0, heading),
+                    track_heading,
+                    e,
+                ));
+            }
+        } else {
+            out.command = None;
+        }
+        self.published.push_command(
+            t_s,
+            out.command.map_or(0.0, |c| c.guidance_rate_rad_s),
+            out.command.map(|c| c.heading_rad),
+            self.cfg.ownship.response_delay_s,
+        );
+    }
 }
