@@ -153,9 +153,10 @@ struct ServeArgs {
     /// A track (or the ownship) not heard for this long is stale: never used, then removed, s.
     #[arg(long, default_value_t = 6.0)]
     stale_s: f64,
-    /// Elevation of the field the traffic flies from, m, in the altitudes' datum: traffic that
-    /// never reports whether it is on the ground counts as on the ground while within 15 m of
-    /// it and slower than 25 m/s (FLARM, MAVLink and many JSON sources have no flag).
+    /// Elevation of the field the traffic flies from, m, in the altitudes' datum (for
+    /// barometric altitudes, the field's pressure altitude of the day): traffic that never
+    /// reports whether it is on the ground counts as on the ground while within 15 m of it and
+    /// slower than 25 m/s (FLARM, MAVLink and many JSON sources have no flag).
     #[arg(long)]
     field_elevation_m: Option<f64>,
     /// The most tracks held; new aircraft beyond it are refused and counted.
@@ -209,9 +210,10 @@ struct ReplayArgs {
     /// A track not heard for this long is stale and not used, s.
     #[arg(long, default_value_t = 6.0)]
     stale_s: f64,
-    /// Elevation of the field the traffic flies from, m, in the altitudes' datum: traffic that
-    /// never reports whether it is on the ground counts as on the ground while within 15 m of
-    /// it and slower than 25 m/s (FLARM, MAVLink and many JSON sources have no flag).
+    /// Elevation of the field the traffic flies from, m, in the altitudes' datum (for
+    /// barometric altitudes, the field's pressure altitude of the day): traffic that never
+    /// reports whether it is on the ground counts as on the ground while within 15 m of it and
+    /// slower than 25 m/s (FLARM, MAVLink and many JSON sources have no flag).
     #[arg(long)]
     field_elevation_m: Option<f64>,
     /// Output folder.

@@ -95,3 +95,42 @@ fn a_plan_that_is_flown_is_never_dropped() {
         assert_eq!(dropped, None, "delay {delay_s}: dropped at {dropped:?}");
     }
 }
+
+/// A follower that flies each published rate `response_delay_s` later (a remote pilot, a
+/// lagging link), as the DMS's model assumes: its plan is never dropped, behind 1, 5 or 12.5 s.
+#[test]
+fn a_delayed_follower_of_the_published_rate_keeps_its_plan() {
+    for delay_s in [1.0, 5.0, 12.5] {
+        let mut cfg = DmsConfig::default();
+        cfg.ownship.response_delay_s = delay_s;
+        let mut dms = Dms::new(cfg).unwrap();
+        let (mut pos, mut psi, v) = (Vec3::new(0.0, 0.0, 1000.0), 0.0f64, 50.0);
+        let mut queue = std::collections::VecDeque::new();
+        let (mut commanded, mut dropped) = (false, None);
+        for k in 0..(400.0 / DT_S) as usize {
+            let t = k as f64 * DT_S;
+            let own = AircraftState {
+                pos_m: pos,
+                vel_m_s: vfrcas_core::geometry::heading_unit(psi) * v,
+            };
+            let out = dms.step(t, &own, &head_on(t)).unwrap();
+            commanded |= out.command.is_some();
+            if out.not_flown.is_some() {
+                dropped.get_or_insert(t);
+            }
+            queue.push_back((t, out.command.map_or(0.0, |c| c.guidance_rate_rad_s)));
+            let mut rate = 0.0;
+            while queue
+                .front()
+                .is_some_and(|(tq, _)| *tq <= t - delay_s + 1e-9)
+            {
+                rate = queue.pop_front().unwrap().1;
+            }
+            // each step flies the command published `delay_s` ago (nothing before the first)
+            pos = pos + vfrcas_core::geometry::heading_unit(psi) * (v * DT_S);
+            psi += rate * DT_S;
+        }
+        assert!(commanded, "delay {delay_s}: a manoeuvre");
+        assert_eq!(dropped, None, "delay {delay_s}: dropped");
+    }
+}

@@ -187,3 +187,64 @@ fn a_stand_on_aircraft_stays_well_clear_alone() {
         );
     }
 }
+
+/// The overtaken aircraft's last resort turns away from an overtaker that comes up on its right
+/// (the overtaker itself gives way to the right, passing on the ownship's right): the smaller
+/// turn, not the right-turn habit of the no-duty case. Overtakers from 120 degrees right of the
+/// nose to 4 degrees off dead astern, starting 2-3 km away, on collision courses. (Nearly
+/// astern the left turn is only a little smaller: with the no-duty case's 45-degree right-turn
+/// preference applied here too, the one from 175 degrees and 2.5 km was turned into. Closer
+/// to dead astern than that both sides need about the same turn and either may be flown.)
+#[test]
+fn the_overtaken_last_resort_turns_away_from_an_overtaker_on_the_right() {
+    for bearing_deg in [120.0, 150.0, 170.0, 175.0, 176.0] {
+        for start_range in [2000.0, 2500.0, 3000.0] {
+            let (v_own, t_c) = (30.0, 70.0);
+            // the overtaker starts `bearing_deg` right of the nose and meets the ownship at t_c
+            let b = f64::to_radians(bearing_deg);
+            let meet = Vec3::new(v_own * t_c, 0.0, 1000.0);
+            let start = Vec3::new(start_range * b.cos(), start_range * b.sin(), 1000.0);
+            let vel = (meet - start) * (1.0 / t_c);
+            let int = AircraftState {
+                pos_m: start,
+                vel_m_s: vel,
+            };
+            let mut dms = Dms::new(DmsConfig::default()).unwrap();
+            let mut last_resort_ra = None;
+            let mut encounter = None;
+            fly_loop(
+                &mut dms,
+                (Vec3::new(0.0, 0.0, 1000.0), 0.0, v_own),
+                &[int],
+                t_c + 30.0,
+                |t| {
+                    vec![Intruder {
+                        id: "O".into(),
+                        state: AircraftState {
+                            pos_m: int.projected_m(t),
+                            vel_m_s: int.vel_m_s,
+                        },
+                        category: Category::Powered,
+                    }]
+                },
+                |_, _, out, _| {
+                    if out.advisory.ra != Ra::None {
+                        encounter.get_or_insert(out.advisory.encounter);
+                    }
+                    if out.advisory.rule == Rule::LastResort && out.advisory.ra.turn_sign() != 0 {
+                        last_resort_ra.get_or_insert(out.advisory.ra);
+                    }
+                },
+            );
+            let case = format!("{bearing_deg} deg, from {start_range} m: {encounter:?}");
+            if encounter != Some(vfrcas_core::dms::assess::Encounter::Overtaken) {
+                continue;
+            }
+            let ra = last_resort_ra.unwrap_or_else(|| panic!("{case}: no last resort"));
+            assert!(
+                ra.turn_sign() < 0,
+                "{case}: turned {ra:?}, towards the overtaker's side"
+            );
+        }
+    }
+}

@@ -48,7 +48,7 @@ fn fly_straight(a: AircraftState, b: AircraftState, t_end_s: f64) -> [(AlertLeve
 
 #[test]
 fn level_traffic_1000_ft_apart_gets_no_resolution() {
-    // head-on, crossing at 30 degrees, and in trail with an overtaker; 1000 ft apart, level
+    // head-on, crossing at 120 degrees, and in trail with an overtaker; 1000 ft apart, level
     let base = 3000.0;
     let cases = [
         ("head-on", [-60.0, 0.0], [12_000.0, 0.0], [-60.0, 0.0]),

@@ -124,9 +124,11 @@ const GLIDER_DESIGNATORS: &[&str] = &[
 
 /// The category for the rules of the air of an aircraft type: a glider designator
 /// ([`GLIDER_DESIGNATORS`]) or FLARM aircraft type 1 (glider / motor glider), 6 (hang glider)
-/// or 7 (paraglider), or their names, is a glider; FLARM type 2 (tow plane, towing) a towing
-/// aircraft; `BALL` or FLARM type 11 a balloon; `SHIP` or FLARM type 12 an airship; any other
-/// type is powered. Names are matched without regard to case, spaces, `-` or `_`.
+/// or 7 (paraglider), or their names, is a glider; `BALL` or FLARM type 11 a balloon; `SHIP` or
+/// FLARM type 12 an airship; any other type is powered, a tow plane (FLARM type 2) included:
+/// an aircraft has the right of way as `towing` only while it tows, which the DMS finds from
+/// the tracks (a tug paired with its glider, `dms/formation.rs`); only the explicit `towing`
+/// means towing now. Names are matched without regard to case, spaces, `-` or `_`.
 pub fn category_of_type(t: &str) -> Category {
     let key: String = t
         .chars()
@@ -137,7 +139,7 @@ pub fn category_of_type(t: &str) -> Category {
         "1" | "GLIDER" | "SAILPLANE" | "MOTORGLIDER" | "HANGGLIDER" | "PARAGLIDER" | "6" | "7" => {
             Category::Glider
         }
-        "2" | "TOWPLANE" | "TOW" | "TUG" | "TOWING" => Category::Towing,
+        "TOWING" => Category::Towing,
         "11" | "BALL" | "BALLOON" => Category::Balloon,
         "12" | "SHIP" | "AIRSHIP" => Category::Airship,
         k if GLIDER_DESIGNATORS.contains(&k) => Category::Glider,
@@ -523,8 +525,10 @@ mod tests {
         let cases = [
             ("actype", r#""glider""#, Some(Category::Glider)),
             ("actype", "1", Some(Category::Glider)),
-            ("actype", "2", Some(Category::Towing)),
-            ("aircraft_type", r#""Tow plane""#, Some(Category::Towing)),
+            // a tug flying solo is powered: towing is found from the tracks
+            ("actype", "2", Some(Category::Powered)),
+            ("aircraft_type", r#""Tow plane""#, Some(Category::Powered)),
+            ("aircraft_type", r#""towing""#, Some(Category::Towing)),
             ("typecode", r#""DUOD""#, Some(Category::Glider)),
             ("typecode", r#""ls8""#, Some(Category::Glider)),
             ("typecode", r#""BALL""#, Some(Category::Balloon)),

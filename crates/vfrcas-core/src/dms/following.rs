@@ -96,6 +96,8 @@ impl Dms {
         self.state = State::Idle;
         self.track = None;
         self.follow.reset();
+        // the dropped plan's commands are not what a new plan's follower will fly
+        self.published = super::guidance::PublishedRates::default();
         Some(NotFlown {
             guidance,
             kind,

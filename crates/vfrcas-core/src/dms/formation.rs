@@ -221,6 +221,15 @@ impl Formations {
                 },
                 outside_since_s: None,
             }),
+            // a pair only just matched has no grace: an aircraft alongside that turns in is
+            // traffic at once
+            (
+                Some(Watched {
+                    pairing: Pairing::Matching { since_s },
+                    ..
+                }),
+                false,
+            ) if t_s - since_s < cfg.break_confirm_s => None,
             (Some(w), false) => {
                 let since = w.outside_since_s.unwrap_or(t_s);
                 (t_s - since < cfg.break_confirm_s).then_some(Watched {
@@ -297,12 +306,18 @@ impl Formations {
                     if !is_tow(a.category, b.category) {
                         continue;
                     }
+                    // keyed the same whatever the input's order
+                    let key = if a.id <= b.id {
+                        (a.id.clone(), b.id.clone())
+                    } else {
+                        (b.id.clone(), a.id.clone())
+                    };
                     let d = b.state.pos_m - a.state.pos_m;
                     if d.x.abs() > cfg.break_distance_m || d.y.abs() > cfg.break_distance_m {
-                        self.pairs.remove(&(a.id.clone(), b.id.clone()));
+                        self.pairs.remove(&key);
                         continue;
                     }
-                    let p = self.step((a.id.clone(), b.id.clone()), &a.state, &b.state, t_s, cfg);
+                    let p = self.step(key, &a.state, &b.state, t_s, cfg);
                     if p == Some(Pairing::Confirmed) {
                         out.category[i] = Category::Towing;
                         out.category[j] = Category::Towing;

@@ -57,8 +57,15 @@ impl Latches {
 
     /// The advisory for a latched intruder: a turn keeps the side (and the rule) of the first
     /// turn given for it.
-    pub(super) fn advisory(&self, id: &str, ra: Ra, rule: Rule) -> (Ra, Rule) {
-        match (self.get(id).and_then(|l| l.turn), Side::of(ra)) {
+    pub(super) fn advisory(
+        &self,
+        id: &str,
+        ra: Ra,
+        rule: Rule,
+        categories: (Category, Category),
+    ) -> (Ra, Rule) {
+        let latched = self.get(id).filter(|l| l.categories == categories);
+        match (latched.and_then(|l| l.turn), Side::of(ra)) {
             (Some((side, first)), Some(now)) if now != side => {
                 (Ra::turn(side.sign(), ra.is_double()), first)
             }

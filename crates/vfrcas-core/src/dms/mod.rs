@@ -390,7 +390,7 @@ impl Dms {
                 true => (Ra::None, Rule::NoConflict),
                 false => advise(&self.det[i], &a, &self.rel[i], own, &cfg.advisory),
             };
-            let (ra, rule) = self.latches.advisory(&intr.id, ra, rule);
+            let (ra, rule) = self.latches.advisory(&intr.id, ra, rule, cats);
             reports.push(IntruderReport {
                 index: i,
                 priority: rank + 1,

@@ -559,11 +559,18 @@ impl Dms {
         }
         self.path_a = path;
         let [right, left] = first_ok;
-        // no rule applies: the right turn (the rules' habit, head-on and overtaking pass right)
-        // unless the left one is smaller by more than RIGHT_PREFERENCE_RAD
+        // where no rule applies, the right turn (the rules' habit: head-on and overtaking pass
+        // right) unless the left one is smaller by more than RIGHT_PREFERENCE_RAD; otherwise
+        // (the overtaken aircraft's last resort) the smaller turn, right on a tie, so that it
+        // turns away from an overtaker that passes on its right
+        let bias = if rule == Rule::Separation {
+            RIGHT_PREFERENCE_RAD
+        } else {
+            0.0
+        };
         let by_size = |a: Option<Candidate>, b: Option<Candidate>| match (a, b) {
             (Some(a), Some(b)) => Some(
-                if b.plan.heading_change_rad + RIGHT_PREFERENCE_RAD < a.plan.heading_change_rad {
+                if b.plan.heading_change_rad + bias < a.plan.heading_change_rad {
                     b
                 } else {
                     a

@@ -126,8 +126,10 @@ pub struct ResolutionConfig {
     /// What the stand-on aircraft's last resort keeps: `well_clear` (the protection volume,
     /// the default) or `nmac` (the NMAC volume grown by `last_resort_margin_m`).
     pub last_resort_keeps: LastResortKeeps,
-    /// Under `last_resort_keeps = "nmac"`, the NMAC volume is grown by this, m (see
-    /// [`Volume::nmac_with_margin`]).
+    /// The NMAC tier's volume is the NMAC volume grown by this, m (see
+    /// [`Volume::nmac_with_margin`]): the last resort's only tier under `"nmac"`, its second
+    /// under `"well_clear"`, and what a plan younger than the delay plus the slack must lose
+    /// before it is replaced.
     pub last_resort_margin_m: f64,
     /// The stand-on aircraft acts when waiting this much longer (plus its response delay)
     /// would leave no manoeuvre that keeps the last-resort volume, s: its decision slack.
