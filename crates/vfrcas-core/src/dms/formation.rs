@@ -27,7 +27,7 @@
 //! a tow: both are judged as `towing`. The ownship confirmed with such a partner is judged
 //! `towing` too.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashSet};
 
 use serde::{Deserialize, Serialize};
 
@@ -249,13 +249,13 @@ impl Formations {
         next.map(|w| w.pairing)
     }
 
-    /// Takes the cycle's picture in and says who is whose partner.
+    /// Takes the cycle's picture (with the set of its ids) in and says who is whose partner.
     pub(super) fn update(
         &mut self,
         t_s: f64,
         own: &AircraftState,
         own_category: Category,
-        picture: &[Intruder],
+        (picture, ids): (&[Intruder], &HashSet<&str>),
         cfg: &FormationConfig,
     ) -> Picture {
         let mut out = Picture {
@@ -269,7 +269,6 @@ impl Formations {
             return out;
         }
         // forget the pairs of aircraft no longer in the picture
-        let ids: BTreeSet<&str> = picture.iter().map(|i| i.id.as_str()).collect();
         self.pairs.retain(|(a, b), _| {
             (a == OWNSHIP || ids.contains(a.as_str())) && ids.contains(b.as_str())
         });
@@ -346,6 +345,19 @@ impl super::Dms {
 mod tests {
     use super::*;
 
+    /// [`Formations::update`] with the picture's ids.
+    fn up(
+        f: &mut Formations,
+        t_s: f64,
+        own: &AircraftState,
+        own_category: Category,
+        picture: &[Intruder],
+        cfg: &FormationConfig,
+    ) -> Picture {
+        let ids: HashSet<&str> = picture.iter().map(|i| i.id.as_str()).collect();
+        f.update(t_s, own, own_category, (picture, &ids), cfg)
+    }
+
     fn at(id: &str, x: f64, v: f64, category: Category) -> Intruder {
         Intruder {
             id: id.into(),
@@ -363,7 +375,7 @@ mod tests {
         for k in 0..150 {
             let t = k as f64 * 0.2;
             let tug = at("TUG", 30.0 * t + 80.0, 30.0, Category::Powered);
-            let p = f.update(t, &own(t), Category::Glider, &[tug], &cfg);
+            let p = up(&mut f, t, &own(t), Category::Glider, &[tug], &cfg);
             if p.partner[0] {
                 confirmed_at.get_or_insert(t);
                 assert_eq!(p.ownship_category, Category::Towing);
@@ -377,13 +389,17 @@ mod tests {
         // one bad ground speed (8 m/s off) does not break it
         let tug = |t: f64| at("TUG", 30.0 * t + 80.0, 30.0, Category::Powered);
         let bad = AircraftState::new([900.0, 0.0, 1000.0], [22.0, 0.0, 0.0]);
+        assert!(up(&mut f, 30.0, &bad, Category::Glider, &[tug(30.0)], &cfg).partner[0]);
         assert!(
-            f.update(30.0, &bad, Category::Glider, &[tug(30.0)], &cfg)
-                .partner[0]
-        );
-        assert!(
-            f.update(30.2, &own(30.2), Category::Glider, &[tug(30.2)], &cfg)
-                .partner[0]
+            up(
+                &mut f,
+                30.2,
+                &own(30.2),
+                Category::Glider,
+                &[tug(30.2)],
+                &cfg
+            )
+            .partner[0]
         );
         // the rope breaks: the glider (the ownship) slows by 8 m/s and stays slow: no partner
         // after 2 s
@@ -392,7 +408,7 @@ mod tests {
             let t = 31.0 + k as f64 * 0.2;
             let slow =
                 AircraftState::new([930.0 + 22.0 * (t - 31.0), 0.0, 1000.0], [22.0, 0.0, 0.0]);
-            let p = f.update(t, &slow, Category::Glider, &[tug(t)], &cfg);
+            let p = up(&mut f, t, &slow, Category::Glider, &[tug(t)], &cfg);
             if !p.partner[0] {
                 broken_at.get_or_insert(t);
                 assert_eq!(p.ownship_category, Category::Glider);
@@ -411,7 +427,7 @@ mod tests {
             let t = k as f64 * 0.2;
             let tug = at("TUG", 5000.0 - 30.0 * t, -30.0, Category::Powered);
             let glider = at("GLD", 5060.0 - 30.0 * t, -30.0, Category::Glider);
-            last = f.update(t, &own, Category::Powered, &[tug, glider], &cfg);
+            last = up(&mut f, t, &own, Category::Powered, &[tug, glider], &cfg);
         }
         assert_eq!(last.category, vec![Category::Towing, Category::Towing]);
         assert_eq!(last.partner, vec![false, false]);
@@ -421,7 +437,7 @@ mod tests {
             let t = k as f64 * 0.2;
             let a = at("A", 5000.0 - 30.0 * t, -30.0, Category::Powered);
             let b = at("B", 5060.0 - 30.0 * t, -30.0, Category::Powered);
-            last = f.update(t, &own, Category::Powered, &[a, b], &cfg);
+            last = up(&mut f, t, &own, Category::Powered, &[a, b], &cfg);
         }
         assert_eq!(last.category, vec![Category::Powered, Category::Powered]);
         // declared partners count at once, detection off or not
@@ -431,7 +447,8 @@ mod tests {
             enabled: false,
             ..cfg
         };
-        let p = f.update(
+        let p = up(
+            &mut f,
             0.0,
             &own,
             Category::Powered,

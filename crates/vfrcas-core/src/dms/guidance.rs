@@ -56,10 +56,19 @@ pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> 
 /// `1 / (4 tau)` (a 50 s time constant behind 12.5 s).
 #[derive(Clone, Debug, Default)]
 pub(super) struct PublishedRates {
-    /// (cycle time, s; published guidance rate, rad/s), oldest first.
-    rates: std::collections::VecDeque<(f64, f64)>,
-    /// The commanded heading published with each rate (`None`: no command), rad.
-    headings: std::collections::VecDeque<Option<f64>>,
+    /// What each cycle published, oldest first.
+    rates: std::collections::VecDeque<Published>,
+}
+
+/// One cycle's published command.
+#[derive(Clone, Copy, Debug)]
+struct Published {
+    /// The cycle time, s.
+    t_s: f64,
+    /// The guidance rate (0 without a command), rad/s.
+    rate_rad_s: f64,
+    /// The commanded heading (`None`: no command), rad.
+    heading_rad: Option<f64>,
 }
 
 impl PublishedRates {
@@ -72,12 +81,14 @@ impl PublishedRates {
         heading_rad: Option<f64>,
         delay_s: f64,
     ) {
-        self.rates.push_back((t_s, rate_rad_s));
-        self.headings.push_back(heading_rad);
+        self.rates.push_back(Published {
+            t_s,
+            rate_rad_s,
+            heading_rad,
+        });
         // the oldest entry still in the window starts at or before `t_s - delay_s`
-        while self.rates.len() > 1 && self.rates[1].0 <= t_s - delay_s {
+        while self.rates.len() > 1 && self.rates[1].t_s <= t_s - delay_s {
             self.rates.pop_front();
-            self.headings.pop_front();
         }
     }
 
@@ -86,8 +97,8 @@ impl PublishedRates {
     /// the last ones without a delay. `None` when no command was in force then.
     pub(super) fn flown(&self, t_s: f64, delay_s: f64) -> Option<(f64, f64)> {
         let from = t_s - delay_s.max(0.0);
-        let k = self.rates.iter().rposition(|&(t, _)| t <= from)?;
-        self.headings[k].map(|h| (self.rates[k].1, h))
+        let p = self.rates.iter().rev().find(|p| p.t_s <= from)?;
+        p.heading_rad.map(|h| (p.rate_rad_s, h))
     }
 
     /// The heading change a follower `delay_s` behind has still to fly at `t_s` (before this
@@ -98,11 +109,11 @@ impl PublishedRates {
         }
         let from = t_s - delay_s;
         let mut sum = 0.0;
-        for (k, &(t, r)) in self.rates.iter().enumerate() {
-            let end = self.rates.get(k + 1).map_or(t_s, |e| e.0).min(t_s);
-            let start = t.max(from);
+        for (k, p) in self.rates.iter().enumerate() {
+            let end = self.rates.get(k + 1).map_or(t_s, |e| e.t_s).min(t_s);
+            let start = p.t_s.max(from);
             if end > start {
-                sum += r * (end - start);
+                sum += p.rate_rad_s * (end - start);
             }
         }
         sum

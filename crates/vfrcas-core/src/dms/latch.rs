@@ -76,15 +76,15 @@ impl Latches {
     /// Takes the cycle's layers 1-3 in (`picture` is the cycle's picture, its first `seen` the
     /// input): a latch is set at an intruder's first advisory, the side at its first turn, and
     /// cleared once it is resolved (RF while seen) or gone from the picture.
-    /// `categories` are the ownship's category for the rules and each picture intruder's.
+    /// `ids` are the picture's; `categories` the ownship's category for the rules and each
+    /// picture intruder's.
     pub(super) fn update(
         &mut self,
-        picture: &[Intruder],
+        (picture, ids): (&[Intruder], &HashSet<&str>),
         seen: usize,
         reports: &[IntruderReport],
         (own, categories): (Category, &[Category]),
     ) {
-        let ids: HashSet<&str> = picture.iter().map(|x| x.id.as_str()).collect();
         self.by_id.retain(|id, _| ids.contains(id.as_str()));
         for r in reports {
             let id = &picture[r.index].id;

@@ -353,7 +353,15 @@ impl Dms {
         self.turns
             .extend(picture.iter().map(|i| memory.turn_rate_rad_s(&i.id)));
         let cfg = &self.cfg;
-        let fp = (self.formations).update(t_s, own, cfg.ownship.category, &picture, &cfg.formation);
+        // the picture's ids, for the formations and the latches to forget who has gone
+        let ids: std::collections::HashSet<&str> = picture.iter().map(|i| i.id.as_str()).collect();
+        let fp = (self.formations).update(
+            t_s,
+            own,
+            cfg.ownship.category,
+            (&picture, &ids),
+            &cfg.formation,
+        );
         self.det.clear();
         self.rel.clear();
         for intr in &picture {
@@ -406,7 +414,7 @@ impl Dms {
         }
         let seen = intruders.len();
         (self.latches).update(
-            &picture,
+            (&picture, &ids),
             seen,
             &reports,
             (fp.ownship_category, &fp.category),

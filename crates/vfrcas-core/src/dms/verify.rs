@@ -325,8 +325,6 @@ impl Dms {
         let turn = self.escape_turn(self.turn_speed_m_s(own))?;
         let horizon = res.horizon_s;
         let volume = self.volume();
-        // what a young plan must lose before it is replaced: a near collision
-        let young_volume = Volume::nmac_with_margin(res.last_resort_margin_m);
         let delay = self.cfg.ownship.response_delay_s;
         let due_s = res.alerting_time_s + delay + self.cfg.well_clear.alerting_time_s();
         // the path to be flown
@@ -443,7 +441,9 @@ impl Dms {
                 .is_some_and(|a| t_s - a.start_t_s < delay + res.last_resort_slack_s);
         if young {
             let tr = self.track_of(intruders, threat.index);
-            let lr = Requirement::new(young_volume, None, top.relative.horizontal_range_m);
+            // what it must lose: the NMAC tier's volume, a near collision
+            let lr = self
+                .last_resort_requirement(LastResortKeeps::Nmac, top.relative.horizontal_range_m);
             if keeps(&path, &tr, &lr) {
                 self.path_a = path;
                 return None;
