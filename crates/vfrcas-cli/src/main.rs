@@ -120,9 +120,9 @@ struct EvalArgs {
 
 #[derive(clap::Args)]
 struct ServeArgs {
-    /// Receive MAVLink on this UDP address (GLOBAL_POSITION_INT = ownship, ADSB_VEHICLE = traffic), e.g. 0.0.0.0:14550; advisories go back to every peer heard.
-    #[arg(long, value_name = "ADDR")]
-    mavlink: Option<std::net::SocketAddr>,
+    /// A MAVLink link (repeatable; GLOBAL_POSITION_INT = ownship, ADSB_VEHICLE = traffic; advisories go back to every peer), as mavutil and MAVProxy write them: udpin:HOST:PORT (listen; a bare HOST:PORT and udp: are the same), udpout:HOST:PORT (send to it), tcp:HOST:PORT (connect, reconnecting: SITL's 5760, mavlink-router), tcpin:HOST:PORT (accept clients), or a serial device: /dev/ttyACM0,57600, /dev/ttyUSB0:921600, serial:/dev/ttyS0:57600 (57600 baud when not given).
+    #[arg(long, value_name = "ADDR", value_parser = vfrcas_live::serve::LinkSpec::parse)]
+    mavlink: Vec<vfrcas_live::serve::LinkSpec>,
     /// The autopilot's MAVLink system id: only its GLOBAL_POSITION_INT is the ownship, and guidance is addressed to it.
     #[arg(long, default_value_t = 1)]
     autopilot_system: u8,
@@ -132,7 +132,7 @@ struct ServeArgs {
     /// QNH, hPa: with an autopilot's GNSS altitude and no --ownship-icao transponder to calibrate against, puts the traffic's pressure altitudes on MSL.
     #[arg(long)]
     qnh_hpa: Option<f64>,
-    /// Also send MAVLink advisories to this UDP address (repeatable).
+    /// Also send MAVLink advisories to this UDP address, from the first UDP --mavlink link (repeatable).
     #[arg(long, value_name = "ADDR")]
     mavlink_to: Vec<std::net::SocketAddr>,
     /// Connect to an SBS-1 BaseStation feed, e.g. localhost:30003 (repeatable).
@@ -141,6 +141,12 @@ struct ServeArgs {
     /// Connect to a Beast binary feed, e.g. localhost:30005 (repeatable).
     #[arg(long, value_name = "HOST:PORT")]
     beast: Vec<String>,
+    /// Poll a readsb / tar1090 / dump1090-fa aircraft.json (repeatable): an http:// URL (tar1090 and dump1090-fa serve http://HOST/data/aircraft.json, SkyAware http://HOST/skyaware/data/aircraft.json; plain HTTP, redirects not followed) or a file (readsb --write-json DIR writes DIR/aircraft.json), re-read when it changes. Each position is taken once, aged by its seen_pos.
+    #[arg(long, value_name = "URL_OR_PATH")]
+    aircraft_json: Vec<String>,
+    /// How often to poll each --aircraft-json, s.
+    #[arg(long, default_value_t = 1.0)]
+    aircraft_json_every_s: f64,
     /// The ownship's 24-bit ICAO address in hex: never an intruder; the ownship itself when there is no MAVLink position.
     #[arg(long, value_name = "HEX")]
     ownship_icao: Option<String>,
@@ -365,10 +371,12 @@ fn serve(a: ServeArgs) -> Result<()> {
         ),
     };
     let cfg = ServeConfig {
-        mavlink_listen: a.mavlink,
+        mavlink: a.mavlink,
         mavlink_to: a.mavlink_to,
         sbs: a.sbs,
         beast: a.beast,
+        aircraft_json: a.aircraft_json,
+        aircraft_json_every_s: a.aircraft_json_every_s,
         rate_hz: a.rate_hz,
         mode,
         tracks: vfrcas_live::track::TrackConfig {

@@ -4,6 +4,7 @@ use std::net::SocketAddr;
 
 use vfrcas_core::dms::{DmsConfig, DmsError};
 
+use crate::serve::link::LinkSpec;
 use crate::track::TrackConfig;
 
 /// What the service publishes on MAVLink.
@@ -18,14 +19,18 @@ pub enum Mode {
 /// Service settings.
 #[derive(Clone, Debug)]
 pub struct ServeConfig {
-    /// UDP address to receive MAVLink on (and send from).
-    pub mavlink_listen: Option<SocketAddr>,
-    /// Extra MAVLink destinations.
+    /// The MAVLink links: UDP in or out, TCP client or server, serial devices.
+    pub mavlink: Vec<LinkSpec>,
+    /// Extra MAVLink destinations, sent to from the first UDP link.
     pub mavlink_to: Vec<SocketAddr>,
     /// SBS-1 feeds to connect to, `host:port`.
     pub sbs: Vec<String>,
     /// Beast feeds to connect to, `host:port`.
     pub beast: Vec<String>,
+    /// aircraft.json sources to poll: `http://` URLs or files.
+    pub aircraft_json: Vec<String>,
+    /// How often to poll them, s.
+    pub aircraft_json_every_s: f64,
     /// DMS cycles per second.
     pub rate_hz: f64,
     /// What to publish on MAVLink.
@@ -57,10 +62,12 @@ pub struct ServeConfig {
 impl Default for ServeConfig {
     fn default() -> Self {
         Self {
-            mavlink_listen: None,
+            mavlink: Vec::new(),
             mavlink_to: Vec::new(),
             sbs: Vec::new(),
             beast: Vec::new(),
+            aircraft_json: Vec::new(),
+            aircraft_json_every_s: 1.0,
             rate_hz: 5.0,
             mode: Mode::Advisory,
             tracks: TrackConfig::default(),
@@ -86,13 +93,14 @@ pub enum ServeError {
     /// The DMS configuration is wrong.
     #[error(transparent)]
     Dms(#[from] DmsError),
-    /// A socket could not be opened.
-    #[error("{what}: {source}")]
+    /// A socket or a device could not be opened. (The error is in the message, not a
+    /// `source()` too: `{:#}` would print it twice.)
+    #[error("{what}: {cause}")]
     Io {
-        /// Which socket, and what was done.
+        /// Which socket or device, and what was done.
         what: String,
         /// The error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 }
 
@@ -117,23 +125,33 @@ impl ServeConfig {
                 "QNH: {q} hPa is not within [850, 1100]"
             )));
         }
-        if cfg.mavlink_listen.is_none() && cfg.sbs.is_empty() && cfg.beast.is_empty() {
+        if !(cfg.aircraft_json_every_s.is_finite()
+            && (0.1..=60.0).contains(&cfg.aircraft_json_every_s))
+        {
+            return Err(ServeError::Config(format!(
+                "--aircraft-json-every-s: {} s is not within [0.1, 60]",
+                cfg.aircraft_json_every_s
+            )));
+        }
+        let no_mavlink = cfg.mavlink.is_empty();
+        if no_mavlink && cfg.sbs.is_empty() && cfg.beast.is_empty() && cfg.aircraft_json.is_empty()
+        {
             return Err(ServeError::Config(
-                "no feed: give --mavlink, --sbs or --beast".into(),
+                "no feed: give --mavlink, --sbs, --beast or --aircraft-json".into(),
             ));
         }
-        if cfg.mavlink_listen.is_none() && cfg.tracks.ownship_icao.is_none() {
+        if no_mavlink && cfg.tracks.ownship_icao.is_none() {
             return Err(ServeError::Config(
                 "no ownship: without --mavlink the ownship must be a feed track (--ownship-icao)"
                     .into(),
             ));
         }
-        if !cfg.mavlink_to.is_empty() && cfg.mavlink_listen.is_none() {
+        if !cfg.mavlink_to.is_empty() && !cfg.mavlink.iter().any(LinkSpec::is_udp) {
             return Err(ServeError::Config(
-                "--mavlink-to sends from the --mavlink socket: give --mavlink too".into(),
+                "--mavlink-to sends from the first UDP --mavlink link: give --mavlink too (udpin: or udpout:)".into(),
             ));
         }
-        if cfg.mode == Mode::Guidance && cfg.mavlink_listen.is_none() {
+        if cfg.mode == Mode::Guidance && no_mavlink {
             return Err(ServeError::Config(
                 "guidance mode sends MAVLink setpoints: give --mavlink".into(),
             ));

@@ -1,19 +1,23 @@
-//! The feeds: the MAVLink UDP socket's reader and the SBS-1 and Beast TCP clients, each on
-//! its own thread, sending what they decode to the service's loop as [`Event`]s.
+//! The feeds: the MAVLink links' readers ([`super::link`]), the SBS-1 and Beast TCP clients
+//! and the aircraft.json pollers, each on its own thread, sending what they decode to the
+//! service's loop as [`Event`]s.
 
 use std::io::{Read, Write};
-use std::net::{SocketAddr, TcpStream, UdpSocket};
+use std::net::{SocketAddr, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use vfrcas_formats::aircraft_json;
 use vfrcas_formats::feed::Update;
-use vfrcas_formats::mavlink::{self, GlobalPosition, Message};
+use vfrcas_formats::mavlink::GlobalPosition;
 use vfrcas_formats::sbs;
 
 use crate::serve::config::{ServeConfig, ServeError};
+use crate::serve::http;
+use crate::serve::link::{self, Links, Peer};
 
 /// A decoder of one TCP feed's byte stream.
 pub trait FeedDecoder: Send {
@@ -86,65 +90,13 @@ impl FeedDecoder for BeastFeed {
 
 pub(super) enum Event {
     /// A GLOBAL_POSITION_INT, the peer it came from and the sender's system id.
-    Own(GlobalPosition, SocketAddr, u8),
+    Own(GlobalPosition, Peer, u8),
     /// Traffic reports, each with the age it had when it was received, s.
     Traffic(Vec<(Update, f64)>),
-    Peer(SocketAddr),
+    /// A MAVLink peer was heard (a frame other than GLOBAL_POSITION_INT).
+    Peer(Peer),
     Log(String),
     Counters(usize, String),
-}
-
-fn spawn_mavlink(
-    sock: UdpSocket,
-    idx: usize,
-    tx: SyncSender<Event>,
-    halt: Arc<AtomicBool>,
-) -> JoinHandle<()> {
-    std::thread::spawn(move || {
-        let _ = sock.set_read_timeout(Some(Duration::from_millis(50)));
-        let mut parser = mavlink::Parser::new();
-        let mut buf = [0u8; 2048];
-        let mut last_counters = Instant::now();
-        while !halt.load(Ordering::Relaxed) {
-            let Ok((n, from)) = sock.recv_from(&mut buf) else {
-                continue;
-            };
-            let mut traffic = Vec::new();
-            let mut peer = false;
-            for f in parser.push_datagram(&buf[..n]) {
-                match f.message {
-                    Message::GlobalPosition(g) => {
-                        if tx.send(Event::Own(g, from, f.system_id)).is_err() {
-                            return;
-                        }
-                    }
-                    Message::AdsbVehicle(a) => {
-                        peer = true;
-                        // Heard `tslc` seconds before it was sent on.
-                        traffic.push((a.update, f64::from(a.tslc_s)))
-                    }
-                    _ => peer = true,
-                }
-            }
-            if peer && tx.send(Event::Peer(from)).is_err() {
-                return;
-            }
-            if !traffic.is_empty() && tx.send(Event::Traffic(traffic)).is_err() {
-                return;
-            }
-            if last_counters.elapsed() > Duration::from_millis(500) {
-                last_counters = Instant::now();
-                let s = parser.stats;
-                let c = format!(
-                    "{} frames, {} bad checksum, {} bad payload, {} other messages, {} garbage bytes",
-                    s.frames, s.bad_checksum, s.bad_payload, s.other_messages, s.garbage_bytes
-                );
-                if tx.send(Event::Counters(idx, c)).is_err() {
-                    return;
-                }
-            }
-        }
-    })
 }
 
 fn spawn_tcp(
@@ -253,10 +205,155 @@ fn sleep_unless(halt: &AtomicBool, d: Duration) {
     }
 }
 
-/// The feeds, started: the MAVLink socket (the service sends from it too), the channel their
+/// Where an aircraft.json poller reads.
+enum JsonSource {
+    Http(http::Url),
+    File(std::path::PathBuf),
+}
+
+impl JsonSource {
+    fn parse(s: &str) -> Result<JsonSource, ServeError> {
+        let lower = s.trim().to_ascii_lowercase();
+        if lower.starts_with("http://") || lower.starts_with("https://") || lower.contains("://") {
+            http::Url::parse(s)
+                .map(JsonSource::Http)
+                .map_err(|e| ServeError::Config(format!("--aircraft-json {e}")))
+        } else if s.trim().is_empty() {
+            Err(ServeError::Config("--aircraft-json: empty".into()))
+        } else {
+            Ok(JsonSource::File(s.trim().into()))
+        }
+    }
+}
+
+/// The wall clock, s since the epoch.
+fn wall_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+/// Polls one aircraft.json every `every`: each aircraft whose position is newer than the one
+/// already taken becomes an update, with its age: `seen_pos`, plus the document's own age by
+/// our clock when the two clocks agree (within 30 s).
+fn spawn_aircraft_json(
+    name: String,
+    source: JsonSource,
+    every: Duration,
+    idx: usize,
+    tx: SyncSender<Event>,
+    halt: Arc<AtomicBool>,
+) -> JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut fresh = aircraft_json::Fresh::new();
+        let mut last_error: Option<String> = None;
+        let mut last_bad: Option<String> = None;
+        let mut said_clock = false;
+        let mut stamp: Option<(std::time::SystemTime, u64)> = None;
+        let (mut polls, mut failed, mut seen, mut taken, mut bad) = (0u64, 0u64, 0u64, 0u64, 0u64);
+        let timeout = every.max(Duration::from_secs(2));
+        while !halt.load(Ordering::Relaxed) {
+            let began = Instant::now();
+            let body = match &source {
+                JsonSource::Http(u) => Some(http::get(u, timeout)),
+                JsonSource::File(p) => {
+                    // Re-read only when it changed (readsb replaces it at every write).
+                    let now = std::fs::metadata(p)
+                        .and_then(|m| Ok((m.modified()?, m.len())))
+                        .map_err(|e| format!("cannot read: {e}"));
+                    match now {
+                        Ok(s) if Some(s) == stamp => None,
+                        Ok(s) => {
+                            stamp = Some(s);
+                            Some(std::fs::read(p).map_err(|e| format!("cannot read: {e}")))
+                        }
+                        Err(e) => Some(Err(e)),
+                    }
+                }
+            };
+            if let Some(body) = body {
+                polls += 1;
+                let snap = body.and_then(|b| aircraft_json::parse(&b).map_err(|e| e.to_string()));
+                match snap {
+                    Err(e) => {
+                        failed += 1;
+                        if source_is_file(&source) {
+                            // A half-written file is read again at the next change.
+                            stamp = None;
+                        }
+                        if last_error.as_ref() != Some(&e) {
+                            let _ = tx.send(Event::Log(format!("{name}: {e}; retrying")));
+                            last_error = Some(e);
+                        }
+                    }
+                    Ok(snap) => {
+                        if last_error.take().is_some() || polls == 1 {
+                            let _ = tx.send(Event::Log(format!(
+                                "{name}: read, {} aircraft",
+                                snap.aircraft.len() + snap.bad.len()
+                            )));
+                        }
+                        let lag = wall_s() - snap.now_s;
+                        let lag = if (-1.0..=30.0).contains(&lag) {
+                            lag.max(0.0)
+                        } else {
+                            if !said_clock {
+                                said_clock = true;
+                                let _ = tx.send(Event::Log(format!(
+                                    "{name}: its clock ('now') is {lag:.1} s behind ours: ages are taken from seen_pos alone"
+                                )));
+                            }
+                            0.0
+                        };
+                        seen += (snap.aircraft.len() + snap.bad.len()) as u64;
+                        bad += snap.bad.len() as u64;
+                        if let Some(e) = snap.bad.first().map(|e| e.to_string()) {
+                            if last_bad.as_ref() != Some(&e) {
+                                let _ = tx.send(Event::Log(format!("{name}: dropped: {e}")));
+                                last_bad = Some(e);
+                            }
+                        }
+                        let updates: Vec<(Update, f64)> = snap
+                            .aircraft
+                            .into_iter()
+                            .filter(|a| fresh.take(a))
+                            .map(|a| {
+                                let age = snap.now_s - a.position_time_s.unwrap_or(snap.now_s);
+                                (a.update, age.max(0.0) + lag)
+                            })
+                            .collect();
+                        taken += updates.len() as u64;
+                        if !updates.is_empty() && tx.send(Event::Traffic(updates)).is_err() {
+                            return;
+                        }
+                    }
+                }
+                let c = format!(
+                    "{polls} polls, {failed} failed, {seen} aircraft, {taken} new positions, {bad} bad"
+                );
+                if tx.send(Event::Counters(idx, c)).is_err() {
+                    return;
+                }
+            }
+            let wait = match source {
+                // A file is checked for a change more often than it is written.
+                JsonSource::File(_) => (every / 4).max(Duration::from_millis(50)),
+                JsonSource::Http(_) => every,
+            };
+            sleep_unless(&halt, wait.saturating_sub(began.elapsed()));
+        }
+    })
+}
+
+fn source_is_file(s: &JsonSource) -> bool {
+    matches!(s, JsonSource::File(_))
+}
+
+/// The feeds, started: the MAVLink links (the service sends on them too), the channel their
 /// threads send on, and the names and last counters of each, for the operator.
 pub(super) struct Feeds {
-    pub(super) udp: Option<UdpSocket>,
+    pub(super) links: Links,
     pub(super) rx: Receiver<Event>,
     /// Set to stop the threads.
     pub(super) halt: Arc<AtomicBool>,
@@ -265,7 +362,7 @@ pub(super) struct Feeds {
     pub(super) counters: Vec<String>,
 }
 
-/// Opens the MAVLink socket and starts a thread per feed; `start` is the service's clock.
+/// Opens the MAVLink links and starts a thread per feed; `start` is the service's clock.
 pub(super) fn start(
     cfg: &ServeConfig,
     start: Instant,
@@ -277,29 +374,56 @@ pub(super) fn start(
     let mut feed_names: Vec<String> = Vec::new();
     let mut feed_counters: Vec<String> = Vec::new();
 
-    let udp = match cfg.mavlink_listen {
-        Some(addr) => {
-            let sock = UdpSocket::bind(addr).map_err(|source| ServeError::Io {
-                what: format!("MAVLink: cannot listen on UDP {addr}"),
-                source,
-            })?;
-            let local = sock.local_addr().map_err(|source| ServeError::Io {
-                what: "MAVLink: local address".into(),
-                source,
-            })?;
-            let _ = writeln!(log, "vfrcas serve: MAVLink listening on UDP {local}");
-            let reader = sock.try_clone().map_err(|source| ServeError::Io {
-                what: "MAVLink: socket clone".into(),
-                source,
-            })?;
-            feed_names.push(format!("MAVLink UDP {local}"));
-            feed_counters.push(String::new());
-            let idx = feed_names.len() - 1;
-            threads.push(spawn_mavlink(reader, idx, tx.clone(), halt.clone()));
-            Some(sock)
-        }
-        None => None,
+    // Checked before anything is opened.
+    let json_sources = cfg
+        .aircraft_json
+        .iter()
+        .map(|s| JsonSource::parse(s).map(|j| (s.clone(), j)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let ctx = link::Ctx {
+        tx: tx.clone(),
+        halt: halt.clone(),
     };
+    let links = link::open(
+        &cfg.mavlink,
+        &cfg.mavlink_to,
+        &ctx,
+        &mut threads,
+        &mut |name| {
+            feed_names.push(name);
+            feed_counters.push(String::new());
+            feed_names.len() - 1
+        },
+        log,
+    );
+    drop(ctx);
+    let links = match links {
+        Ok(l) => l,
+        Err(e) => {
+            // Stop the links already opened.
+            halt.store(true, Ordering::SeqCst);
+            drop(rx);
+            for t in threads {
+                let _ = t.join();
+            }
+            return Err(e);
+        }
+    };
+    for (given, source) in json_sources {
+        let name = format!("aircraft.json {given}");
+        feed_names.push(name.clone());
+        feed_counters.push(String::new());
+        let idx = feed_names.len() - 1;
+        let every = Duration::from_secs_f64(cfg.aircraft_json_every_s);
+        threads.push(spawn_aircraft_json(
+            name,
+            source,
+            every,
+            idx,
+            tx.clone(),
+            halt.clone(),
+        ));
+    }
     let tcp_feeds = cfg
         .sbs
         .iter()
@@ -334,7 +458,7 @@ pub(super) fn start(
     drop(tx);
 
     Ok(Feeds {
-        udp,
+        links,
         rx,
         halt,
         threads,

@@ -1,9 +1,11 @@
 //! `vfrcas serve`: the live service. It listens to the ownship's autopilot and to ADS-B
 //! receivers, keeps a track table, runs the DMS at a fixed rate and publishes what it advises.
 //!
-//! - **Inputs.** MAVLink over UDP (GLOBAL_POSITION_INT is the ownship, ADSB_VEHICLE is
-//!   traffic); SBS-1 BaseStation text over TCP (port 30003 of dump1090 / readsb); the Beast
-//!   binary feed over TCP (port 30005). Each TCP feed reconnects on its own when it drops.
+//! - **Inputs.** MAVLink (GLOBAL_POSITION_INT is the ownship, ADSB_VEHICLE is traffic) on
+//!   the links of [`link`]: UDP in or out, TCP client or server, serial; SBS-1 BaseStation
+//!   text over TCP (port 30003 of dump1090 / readsb); the Beast binary feed over TCP (port
+//!   30005); readsb / tar1090 / dump1090-fa `aircraft.json`, polled over HTTP ([`http`]) or
+//!   as a file. Each TCP feed reconnects on its own when it drops.
 //! - **Frame.** The local frame of interface.md is centred on the ownship's position of the
 //!   cycle (the reference moves with the ownship: the ownship is at `[0, 0, altitude]` and the
 //!   traffic at its north, east offsets and its altitude), except while the DMS holds a
@@ -24,14 +26,16 @@
 
 pub mod config;
 mod feeds;
+pub mod http;
+pub mod link;
 pub mod mavlink_out;
 
 pub use config::{Mode, ServeConfig, ServeError};
 pub use feeds::{BeastFeed, FeedDecoder};
+pub use link::{LinkSpec, Links, Peer};
 pub use mavlink_out::{collision, collision_end, guidance_target, status_text};
 
 use std::io::Write;
-use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::RecvTimeoutError;
 use std::time::{Duration, Instant};
@@ -84,14 +88,14 @@ pub fn run(
     let mut engine = Engine::new(cfg.dms.clone())?;
     let start = Instant::now();
     let Feeds {
-        udp,
+        links,
         rx,
         halt,
         threads,
         names: feed_names,
         mut counters,
     } = feeds::start(cfg, start, log)?;
-    let mut state = Loop::new(cfg, udp);
+    let mut state = Loop::new(cfg, Some(links));
     let period = 1.0 / cfg.rate_hz;
     let mut next_cycle = period;
     let mut next_status = cfg.status_every_s;
@@ -157,9 +161,9 @@ struct Loop<'a> {
     /// Traffic reports already older than the stale time when they came (ADSB_VEHICLE tslc).
     stale_on_arrival: u64,
     /// MAVLink peers and when each was last heard, s.
-    peers: Vec<(SocketAddr, f64)>,
+    peers: Vec<(Peer, f64)>,
     encoder: Encoder,
-    udp: Option<UdpSocket>,
+    links: Option<Links>,
     summary: Summary,
     last_advisory: Option<(Ra, Option<String>)>,
     ownship_fresh: Option<bool>,
@@ -182,7 +186,7 @@ pub const PEER_TIMEOUT_S: f64 = 10.0;
 
 impl<'a> Loop<'a> {
     /// The service's state before its first event.
-    fn new(cfg: &'a ServeConfig, udp: Option<UdpSocket>) -> Self {
+    fn new(cfg: &'a ServeConfig, links: Option<Links>) -> Self {
         Self {
             cfg,
             table: TrackTable::new(cfg.tracks.clone()),
@@ -192,7 +196,7 @@ impl<'a> Loop<'a> {
             stale_on_arrival: 0,
             peers: Vec::new(),
             encoder: Encoder::new(cfg.system_id, cfg.component_id),
-            udp,
+            links,
             summary: Summary::default(),
             last_advisory: None,
             ownship_fresh: None,
@@ -207,12 +211,9 @@ impl<'a> Loop<'a> {
 
 impl Loop<'_> {
     fn send(&mut self, frame: &[u8]) {
-        let Some(sock) = &self.udp else { return };
-        for addr in self.peers.iter().map(|p| &p.0).chain(&self.cfg.mavlink_to) {
-            if sock.send_to(frame, addr).is_ok() {
-                self.summary.mavlink_sent += 1;
-            }
-        }
+        let Some(links) = &mut self.links else { return };
+        let heard: Vec<Peer> = self.peers.iter().map(|p| p.0.clone()).collect();
+        self.summary.mavlink_sent += links.send(&heard, &|_| frame.to_vec());
     }
 
     fn event(&mut self, t: f64, ev: Event, counters: &mut [String], log: &mut dyn Write) {
@@ -267,7 +268,7 @@ impl Loop<'_> {
         }
     }
 
-    fn add_peer(&mut self, from: SocketAddr, t: f64, log: &mut dyn Write) {
+    fn add_peer(&mut self, from: Peer, t: f64, log: &mut dyn Write) {
         self.peers.retain(|p| t - p.1 <= PEER_TIMEOUT_S);
         if let Some(p) = self.peers.iter_mut().find(|p| p.0 == from) {
             p.1 = t;
@@ -280,8 +281,8 @@ impl Loop<'_> {
                 self.peers.remove(k);
             }
         }
-        self.peers.push((from, t));
         let _ = writeln!(log, "vfrcas serve: MAVLink peer {from}");
+        self.peers.push((from, t));
     }
 
     /// The ownship at `t`: the autopilot's GLOBAL_POSITION_INT, or else the feed track of the
@@ -517,6 +518,7 @@ impl Loop<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::net::UdpSocket;
     use crate::track::TrackConfig;
     use vfrcas_formats::feed::Update;
 
@@ -548,7 +550,7 @@ mod tests {
     fn reordered_ownship_positions_are_dropped_and_a_reboot_is_accepted() {
         let cfg = ServeConfig::default();
         let mut l = Loop::new(&cfg, None);
-        let from: SocketAddr = "127.0.0.1:9".parse().unwrap();
+        let from = Peer::udp("127.0.0.1:9".parse().unwrap());
         let mut log = Vec::new();
         for (t, ms) in [
             (0.0, 50_000),
@@ -557,23 +559,23 @@ mod tests {
             (0.3, 50_100),
             (0.4, 1_000),
         ] {
-            l.event(t, Event::Own(own(ms), from, 1), &mut [], &mut log);
+            l.event(t, Event::Own(own(ms), from.clone(), 1), &mut [], &mut log);
         }
         // Another vehicle's position (system 2) is not the ownship.
-        l.event(0.5, Event::Own(own(90_000), from, 2), &mut [], &mut log);
+        l.event(0.5, Event::Own(own(90_000), from.clone(), 2), &mut [], &mut log);
         assert_eq!(l.other_system_positions, 1);
         // 50_050 is older and 50_100 a repeat: dropped; 1_000 is 49 s back: a reboot.
         assert_eq!(l.own_out_of_order, 2);
         assert_eq!(l.own.as_ref().unwrap().pos.time_boot_ms, 1_000);
-        assert_eq!(l.peers, [(from, 0.5)]);
+        assert_eq!(l.peers, [(from.clone(), 0.5)]);
         // Peers time out, and a full list makes room for a new one.
         for k in 0..MAX_PEERS as u16 {
-            let p: SocketAddr = format!("127.0.0.1:{}", 1000 + k).parse().unwrap();
+            let p = Peer::udp(format!("127.0.0.1:{}", 1000 + k).parse().unwrap());
             l.add_peer(p, 1.0 + f64::from(k), &mut log);
         }
         assert_eq!(l.peers.len(), MAX_PEERS);
         assert!(!l.peers.iter().any(|p| p.0 == from), "the oldest gave way");
-        l.add_peer(from, 30.0, &mut log);
+        l.add_peer(from.clone(), 30.0, &mut log);
         assert_eq!(
             l.peers,
             [(from, 30.0)],
@@ -593,7 +595,7 @@ mod tests {
         let mut l = Loop::new(&cfg, None);
         let mut engine = Engine::new(cfg.dms.clone()).unwrap();
         let r0 = Geodetic::new(48.0, 2.0, 1000.0).unwrap();
-        let from: SocketAddr = "127.0.0.1:9".parse().unwrap();
+        let from = Peer::udp("127.0.0.1:9".parse().unwrap());
         let (mut own, mut heading, speed, dt) = ([0.0f64, 0.0], 0.0f64, 50.0, 0.2);
         let mut intruder = [3000.0f64, 0.0];
         let (mut min_d, mut max_east) = (f64::INFINITY, 0.0f64);
@@ -610,7 +612,7 @@ mod tests {
                 alt_msl_m: 1000.0,
                 vel_neu_m_s: [speed * heading.cos(), speed * heading.sin(), 0.0],
             };
-            l.event(t, Event::Own(pos, from, 1), &mut [], &mut log);
+            l.event(t, Event::Own(pos, from.clone(), 1), &mut [], &mut log);
             let traffic = southbound_4840d6([intruder[0], intruder[1]], r0);
             l.event(t, Event::Traffic(vec![(traffic, 0.0)]), &mut [], &mut log);
             let v = l.cycle(t, &mut engine, &mut log).unwrap();
@@ -655,7 +657,7 @@ mod tests {
     #[test]
     fn pressure_altitudes_are_put_on_the_ownship_reference() {
         let r0 = Geodetic::new(48.0, 2.0, 1000.0).unwrap();
-        let from: SocketAddr = "127.0.0.1:9".parse().unwrap();
+        let from = Peer::udp("127.0.0.1:9".parse().unwrap());
         let gnss = GlobalPosition {
             time_boot_ms: 1,
             lat_deg: 48.0,
@@ -684,7 +686,7 @@ mod tests {
             let mut l = Loop::new(cfg, None);
             let mut engine = Engine::new(cfg.dms.clone()).unwrap();
             let mut log = Vec::new();
-            l.event(0.0, Event::Own(gnss, from, 1), &mut [], &mut log);
+            l.event(0.0, Event::Own(gnss, from.clone(), 1), &mut [], &mut log);
             let mut traffic = vec![(at(0x4840D6, 2500.0), 0.0)];
             if own_transponder {
                 traffic.push((at(0x3C6444, 0.0), 0.0));
@@ -726,12 +728,12 @@ mod tests {
             ..ServeConfig::default()
         };
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-        let mut l = Loop::new(&cfg, Some(sock));
+        let mut l = Loop::new(&cfg, Some(Links::udp(sock, cfg.mavlink_to.clone())));
         let mut engine = Engine::new(cfg.dms.clone()).unwrap();
         let r0 = Geodetic::new(48.0, 2.0, 1000.0).unwrap();
-        let from: SocketAddr = "127.0.0.1:9".parse().unwrap();
+        let from = Peer::udp("127.0.0.1:9".parse().unwrap());
         let mut log = Vec::new();
-        l.event(0.0, Event::Own(own(1), from, 1), &mut [], &mut log);
+        l.event(0.0, Event::Own(own(1), from.clone(), 1), &mut [], &mut log);
         let traffic = southbound_4840d6([3000.0, 0.0], r0);
         l.event(0.0, Event::Traffic(vec![(traffic, 0.0)]), &mut [], &mut log);
         let v = l.cycle(0.0, &mut engine, &mut log).unwrap();

@@ -1,0 +1,946 @@
+//! The MAVLink links: the addresses mavutil and MAVProxy users type (`udpin:`, `udpout:`,
+//! `udp:`, `tcp:`, `tcpin:`, serial devices), opened, each with a reader thread that sends
+//! what it decodes to the service's loop as [`Event`]s, and a way to send frames to its
+//! peers.
+//!
+//! - **UDP in** (`udpin:HOST:PORT`, `udp:HOST:PORT`, or a bare `HOST:PORT`): bound and
+//!   listening; every peer heard is answered (until not heard for
+//!   [`super::PEER_TIMEOUT_S`]).
+//! - **UDP out** (`udpout:HOST:PORT`): an ephemeral socket sending to that address from the
+//!   start; what comes back is answered too.
+//! - **TCP client** (`tcp:HOST:PORT`: ArduPilot SITL's 5760, mavlink-router's TCP server):
+//!   connects, and reconnects with a backoff when the connection drops.
+//! - **TCP server** (`tcpin:HOST:PORT`): accepts up to [`super::MAX_PEERS`] clients, each a
+//!   peer, each sent everything.
+//! - **Serial** (`/dev/ttyACM0,57600`, `/dev/ttyUSB0:921600`, `serial:/dev/ttyS0:57600`; the
+//!   baud rate is 57600 when not given, as MAVProxy has it): raw mode, 8N1, no flow control.
+//!
+//! UDP datagrams are parsed with [`Parser::push_datagram`] (a frame never spans two); the
+//! stream links with [`Parser::push`] (frames split across reads are joined).
+
+use std::fmt;
+use std::fs::File;
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::SyncSender;
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use vfrcas_formats::mavlink::{Frame, MavlinkStats, Message, Parser};
+
+use super::config::ServeError;
+use super::feeds::Event;
+
+/// The baud rate of a serial link given without one (MAVProxy's default).
+pub const DEFAULT_BAUD: u32 = 57600;
+
+/// The baud rates termios has a constant for (Linux `Bnnn`).
+pub const BAUD_RATES: [u32; 30] = [
+    50, 75, 110, 134, 150, 200, 300, 600, 1200, 1800, 2400, 4800, 9600, 19200, 38400, 57600,
+    115200, 230400, 460800, 500000, 576000, 921600, 1000000, 1152000, 1500000, 2000000, 2500000,
+    3000000, 3500000, 4000000,
+];
+
+/// Where a MAVLink link goes, as given on the command line.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LinkSpec {
+    /// Bind `host:port` and answer every peer heard.
+    UdpIn(String),
+    /// Send to `host:port` from an ephemeral socket, and answer what comes back.
+    UdpOut(String),
+    /// Connect to a TCP server at `host:port`, reconnecting when it drops.
+    TcpClient(String),
+    /// Listen on `host:port` and accept clients, each a peer.
+    TcpServer(String),
+    /// A serial device.
+    Serial {
+        /// The device, e.g. `/dev/ttyACM0`.
+        path: String,
+        /// Its baud rate.
+        baud: u32,
+    },
+}
+
+impl fmt::Display for LinkSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LinkSpec::UdpIn(a) => write!(f, "udpin:{a}"),
+            LinkSpec::UdpOut(a) => write!(f, "udpout:{a}"),
+            LinkSpec::TcpClient(a) => write!(f, "tcp:{a}"),
+            LinkSpec::TcpServer(a) => write!(f, "tcpin:{a}"),
+            LinkSpec::Serial { path, baud } => write!(f, "{path},{baud}"),
+        }
+    }
+}
+
+impl std::str::FromStr for LinkSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        LinkSpec::parse(s)
+    }
+}
+
+const SCHEMES: &str = "udpin:, udpout:, udp:, tcp:, tcpin:, serial: or a device path";
+
+/// Checks `host:port` (a host name, an IPv4 address or a bracketed IPv6 address, and a port
+/// number) and returns it as given.
+fn host_port(whole: &str, hp: &str) -> Result<String, String> {
+    let Some((host, port)) = hp.rsplit_once(':') else {
+        return Err(format!(
+            "MAVLink address '{whole}': '{hp}' is not HOST:PORT (e.g. 127.0.0.1:14550)"
+        ));
+    };
+    if host.is_empty() {
+        return Err(format!(
+            "MAVLink address '{whole}': no host before the port (0.0.0.0:{port} listens on every interface)"
+        ));
+    }
+    if host.contains(':') && !(host.starts_with('[') && host.ends_with(']')) {
+        return Err(format!(
+            "MAVLink address '{whole}': an IPv6 host is written in brackets, [{host}]:{port}"
+        ));
+    }
+    if port.is_empty() || !port.bytes().all(|b| b.is_ascii_digit()) || port.parse::<u16>().is_err()
+    {
+        return Err(format!(
+            "MAVLink address '{whole}': port '{port}' is not a number from 0 to 65535"
+        ));
+    }
+    Ok(hp.to_string())
+}
+
+/// A serial device and its baud rate: `PATH`, `PATH,BAUD` or `PATH:BAUD`.
+fn serial(whole: &str, s: &str) -> Result<LinkSpec, String> {
+    let (path, baud) = match s.rsplit_once([',', ':']) {
+        Some((p, b)) if !b.contains('/') => (p, Some(b)),
+        _ => (s, None),
+    };
+    if path.is_empty() {
+        return Err(format!("MAVLink address '{whole}': no serial device"));
+    }
+    let baud = match baud {
+        None => DEFAULT_BAUD,
+        Some(b) => {
+            let n: u32 = b.trim().parse().map_err(|_| {
+                format!("MAVLink address '{whole}': baud rate '{b}' is not a number")
+            })?;
+            if !BAUD_RATES.contains(&n) {
+                return Err(format!(
+                    "MAVLink address '{whole}': baud rate {n} is not one termios supports (e.g. 57600, 115200, 921600)"
+                ));
+            }
+            n
+        }
+    };
+    Ok(LinkSpec::Serial {
+        path: path.to_string(),
+        baud,
+    })
+}
+
+impl LinkSpec {
+    /// Parses a link address: `udpin:`, `udpout:`, `udp:` (= udpin, as mavutil has it), `tcp:`,
+    /// `tcpin:` and `HOST:PORT`, a bare `HOST:PORT` (UDP in), or a serial device
+    /// (`/dev/ttyACM0`, `/dev/ttyACM0,57600`, `/dev/ttyUSB0:921600`, `serial:/dev/ttyS0:57600`).
+    pub fn parse(s: &str) -> Result<LinkSpec, String> {
+        let t = s.trim();
+        if t.is_empty() {
+            return Err("MAVLink address: empty".into());
+        }
+        if t.starts_with('/') {
+            return serial(s, t);
+        }
+        if let Some((scheme, rest)) = t.split_once(':') {
+            match scheme.to_ascii_lowercase().as_str() {
+                "udpin" | "udp" => return host_port(s, rest).map(LinkSpec::UdpIn),
+                "udpout" => return host_port(s, rest).map(LinkSpec::UdpOut),
+                "tcp" => return host_port(s, rest).map(LinkSpec::TcpClient),
+                "tcpin" => return host_port(s, rest).map(LinkSpec::TcpServer),
+                "serial" => return serial(s, rest),
+                _ => {}
+            }
+            let bare_port = !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_digit());
+            if bare_port || t.starts_with('[') {
+                return host_port(s, t).map(LinkSpec::UdpIn);
+            }
+            if !scheme.is_empty() && scheme.bytes().all(|b| b.is_ascii_alphanumeric()) {
+                return Err(format!(
+                    "MAVLink address '{s}': unknown scheme '{scheme}:'; use {SCHEMES}"
+                ));
+            }
+        }
+        Err(format!(
+            "MAVLink address '{s}': not HOST:PORT, {SCHEMES} (e.g. udpin:0.0.0.0:14550, tcp:127.0.0.1:5760, /dev/ttyACM0,57600)"
+        ))
+    }
+
+    /// A UDP link (the kinds `--mavlink-to` can send from).
+    pub fn is_udp(&self) -> bool {
+        matches!(self, LinkSpec::UdpIn(_) | LinkSpec::UdpOut(_))
+    }
+}
+
+/// One MAVLink peer: the link it is on, and its address there (none on a serial link).
+#[derive(Clone, Debug)]
+pub struct Peer {
+    /// The link's index in the service's list.
+    pub link: usize,
+    /// The peer's address (UDP, TCP); `None` on a serial link.
+    pub addr: Option<SocketAddr>,
+    /// The link, for the operator.
+    pub name: Arc<str>,
+}
+
+impl PartialEq for Peer {
+    fn eq(&self, other: &Self) -> bool {
+        (self.link, self.addr) == (other.link, other.addr)
+    }
+}
+
+impl fmt::Display for Peer {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.addr {
+            Some(a) => write!(f, "{a} on {}", self.name),
+            None => write!(f, "{}", self.name),
+        }
+    }
+}
+
+impl Peer {
+    /// A peer on UDP link 0 (for tests).
+    pub fn udp(addr: SocketAddr) -> Peer {
+        Peer {
+            link: 0,
+            addr: Some(addr),
+            name: Arc::from("udpin"),
+        }
+    }
+}
+
+/// Where a stream link writes.
+enum Writer {
+    Tcp(TcpStream),
+    Serial(File),
+}
+
+impl Writer {
+    fn send(&mut self, frame: &[u8]) -> std::io::Result<()> {
+        match self {
+            Writer::Tcp(s) => s.write_all(frame),
+            Writer::Serial(f) => write_serial(f, frame),
+        }
+    }
+    fn close(&self) {
+        if let Writer::Tcp(s) = self {
+            let _ = s.shutdown(std::net::Shutdown::Both);
+        }
+    }
+}
+
+/// The connections of a stream link, shared by its reader threads and the sender.
+type Conns = Arc<Mutex<Vec<(Option<SocketAddr>, Writer)>>>;
+
+enum Sender {
+    Udp {
+        sock: UdpSocket,
+        /// A `udpout:` link's destination, sent to from the start.
+        to: Option<SocketAddr>,
+    },
+    Stream(Conns),
+}
+
+/// One open link.
+struct Open {
+    sender: Sender,
+}
+
+/// The open links, and how to send to their peers.
+#[derive(Default)]
+pub struct Links {
+    links: Vec<Open>,
+    /// `--mavlink-to` destinations, sent from the first UDP link.
+    to: Vec<SocketAddr>,
+    /// Frames that could not be written (a stream peer too slow, a full serial buffer).
+    pub send_errors: u64,
+}
+
+impl Links {
+    /// A single UDP link on `sock` (for tests), with `to` as `--mavlink-to`.
+    pub fn udp(sock: UdpSocket, to: Vec<SocketAddr>) -> Links {
+        Links {
+            links: vec![Open {
+                sender: Sender::Udp { sock, to: None },
+            }],
+            to,
+            send_errors: 0,
+        }
+    }
+
+    /// Sends `frame` to every peer of every link: on UDP links to the peers in `heard` and a
+    /// `udpout:` link's destination, and from the first UDP link to the `--mavlink-to`
+    /// addresses; on stream links to every connection. `encode` gives the bytes for a peer
+    /// (its MAVLink version); `None` is for a destination not heard from. Returns the frames
+    /// sent.
+    pub fn send(&mut self, heard: &[Peer], encode: &dyn Fn(Option<&Peer>) -> Vec<u8>) -> u64 {
+        let mut sent = 0u64;
+        let mut first_udp = true;
+        let mut errors = 0u64;
+        for (i, link) in self.links.iter().enumerate() {
+            let here = heard.iter().filter(|p| p.link == i);
+            match &link.sender {
+                Sender::Udp { sock, to } => {
+                    let mut dests: Vec<(SocketAddr, Option<&Peer>)> = Vec::new();
+                    for p in here {
+                        if let Some(a) = p.addr {
+                            dests.push((a, Some(p)));
+                        }
+                    }
+                    let extra = to.iter().chain(if first_udp { &self.to[..] } else { &[] });
+                    for a in extra {
+                        if !dests.iter().any(|d| d.0 == *a) {
+                            dests.push((*a, None));
+                        }
+                    }
+                    first_udp = false;
+                    for (a, p) in dests {
+                        if sock.send_to(&encode(p), a).is_ok() {
+                            sent += 1;
+                        }
+                    }
+                }
+                Sender::Stream(conns) => {
+                    let Ok(mut conns) = conns.lock() else { continue };
+                    let heard: Vec<&Peer> = here.collect();
+                    conns.retain_mut(|(addr, w)| {
+                        let p = heard.iter().find(|p| p.addr == *addr).copied();
+                        match w.send(&encode(p)) {
+                            Ok(()) => {
+                                sent += 1;
+                                true
+                            }
+                            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                                errors += 1;
+                                true
+                            }
+                            Err(_) => {
+                                // The reader sees the shut connection and says why.
+                                errors += 1;
+                                w.close();
+                                false
+                            }
+                        }
+                    });
+                }
+            }
+        }
+        self.send_errors += errors;
+        sent
+    }
+}
+
+/// What the links' threads need.
+pub(super) struct Ctx {
+    pub(super) tx: SyncSender<Event>,
+    pub(super) halt: Arc<AtomicBool>,
+}
+
+/// Sends the events of the frames a peer sent; false when the service has stopped listening.
+fn deliver(frames: Vec<Frame>, peer: &Peer, tx: &SyncSender<Event>) -> bool {
+    let mut traffic = Vec::new();
+    let mut heard = false;
+    for f in frames {
+        match f.message {
+            Message::GlobalPosition(g) => {
+                if tx.send(Event::Own(g, peer.clone(), f.system_id)).is_err() {
+                    return false;
+                }
+            }
+            Message::AdsbVehicle(a) => {
+                heard = true;
+                // Heard `tslc` seconds before it was sent on.
+                traffic.push((a.update, f64::from(a.tslc_s)))
+            }
+            _ => heard = true,
+        }
+    }
+    if heard && tx.send(Event::Peer(peer.clone())).is_err() {
+        return false;
+    }
+    traffic.is_empty() || tx.send(Event::Traffic(traffic)).is_ok()
+}
+
+/// The counters of a link, summed over its connections.
+#[derive(Clone, Default)]
+struct Tally {
+    total: Arc<Mutex<MavlinkStats>>,
+    last: MavlinkStats,
+    told: Option<Instant>,
+}
+
+impl Tally {
+    /// Adds what `parser` counted since the last call, and tells the loop every 0.5 s.
+    fn sync(&mut self, parser: &Parser, idx: usize, tx: &SyncSender<Event>, extra: &str) {
+        let now = parser.stats;
+        let l = self.last;
+        self.last = now;
+        let line = {
+            let Ok(mut t) = self.total.lock() else { return };
+            t.frames += now.frames - l.frames;
+            t.bad_checksum += now.bad_checksum - l.bad_checksum;
+            t.bad_payload += now.bad_payload - l.bad_payload;
+            t.other_messages += now.other_messages - l.other_messages;
+            t.garbage_bytes += now.garbage_bytes - l.garbage_bytes;
+            format!(
+                "{}{} frames, {} bad checksum, {} bad payload, {} other messages, {} garbage bytes",
+                extra, t.frames, t.bad_checksum, t.bad_payload, t.other_messages, t.garbage_bytes
+            )
+        };
+        if self.told.is_none_or(|t| t.elapsed() > Duration::from_millis(500)) {
+            self.told = Some(Instant::now());
+            let _ = tx.send(Event::Counters(idx, line));
+        }
+    }
+    /// A tally for another connection of the same link.
+    fn fork(&self) -> Tally {
+        Tally {
+            total: self.total.clone(),
+            last: MavlinkStats::default(),
+            told: None,
+        }
+    }
+}
+
+fn io_err(what: String) -> impl FnOnce(std::io::Error) -> ServeError {
+    move |cause| ServeError::Io { what, cause }
+}
+
+fn resolve(spec: &LinkSpec, hp: &str) -> Result<SocketAddr, ServeError> {
+    hp.to_socket_addrs()
+        .map_err(io_err(format!("MAVLink {spec}: cannot resolve {hp}")))?
+        .next()
+        .ok_or_else(|| ServeError::Config(format!("MAVLink {spec}: {hp} has no address")))
+}
+
+/// Opens the links, starting a reader thread for each (and a thread per TCP client);
+/// `feed_idx(name)` registers a link in the operator's feed list and returns its index.
+pub(super) fn open(
+    specs: &[LinkSpec],
+    to: &[SocketAddr],
+    ctx: &Ctx,
+    threads: &mut Vec<JoinHandle<()>>,
+    feed_idx: &mut dyn FnMut(String) -> usize,
+    log: &mut dyn Write,
+) -> Result<Links, ServeError> {
+    let mut links = Links {
+        to: to.to_vec(),
+        ..Links::default()
+    };
+    for (i, spec) in specs.iter().enumerate() {
+        let open = match spec {
+            LinkSpec::UdpIn(hp) | LinkSpec::UdpOut(hp) => {
+                let out = matches!(spec, LinkSpec::UdpOut(_));
+                let addr = resolve(spec, hp)?;
+                let bind: SocketAddr = match (out, addr) {
+                    (false, a) => a,
+                    (true, SocketAddr::V4(_)) => ([0, 0, 0, 0], 0).into(),
+                    (true, SocketAddr::V6(_)) => (std::net::Ipv6Addr::UNSPECIFIED, 0).into(),
+                };
+                let sock = UdpSocket::bind(bind).map_err(io_err(if out {
+                    format!("MAVLink {spec}: cannot open a UDP socket")
+                } else {
+                    format!("MAVLink: cannot listen on UDP {addr}")
+                }))?;
+                let local = sock
+                    .local_addr()
+                    .map_err(io_err(format!("MAVLink {spec}: local address")))?;
+                let name: Arc<str> = Arc::from(spec.to_string());
+                if out {
+                    let _ = writeln!(
+                        log,
+                        "vfrcas serve: MAVLink sending to UDP {addr} from {local}"
+                    );
+                } else {
+                    let _ = writeln!(log, "vfrcas serve: MAVLink listening on UDP {local}");
+                }
+                let reader = sock
+                    .try_clone()
+                    .map_err(io_err(format!("MAVLink {spec}: socket clone")))?;
+                let idx = feed_idx(format!("MAVLink {spec}"));
+                threads.push(spawn_udp(reader, i, name.clone(), idx, ctx));
+                Open {
+                    sender: Sender::Udp {
+                        sock,
+                        to: out.then_some(addr),
+                    },
+                }
+            }
+            LinkSpec::TcpClient(hp) => {
+                let name: Arc<str> = Arc::from(spec.to_string());
+                let conns: Conns = Arc::default();
+                let idx = feed_idx(format!("MAVLink {spec}"));
+                threads.push(spawn_tcp_client(
+                    hp.clone(),
+                    i,
+                    name.clone(),
+                    conns.clone(),
+                    idx,
+                    ctx,
+                ));
+                Open {
+                    sender: Sender::Stream(conns),
+                }
+            }
+            LinkSpec::TcpServer(hp) => {
+                let addr = resolve(spec, hp)?;
+                let listener = TcpListener::bind(addr)
+                    .map_err(io_err(format!("MAVLink: cannot listen on TCP {addr}")))?;
+                listener
+                    .set_nonblocking(true)
+                    .map_err(io_err(format!("MAVLink {spec}: non-blocking accept")))?;
+                let local = listener
+                    .local_addr()
+                    .map_err(io_err(format!("MAVLink {spec}: local address")))?;
+                let _ = writeln!(log, "vfrcas serve: MAVLink listening on TCP {local}");
+                let name: Arc<str> = Arc::from(format!("tcpin:{local}"));
+                let conns: Conns = Arc::default();
+                let idx = feed_idx(format!("MAVLink tcpin:{local}"));
+                threads.push(spawn_tcp_server(
+                    listener,
+                    i,
+                    name.clone(),
+                    conns.clone(),
+                    idx,
+                    ctx,
+                ));
+                Open {
+                    sender: Sender::Stream(conns),
+                }
+            }
+            LinkSpec::Serial { path, baud } => {
+                let file = open_serial(path, *baud)?;
+                let writer = file
+                    .try_clone()
+                    .map_err(io_err(format!("MAVLink: cannot open {path}")))?;
+                let _ = writeln!(log, "vfrcas serve: MAVLink on serial {path} at {baud} baud");
+                let name: Arc<str> = Arc::from(spec.to_string());
+                let conns: Conns = Arc::new(Mutex::new(vec![(None, Writer::Serial(writer))]));
+                let idx = feed_idx(format!("MAVLink {spec}"));
+                threads.push(spawn_serial(file, i, name.clone(), idx, ctx));
+                Open {
+                    sender: Sender::Stream(conns),
+                }
+            }
+        };
+        links.links.push(open);
+    }
+    Ok(links)
+}
+
+fn spawn_udp(
+    sock: UdpSocket,
+    link: usize,
+    name: Arc<str>,
+    idx: usize,
+    ctx: &Ctx,
+) -> JoinHandle<()> {
+    let (tx, halt) = (ctx.tx.clone(), ctx.halt.clone());
+    std::thread::spawn(move || {
+        let _ = sock.set_read_timeout(Some(Duration::from_millis(50)));
+        let mut parser = Parser::new();
+        let mut tally = Tally::default();
+        let mut buf = [0u8; 2048];
+        while !halt.load(Ordering::Relaxed) {
+            if let Ok((n, from)) = sock.recv_from(&mut buf) {
+                let peer = Peer {
+                    link,
+                    addr: Some(from),
+                    name: name.clone(),
+                };
+                if !deliver(parser.push_datagram(&buf[..n]), &peer, &tx) {
+                    return;
+                }
+            }
+            tally.sync(&parser, idx, &tx, "");
+        }
+    })
+}
+
+/// Reads one stream connection until it closes, fails or the service stops; returns why it
+/// ended (`None`: the service stopped).
+fn read_stream(
+    r: &mut dyn Read,
+    peer: &Peer,
+    tally: &mut Tally,
+    idx: usize,
+    tx: &SyncSender<Event>,
+    halt: &AtomicBool,
+    extra: &dyn Fn() -> String,
+) -> Option<String> {
+    let mut parser = Parser::new();
+    let mut buf = [0u8; 4096];
+    loop {
+        if halt.load(Ordering::Relaxed) {
+            return None;
+        }
+        match r.read(&mut buf) {
+            Ok(0) => return Some("closed by the peer".into()),
+            Ok(n) => {
+                if !deliver(parser.push(&buf[..n]), peer, tx) {
+                    return None;
+                }
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::Interrupted
+                ) => {}
+            Err(e) => return Some(format!("read error: {e}")),
+        }
+        tally.sync(&parser, idx, tx, &extra());
+    }
+}
+
+fn sleep_unless(halt: &AtomicBool, d: Duration) {
+    let end = Instant::now() + d;
+    while Instant::now() < end && !halt.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A stream peer's socket for writing: a write that cannot finish in this long drops the
+/// connection rather than hold up the service's cycle.
+fn tcp_writer(s: &TcpStream) -> Option<Writer> {
+    let w = s.try_clone().ok()?;
+    let _ = w.set_write_timeout(Some(Duration::from_millis(100)));
+    let _ = w.set_nodelay(true);
+    Some(Writer::Tcp(w))
+}
+
+fn spawn_tcp_client(
+    hp: String,
+    link: usize,
+    name: Arc<str>,
+    conns: Conns,
+    idx: usize,
+    ctx: &Ctx,
+) -> JoinHandle<()> {
+    let (tx, halt) = (ctx.tx.clone(), ctx.halt.clone());
+    std::thread::spawn(move || {
+        let mut backoff = Duration::from_millis(250);
+        let mut last_error: Option<String> = None;
+        let mut tally = Tally::default();
+        while !halt.load(Ordering::Relaxed) {
+            let stream = hp
+                .to_socket_addrs()
+                .map_err(|e| format!("cannot resolve: {e}"))
+                .and_then(|mut a| a.next().ok_or_else(|| "cannot resolve: no address".into()))
+                .and_then(|a| {
+                    TcpStream::connect_timeout(&a, Duration::from_secs(2))
+                        .map_err(|e| format!("cannot connect: {e}"))
+                        .map(|s| (s, a))
+                });
+            let (mut stream, addr) = match stream {
+                Ok(s) => s,
+                Err(e) => {
+                    if last_error.as_ref() != Some(&e) {
+                        let _ = tx.send(Event::Log(format!("MAVLink {name}: {e}; retrying")));
+                        last_error = Some(e);
+                    }
+                    sleep_unless(&halt, backoff);
+                    backoff = (backoff * 2).min(Duration::from_secs(5));
+                    continue;
+                }
+            };
+            last_error = None;
+            backoff = Duration::from_millis(250);
+            let _ = stream.set_read_timeout(Some(Duration::from_millis(100)));
+            if let (Some(w), Ok(mut c)) = (tcp_writer(&stream), conns.lock()) {
+                c.clear();
+                c.push((Some(addr), w));
+            }
+            let _ = tx.send(Event::Log(format!("MAVLink {name}: connected to {addr}")));
+            let peer = Peer {
+                link,
+                addr: Some(addr),
+                name: name.clone(),
+            };
+            let why = read_stream(
+                &mut stream,
+                &peer,
+                &mut tally,
+                idx,
+                &tx,
+                &halt,
+                &String::new,
+            );
+            if let Ok(mut c) = conns.lock() {
+                c.clear();
+            }
+            let Some(why) = why else { return };
+            let _ = tx.send(Event::Log(format!("MAVLink {name}: {why}; reconnecting")));
+            sleep_unless(&halt, backoff);
+        }
+    })
+}
+
+fn spawn_tcp_server(
+    listener: TcpListener,
+    link: usize,
+    name: Arc<str>,
+    conns: Conns,
+    idx: usize,
+    ctx: &Ctx,
+) -> JoinHandle<()> {
+    let (tx, halt) = (ctx.tx.clone(), ctx.halt.clone());
+    std::thread::spawn(move || {
+        let tally = Tally::default();
+        let mut clients: Vec<JoinHandle<()>> = Vec::new();
+        while !halt.load(Ordering::Relaxed) {
+            clients.retain(|c| !c.is_finished());
+            let (stream, addr) = match listener.accept() {
+                Ok(s) => s,
+                Err(_) => {
+                    std::thread::sleep(Duration::from_millis(50));
+                    continue;
+                }
+            };
+            if clients.len() >= super::MAX_PEERS {
+                let _ = tx.send(Event::Log(format!(
+                    "MAVLink {name}: client {addr} refused: {} connected already",
+                    clients.len()
+                )));
+                continue;
+            }
+            let _ = stream.set_nonblocking(false);
+            let _ = stream.set_read_timeout(Some(Duration::from_millis(100)));
+            let Some(w) = tcp_writer(&stream) else {
+                continue;
+            };
+            if let Ok(mut c) = conns.lock() {
+                c.push((Some(addr), w));
+            }
+            let _ = tx.send(Event::Log(format!("MAVLink {name}: client {addr} connected")));
+            let peer = Peer {
+                link,
+                addr: Some(addr),
+                name: name.clone(),
+            };
+            let (tx, halt, conns, mut tally, name) = (
+                tx.clone(),
+                halt.clone(),
+                conns.clone(),
+                tally.fork(),
+                name.clone(),
+            );
+            let count = conns.clone();
+            clients.push(std::thread::spawn(move || {
+                let mut stream = stream;
+                let extra = || {
+                    let n = count.lock().map(|c| c.len()).unwrap_or(0);
+                    format!("{n} clients, ")
+                };
+                let why = read_stream(&mut stream, &peer, &mut tally, idx, &tx, &halt, &extra);
+                if let Ok(mut c) = conns.lock() {
+                    c.retain(|(a, _)| *a != Some(addr));
+                }
+                if let Some(why) = why {
+                    let _ = tx.send(Event::Log(format!("MAVLink {name}: client {addr} {why}")));
+                }
+            }));
+        }
+        for c in clients {
+            let _ = c.join();
+        }
+    })
+}
+
+/// Opens a serial device read/write, not as the controlling terminal, non-blocking, in raw
+/// mode (8N1, no flow control) at `baud`.
+fn open_serial(path: &str, baud: u32) -> Result<File, ServeError> {
+    use rustix::termios::{self, ControlModes, OptionalActions, SpecialCodeIndex};
+    use std::os::unix::fs::OpenOptionsExt;
+    let cannot = |cause| ServeError::Io {
+        what: format!("MAVLink: cannot open {path}"),
+        cause,
+    };
+    let flags = rustix::fs::OFlags::NOCTTY | rustix::fs::OFlags::NONBLOCK;
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .custom_flags(flags.bits() as i32)
+        .open(path)
+        .map_err(cannot)?;
+    let not_a_tty = |e: rustix::io::Errno| ServeError::Io {
+        what: format!("MAVLink: {path} is not a serial device"),
+        cause: e.into(),
+    };
+    let mut t = termios::tcgetattr(&file).map_err(not_a_tty)?;
+    t.make_raw();
+    t.control_modes |= ControlModes::CLOCAL | ControlModes::CREAD;
+    t.control_modes -= ControlModes::CSTOPB | ControlModes::PARENB | ControlModes::CRTSCTS;
+    t.special_codes[SpecialCodeIndex::VMIN] = 0;
+    t.special_codes[SpecialCodeIndex::VTIME] = 0;
+    t.set_speed(baud).map_err(|e| ServeError::Io {
+        what: format!("MAVLink: {path}: baud rate {baud}"),
+        cause: e.into(),
+    })?;
+    termios::tcsetattr(&file, OptionalActions::Now, &t).map_err(|e| ServeError::Io {
+        what: format!("MAVLink: {path}: cannot set raw mode at {baud} baud"),
+        cause: e.into(),
+    })?;
+    let _ = termios::tcflush(&file, termios::QueueSelector::IOFlush);
+    Ok(file)
+}
+
+/// Waits up to `ms` for the device to be readable (`out`: writable); true when it is.
+fn wait_for(f: &File, out: bool, ms: i64) -> bool {
+    use rustix::event::{poll, PollFd, PollFlags, Timespec};
+    let flags = if out { PollFlags::OUT } else { PollFlags::IN };
+    let mut fds = [PollFd::new(f, flags)];
+    let timeout = Timespec {
+        tv_sec: 0,
+        tv_nsec: ms * 1_000_000,
+    };
+    matches!(poll(&mut fds, Some(&timeout)), Ok(n) if n > 0)
+}
+
+/// Writes a whole frame to a non-blocking serial device, waiting a little for room; a device
+/// that takes nothing for 50 ms loses the rest of the frame (the peer's parser resynchronises).
+fn write_serial(f: &mut File, mut frame: &[u8]) -> std::io::Result<()> {
+    while !frame.is_empty() {
+        match f.write(frame) {
+            Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
+            Ok(n) => frame = &frame[n..],
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                if !wait_for(f, true, 50) {
+                    return Err(e);
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
+}
+
+/// A serial device for [`read_stream`]: waits for data (so that the service's stop is seen
+/// within 100 ms) and reads it.
+struct SerialReader(File);
+
+impl Read for SerialReader {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if !wait_for(&self.0, false, 100) {
+            return Err(std::io::ErrorKind::WouldBlock.into());
+        }
+        match self.0.read(buf) {
+            // A pty whose other end is closed reads 0 or EIO; a USB adapter unplugged, 0:
+            // not the end of a device, so wait and read again.
+            Ok(0) => {
+                std::thread::sleep(Duration::from_millis(100));
+                Err(std::io::ErrorKind::WouldBlock.into())
+            }
+            Err(e) if e.raw_os_error() == Some(5) => {
+                std::thread::sleep(Duration::from_millis(100));
+                Err(std::io::ErrorKind::WouldBlock.into())
+            }
+            r => r,
+        }
+    }
+}
+
+fn spawn_serial(file: File, link: usize, name: Arc<str>, idx: usize, ctx: &Ctx) -> JoinHandle<()> {
+    let (tx, halt) = (ctx.tx.clone(), ctx.halt.clone());
+    std::thread::spawn(move || {
+        let peer = Peer {
+            link,
+            addr: None,
+            name: name.clone(),
+        };
+        let mut tally = Tally::default();
+        let mut r = SerialReader(file);
+        if let Some(why) = read_stream(&mut r, &peer, &mut tally, idx, &tx, &halt, &String::new)
+        {
+            let _ = tx.send(Event::Log(format!("MAVLink {name}: {why}")));
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(s: &str) -> Result<LinkSpec, String> {
+        LinkSpec::parse(s)
+    }
+
+    #[test]
+    fn mavutil_addresses_are_read() {
+        let hp = |s: &str| s.to_string();
+        assert_eq!(p("0.0.0.0:14550"), Ok(LinkSpec::UdpIn(hp("0.0.0.0:14550"))));
+        assert_eq!(p("localhost:14550"), Ok(LinkSpec::UdpIn(hp("localhost:14550"))));
+        assert_eq!(p("[::1]:14550"), Ok(LinkSpec::UdpIn(hp("[::1]:14550"))));
+        assert_eq!(p("udpin:0.0.0.0:14550"), Ok(LinkSpec::UdpIn(hp("0.0.0.0:14550"))));
+        assert_eq!(p("udp:127.0.0.1:14550"), Ok(LinkSpec::UdpIn(hp("127.0.0.1:14550"))));
+        assert_eq!(
+            p("udpout:10.0.0.2:14550"),
+            Ok(LinkSpec::UdpOut(hp("10.0.0.2:14550")))
+        );
+        assert_eq!(
+            p("tcp:127.0.0.1:5760"),
+            Ok(LinkSpec::TcpClient(hp("127.0.0.1:5760")))
+        );
+        assert_eq!(
+            p("TCPIN:0.0.0.0:5760"),
+            Ok(LinkSpec::TcpServer(hp("0.0.0.0:5760")))
+        );
+        let serial = |path: &str, baud| {
+            Ok(LinkSpec::Serial {
+                path: path.into(),
+                baud,
+            })
+        };
+        assert_eq!(p("/dev/ttyACM0,57600"), serial("/dev/ttyACM0", 57600));
+        assert_eq!(p("/dev/ttyUSB0:921600"), serial("/dev/ttyUSB0", 921600));
+        assert_eq!(p("serial:/dev/ttyS0:57600"), serial("/dev/ttyS0", 57600));
+        assert_eq!(p("serial:/dev/ttyS0,115200"), serial("/dev/ttyS0", 115200));
+        assert_eq!(p("/dev/ttyAMA0"), serial("/dev/ttyAMA0", DEFAULT_BAUD));
+        assert_eq!(
+            p("/dev/serial/by-id/usb-ArduPilot_fmuv3-if00,115200"),
+            serial("/dev/serial/by-id/usb-ArduPilot_fmuv3-if00", 115200)
+        );
+        // Shown back as mavutil writes it.
+        assert_eq!(p("udp:1.2.3.4:5").unwrap().to_string(), "udpin:1.2.3.4:5");
+        assert_eq!(p("/dev/ttyUSB0:921600").unwrap().to_string(), "/dev/ttyUSB0,921600");
+    }
+
+    #[test]
+    fn bad_addresses_say_what_is_wrong() {
+        let e = |s: &str| p(s).unwrap_err();
+        assert!(e("mcast:239.0.0.1:14550").contains("unknown scheme 'mcast:'"), "{}", e("mcast:1:2"));
+        assert!(e("udpin:0.0.0.0:99999").contains("port '99999' is not a number from 0 to 65535"));
+        assert!(e("tcp:127.0.0.1:http").contains("port 'http'"));
+        assert!(e("udpout:14550").contains("not HOST:PORT"));
+        assert!(e("udpin::14550").contains("no host"));
+        assert!(e("tcp:::1:5760").contains("brackets"));
+        assert!(e("/dev/ttyACM0,12345").contains("baud rate 12345 is not one termios supports"));
+        assert!(e("/dev/ttyACM0,fast").contains("baud rate 'fast' is not a number"));
+        assert!(e("serial:").contains("no serial device"));
+        assert!(e("").contains("empty"));
+        assert!(e("nonsense").contains("not HOST:PORT"));
+    }
+
+    #[test]
+    fn a_missing_device_is_named() {
+        let e = open_serial("/dev/does-not-exist-vfrcas", 57600).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "MAVLink: cannot open /dev/does-not-exist-vfrcas: No such file or directory (os error 2)"
+        );
+        let e = open_serial("/dev/null", 57600).unwrap_err();
+        assert!(e.to_string().contains("/dev/null is not a serial device"), "{e}");
+    }
+}
