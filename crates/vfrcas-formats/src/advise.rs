@@ -2,7 +2,8 @@
 //! lines; a bad line is answered with an `error` object and changes no state.
 
 use serde_json::{json, Map, Value};
-use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig, DmsError, Guidance};
+use vfrcas_core::dms::hover::SideFrom;
+use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig, DmsError, Guidance, Side};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 
 /// Version of the contract this program speaks, reported by `vfrcas --version` and in `hello`.
@@ -24,6 +25,9 @@ pub struct CycleInput {
     /// optional): its tug or glider on the rope, a wingman. They are reported but are no
     /// threat and draw no advisory.
     pub formation_with: Vec<String>,
+    /// The ownship's heading, its nose, rad from north (`ownship.heading_rad`, optional): the
+    /// side of a hovering ownship's move is seen from it (dms/hover.rs).
+    pub heading_rad: Option<f64>,
 }
 
 /// A line that cannot be used: what is wrong and where, and the time when it is known.
@@ -110,6 +114,10 @@ pub fn parse_line(line: &str) -> Result<CycleInput, LineError> {
         None | Some(Value::Null) => None,
         Some(a) => Some(number(a, "ownship.airspeed_m_s").map_err(e)?),
     };
+    let heading_rad = match own_v.get("heading_rad") {
+        None | Some(Value::Null) => None,
+        Some(h) => Some(number(h, "ownship.heading_rad").map_err(e)?),
+    };
     let formation_with = match own_v.get("formation_with") {
         None | Some(Value::Null) => Vec::new(),
         Some(Value::Array(ids)) => ids
@@ -175,6 +183,7 @@ pub fn parse_line(line: &str) -> Result<CycleInput, LineError> {
         airspeed_m_s,
         intruders,
         formation_with,
+        heading_rad,
     })
 }
 
@@ -249,6 +258,17 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
         _ => Value::Null,
     };
     let mut answer = json!({"t_s": out.t_s, "intruders": intruders, "advisory": advisory, "manoeuvre": manoeuvre});
+    if let Some(m) = &out.hover {
+        let v = m.velocity_m_s;
+        answer["hover"] = json!({
+            "velocity_m_s": [v.x, v.y, v.z],
+            "side": match m.side { Side::Right => "right", Side::Left => "left" },
+            "side_from": match m.side_from { SideFrom::Heading => "heading", SideFrom::Threat => "threat" },
+            "vertical": m.vertical.name(),
+            "keeps": m.keeps.name(),
+            "min_horizontal_m": m.min_horizontal_m,
+        });
+    }
     if let Some(e) = &out.plan_error {
         answer["manoeuvre_error"] = Value::from(e.to_string());
     }
@@ -321,7 +341,9 @@ impl Session {
     /// error the output and the DMS state are those of the last good cycle.
     pub fn step(&mut self, input: &CycleInput) -> Result<(), DmsError> {
         let before = self.dms.declared_formation();
+        let heading_before = self.dms.declared_heading();
         self.dms.declare_formation(&input.formation_with);
+        self.dms.declare_heading(input.heading_rad);
         let r = self.dms.step_into_with_airspeed(
             input.t_s,
             &input.ownship,
@@ -332,6 +354,7 @@ impl Session {
         if r.is_err() {
             // a bad line changes nothing
             self.dms.declare_formation(&before);
+            self.dms.declare_heading(heading_before);
         }
         r
     }

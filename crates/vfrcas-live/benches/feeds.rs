@@ -128,6 +128,7 @@ fn serve_cycle(c: &mut Criterion) {
                 airspeed_m_s: None,
                 intruders,
                 formation_with: Vec::new(),
+                heading_rad: None,
             };
             black_box(engine.run(&input).line.to_string().len())
         })

@@ -45,6 +45,7 @@ pub fn cycle_input(
             airspeed_m_s: None,
             intruders,
             formation_with: Vec::new(),
+            heading_rad: None,
         },
         implausible,
     )
@@ -242,6 +243,7 @@ mod tests {
                 category: Category::Powered,
             }],
             formation_with: Vec::new(),
+            heading_rad: None,
         }
     }
 

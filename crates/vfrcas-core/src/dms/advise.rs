@@ -116,6 +116,9 @@ pub enum Rule {
     /// No manoeuvre keeps the protection volume: the one with the largest predicted
     /// separation.
     BestEffort,
+    /// A hovering ownship (dms/hover.rs) moves out of the way: it has no course to stand on,
+    /// so it gives way to everyone, by the smallest verified move.
+    Hover,
 }
 
 impl Rule {
@@ -135,6 +138,7 @@ impl Rule {
             Rule::OppositeSide => "opposite_side",
             Rule::Separation => "separation",
             Rule::BestEffort => "best_effort",
+            Rule::Hover => "hover",
         }
     }
 }

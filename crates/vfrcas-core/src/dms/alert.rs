@@ -5,6 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::advise::{Ra, Rule};
+use super::hover::Keeps;
 use super::{CycleOutput, Guidance};
 
 /// The alert level of a cycle's advisory, in increasing order of urgency.
@@ -54,6 +55,13 @@ impl CycleOutput {
             .and_then(|i| self.intruders.iter().find(|r| r.index == i))
             .is_some_and(|r| r.detection.cf);
         let flying = self.command.is_some_and(|c| c.guidance == Guidance::Plan);
+        if let Some(m) = self.hover {
+            // a hovering ownship's move keeps a volume, or is the best there is
+            return match m.keeps {
+                Keeps::BestEffort => AlertLevel::LastResort,
+                Keeps::Nmac | Keeps::WellClear => AlertLevel::Resolution,
+            };
+        }
         if matches!(self.advisory.rule, Rule::LastResort | Rule::BestEffort)
             && self.advisory.ra != Ra::Hold
         {

@@ -132,6 +132,8 @@ pub struct DmsConfig {
     pub well_clear: super::volume::WellClearDefinition,
     /// The verification of every path against every intruder (dms/verify.rs).
     pub resolution: super::volume::ResolutionConfig,
+    /// A hovering ownship, a multirotor or a helicopter (dms/hover.rs).
+    pub hover: super::hover::HoverConfig,
 }
 
 /// What can go wrong in a decision cycle or in the configuration.
@@ -409,6 +411,40 @@ impl DmsConfig {
             MAX_PLAN_TIME_S,
             true,
         )?;
+        let hv = &self.hover;
+        for (f, v, hi, unit) in [
+            ("hover.below_speed_m_s", hv.below_speed_m_s, 50.0, "m/s"),
+            ("hover.max_speed_m_s", hv.max_speed_m_s, 50.0, "m/s"),
+            (
+                "hover.max_vertical_speed_m_s",
+                hv.max_vertical_speed_m_s,
+                20.0,
+                "m/s",
+            ),
+            ("hover.response_time_s", hv.response_time_s, 30.0, "s"),
+            (
+                "hover.max_vertical_change_m",
+                hv.max_vertical_change_m,
+                1000.0,
+                "m",
+            ),
+            (
+                "hover.alerting_time_s",
+                hv.alerting_time_s,
+                MAX_PLAN_TIME_S,
+                "s",
+            ),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= hi) {
+                return bad(f, &format!("must be in (0, {hi}] {unit}, got {v}"));
+            }
+        }
+        if let Some(f) = hv.floor_altitude_m.filter(|f| !f.is_finite()) {
+            return bad(
+                "hover.floor_altitude_m",
+                &format!("must be a finite altitude, got {f}"),
+            );
+        }
         pos("manoeuvre.circle_min_clearance_m", m.circle_min_clearance_m)?;
         pos("manoeuvre.trigger_time_s", m.trigger_time_s)?;
         pos("manoeuvre.return_tolerance_m", m.return_tolerance_m)?;

@@ -12,6 +12,7 @@ pub mod detect;
 mod following;
 mod formation;
 mod guidance;
+pub mod hover;
 mod latch;
 pub mod manoeuvre;
 mod planning;
@@ -114,6 +115,8 @@ pub struct CycleOutput {
     /// (dead-reckoned, or gone while the manoeuvre against it ends): `advisory.intruder`
     /// indexes the input only, so it is `None` then.
     pub coasting_target: Option<String>,
+    /// The move of a hovering ownship (dms/hover.rs), when one is asked for.
+    pub hover: Option<hover::HoverMove>,
 }
 
 /// The phases of the DMS state machine, see [`Dms::phase`].
@@ -224,6 +227,12 @@ pub struct Dms {
     /// The guidance rates published over the last response delay (the parallel leg's
     /// predictor).
     published: guidance::PublishedRates,
+    /// The ownship's heading (its nose) for this cycle, when the input gives it, rad.
+    ownship_heading_rad: Option<f64>,
+    /// The hovering ownship's move in force and the intruder it avoids (dms/hover.rs).
+    hover_move: Option<(String, hover::HoverMove)>,
+    /// The altitude where the hovering ownship's move began, m.
+    hover_base_altitude_m: Option<f64>,
     /// Whether the plan in progress is flown (dms/following.rs).
     follow: following::FollowCheck,
     /// Formation partners and tows (dms/formation.rs).
@@ -271,6 +280,9 @@ impl Dms {
             airspeed_m_s: None,
             turns: Vec::new(),
             published: guidance::PublishedRates::default(),
+            ownship_heading_rad: None,
+            hover_move: None,
+            hover_base_altitude_m: None,
             follow: following::FollowCheck::default(),
             formations: formation::Formations::default(),
         })
@@ -343,6 +355,12 @@ impl Dms {
     ) -> Result<(), DmsError> {
         self.validate(t_s, own, intruders)?;
         self.cfg.input.check_airspeed(airspeed_m_s)?;
+        if self.hovering(own) {
+            self.hover_step(t_s, own, intruders, out);
+            return Ok(());
+        }
+        self.hover_move = None;
+        out.hover = None;
         self.airspeed_m_s = airspeed_m_s;
         let mut picture = std::mem::take(&mut self.picture);
         let mut reports = std::mem::take(&mut self.reports);
@@ -460,7 +478,7 @@ impl Dms {
         let lim = &self.cfg.input;
         validate_state("ownship", own, lim)?;
         let gs = own.ground_speed_m_s();
-        if gs < lim.min_ownship_speed_m_s {
+        if gs < lim.min_ownship_speed_m_s && !self.hovering(own) {
             return Err(input_err("ownship.vel_m_s", format!("ground speed {gs} m/s is below the minimum {} m/s: the ownship has no track to assess against", lim.min_ownship_speed_m_s)));
         }
         let mut ids = std::collections::HashSet::with_capacity(intruders.len());

@@ -173,6 +173,7 @@ mod tests {
                 category: Category::Powered,
             }],
             formation_with: Vec::new(),
+            heading_rad: None,
         }
     }
 
