@@ -1822,4 +1822,54 @@ mod tests {
         assert_eq!(p.stats.bad_payload, 1);
         assert!(p.last_error().unwrap().contains("roll is NaN"));
     }
+
+    #[test]
+    fn mangled_frames_never_panic_either_parser() {
+        // Valid frames of every kind (signed, v1, with tails), bytes flipped and cut at
+        // random, through a parser with and one without a key, in odd splits.
+        let key = SigningKey([9; 32]);
+        let mut enc = Encoder::new(1, 1);
+        let mut signer = Signer::new(key.clone(), 1);
+        let mut seeds = vec![
+            enc.heartbeat_of(1, 3, 0x89, 15),
+            enc.adsb_vehicle(&traffic(), 2),
+            enc.global_position(&own()),
+            enc.status_text(1, "X"),
+        ];
+        let signed: Vec<Vec<u8>> = seeds.iter().map(|f| signer.sign(f, 10)).collect();
+        let v1: Vec<Vec<u8>> = seeds.iter().filter_map(|f| to_v1(f)).collect();
+        seeds.extend(signed);
+        seeds.extend(v1);
+        let mut x = 0x9e37_79b9_u32;
+        let mut rnd = move || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            x
+        };
+        let (mut a, mut b) = (Parser::new(), Parser::with_signing(key));
+        for _ in 0..20_000 {
+            let mut f = seeds[rnd() as usize % seeds.len()].clone();
+            for _ in 0..rnd() % 3 {
+                let i = rnd() as usize % f.len();
+                f[i] = rnd() as u8;
+            }
+            f.truncate(1 + rnd() as usize % (f.len() + 8));
+            let cut = rnd() as usize % (f.len() + 1);
+            for p in [&mut a, &mut b] {
+                let _ = p.push(&f[..cut]);
+                let _ = p.push_datagram(&f[cut..]);
+                assert!(p.buf.len() <= MAX_FRAME);
+            }
+        }
+        // The signed seeds share one stream and have fixed timestamps: after the newest is
+        // accepted, the rest are replays.
+        let s = b.stats;
+        assert!(a.stats.frames > 1000, "{:?}", a.stats);
+        assert!(
+            s.frames >= 1 && s.replayed > 0 && s.bad_signature > 0,
+            "{s:?}"
+        );
+        assert!(s.unsigned_refused > 0, "{s:?}");
+    }
 }
