@@ -75,7 +75,8 @@ pub const STATUSTEXT: u32 = 253;
 /// COLLISION message id.
 pub const COLLISION: u32 = 247;
 
-/// Every message id this codec decodes, for tests that check them all.
+/// Every message id this codec has a [`MessageSpec`] for: those it decodes, and RADIO_STATUS
+/// (for tests that check them all against a reference).
 pub const KNOWN_MESSAGES: [u32; 13] = [
     HEARTBEAT,
     GPS_RAW_INT,
