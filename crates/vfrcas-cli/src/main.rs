@@ -135,6 +135,15 @@ struct ServeArgs {
     /// Also send MAVLink advisories to this UDP address, from the first UDP --mavlink link (repeatable).
     #[arg(long, value_name = "ADDR")]
     mavlink_to: Vec<std::net::SocketAddr>,
+    /// MAVLink 2 signing key: 64 hex digits (as pymavlink's setup_signing and SETUP_SIGNING take it) or passphrase:TEXT (MAVProxy's `signing setup TEXT`). Incoming frames are verified and unsigned ones refused (counted per link), and everything sent is signed. A key on the command line is visible to other users: prefer --mavlink-key-file.
+    #[arg(long, value_name = "KEY", conflicts_with = "mavlink_key_file")]
+    mavlink_key: Option<String>,
+    /// Read the MAVLink signing key (as --mavlink-key) from this file's first line.
+    #[arg(long, value_name = "PATH")]
+    mavlink_key_file: Option<PathBuf>,
+    /// The link id in our MAVLink signatures (0-255).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    mavlink_link_id: u8,
     /// Connect to an SBS-1 BaseStation feed, e.g. localhost:30003 (repeatable).
     #[arg(long, value_name = "HOST:PORT")]
     sbs: Vec<String>,
@@ -370,9 +379,27 @@ fn serve(a: ServeArgs) -> Result<()> {
                 .with_context(|| format!("--ownship-icao: '{h}' is not a 24-bit hex address"))?,
         ),
     };
+    let mavlink_key = match (&a.mavlink_key, &a.mavlink_key_file) {
+        (Some(k), _) => Some(
+            k.parse::<vfrcas_formats::mavlink::SigningKey>()
+                .map_err(|e| anyhow::anyhow!("--mavlink-key: {e}"))?,
+        ),
+        (None, Some(p)) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("--mavlink-key-file {}", p.display()))?;
+            let line = text.lines().next().unwrap_or("").trim();
+            Some(
+                line.parse::<vfrcas_formats::mavlink::SigningKey>()
+                    .map_err(|e| anyhow::anyhow!("--mavlink-key-file {}: {e}", p.display()))?,
+            )
+        }
+        (None, None) => None,
+    };
     let cfg = ServeConfig {
         mavlink: a.mavlink,
         mavlink_to: a.mavlink_to,
+        mavlink_key,
+        mavlink_link_id: a.mavlink_link_id,
         sbs: a.sbs,
         beast: a.beast,
         aircraft_json: a.aircraft_json,

@@ -145,6 +145,16 @@ enum Link {
 /// Plays the head-on encounter over `link` in MAVLink `version`; the client's report and
 /// serve's log.
 fn head_on(link: Link, version: u8) -> Option<(Value, String)> {
+    head_on_signed(link, version, None, None)
+}
+
+/// [`head_on`], the client signing with `client_key` (hex) and serve with `serve_key`.
+fn head_on_signed(
+    link: Link,
+    version: u8,
+    client_key: Option<&str>,
+    serve_key: Option<&str>,
+) -> Option<(Value, String)> {
     if !pymavlink_available() {
         eprintln!("skipped: python3 with pymavlink is not installed (.ci/run installs it)");
         return None;
@@ -153,18 +163,24 @@ fn head_on(link: Link, version: u8) -> Option<(Value, String)> {
     let client = |conn: &str| {
         Command::new("python3")
             .args([&script, conn, &version.to_string(), "3"])
+            .args(client_key)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap()
     };
     let serve_args = |l: &str| {
-        vec![
+        let mut a = vec![
             "--mavlink".to_string(),
             l.to_string(),
             "--duration-s".to_string(),
             "7".to_string(),
-        ]
+        ];
+        if let Some(k) = serve_key {
+            a.extend(["--mavlink-key".to_string(), k.to_string()]);
+            a.extend(["--mavlink-link-id".to_string(), "3".to_string()]);
+        }
+        a
     };
     let (serve, py) = match link {
         Link::UdpOut => {
@@ -279,6 +295,71 @@ fn pymavlink_v2_over_a_serial_line_gets_the_advisory() {
         check(&got, &log, 2);
         assert!(log.contains("MAVLink on serial /dev/"), "{log}");
     }
+}
+
+#[test]
+fn pymavlink_v1_over_udpout_is_answered_in_v1() {
+    if let Some((got, log)) = head_on(Link::UdpOut, 1) {
+        check(&got, &log, 1);
+    }
+}
+
+#[test]
+fn pymavlink_v1_over_tcp_client_is_answered_in_v1() {
+    if let Some((got, log)) = head_on(Link::TcpClient, 1) {
+        check(&got, &log, 1);
+    }
+}
+
+#[test]
+fn pymavlink_v1_over_tcp_server_is_answered_in_v1() {
+    if let Some((got, log)) = head_on(Link::TcpServer, 1) {
+        check(&got, &log, 1);
+    }
+}
+
+#[test]
+fn pymavlink_v1_over_a_serial_line_is_answered_in_v1() {
+    if let Some((got, log)) = head_on(Link::Serial, 1) {
+        check(&got, &log, 1);
+    }
+}
+
+const KEY: &str = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff";
+
+#[test]
+fn a_signing_pymavlink_gets_signed_advisories() {
+    if let Some((got, log)) = head_on_signed(Link::TcpServer, 2, Some(KEY), Some(KEY)) {
+        // pymavlink with a key drops unsigned or badly signed frames: these were signed.
+        check(&got, &log, 2);
+        let texts = got["statustext"].as_array().unwrap();
+        assert!(texts.iter().all(|t| t["signed"] == true), "{got}");
+        let status = log.lines().rfind(|l| l.contains("feeds:")).unwrap();
+        assert!(status.contains(" 0 unsigned refused, 0 bad signatures"), "{status}");
+    }
+}
+
+#[test]
+fn unsigned_frames_are_refused_when_a_key_is_set() {
+    if let Some((got, log)) = head_on_signed(Link::UdpOut, 2, None, Some(KEY)) {
+        let texts = got["statustext"].as_array().unwrap();
+        assert!(
+            !texts.iter().any(|t| t["text"].as_str().unwrap().contains("RA")),
+            "{got}"
+        );
+        assert!(!got["heartbeats"].as_array().unwrap().is_empty(), "{got}");
+        let status = log.lines().rfind(|l| l.contains("feeds:")).unwrap();
+        let refused: u64 = status
+            .split(" unsigned refused")
+            .next()
+            .and_then(|h| h.rsplit(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(0);
+        assert!(refused > 20, "{status}");
+    }
+    // A key that is not one.
+    let (ok, err) = run_cli(&["serve", "--mavlink", "127.0.0.1:0", "--mavlink-key", "abc"]);
+    assert!(!ok && err.contains("--mavlink-key: a MAVLink signing key in hex is 64"), "{err}");
 }
 
 fn run_cli(args: &[&str]) -> (bool, String) {

@@ -4,7 +4,7 @@ autopilot and an ADS-B receiver, as `mavlink_head_on.py` does (the ownship flyin
 or v2, over the connection given; it prints what vfrcas sent back as one JSON object on
 standard output, with the first byte (0xFE v1, 0xFD v2) of every frame it decoded.
 
-usage: mavlink_link.py CONNECTION VERSION SECONDS
+usage: mavlink_link.py CONNECTION VERSION SECONDS [KEY]
 
 CONNECTION is a pymavlink connection string (`udpin:127.0.0.1:PORT`, `tcp:127.0.0.1:PORT`,
 `tcpin:127.0.0.1:PORT`) or `pty`: a pseudo-terminal pair is opened, the path of its slave end
@@ -13,6 +13,8 @@ pymavlink talks on the master end. VERSION is 1 or 2: pymavlink speaks v2 only w
 is set before it is imported; in v1 its switch to v2 on a first v2 byte is turned off, so that
 it stays a v1 peer (a v2 frame is then BAD_DATA to it, counted). The client first waits (up to
 8 s) for vfrcas to send something, then plays SECONDS of the encounter and listens 0.5 s more.
+With KEY (64 hex digits) it signs what it sends and, as pymavlink does with a key, refuses
+unsigned or badly signed frames; each STATUSTEXT says whether it came signed.
 """
 
 import json
@@ -22,6 +24,7 @@ import sys
 import time
 
 conn_str, version, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+key = sys.argv[4] if len(sys.argv) > 4 else None
 if version == 2:
     os.environ["MAVLINK20"] = "1"
 else:
@@ -62,6 +65,8 @@ if conn_str == "pty":
 else:
     conn = mavutil.mavlink_connection(conn_str, source_system=1, source_component=1,
                                       dialect="common")
+if key:
+    conn.setup_signing(bytes.fromhex(key), sign_outgoing=True, link_id=7)
 if version == 1:
     conn.first_byte = False  # no switch to v2 on a first v2 frame: a v1 peer
 lat0, lon0, alt_m = 48.0, 2.0, 1000.0
@@ -83,7 +88,8 @@ def listen(end):
             continue
         magic = m.get_msgbuf()[0]
         if kind == "STATUSTEXT":
-            out["statustext"].append({"severity": m.severity, "text": m.text, "magic": magic})
+            out["statustext"].append({"severity": m.severity, "text": m.text, "magic": magic,
+                                      "signed": m.get_signed()})
         elif kind == "COLLISION":
             out["collisions"].append({"id": m.id, "action": m.action, "magic": magic})
         elif kind == "HEARTBEAT":

@@ -3,6 +3,7 @@
 use std::net::SocketAddr;
 
 use vfrcas_core::dms::{DmsConfig, DmsError};
+use vfrcas_formats::mavlink::SigningKey;
 
 use crate::serve::link::LinkSpec;
 use crate::track::TrackConfig;
@@ -23,6 +24,11 @@ pub struct ServeConfig {
     pub mavlink: Vec<LinkSpec>,
     /// Extra MAVLink destinations, sent to from the first UDP link.
     pub mavlink_to: Vec<SocketAddr>,
+    /// MAVLink 2 signing: incoming frames verified (unsigned ones refused), every frame sent
+    /// signed.
+    pub mavlink_key: Option<SigningKey>,
+    /// The link id written into our signatures.
+    pub mavlink_link_id: u8,
     /// SBS-1 feeds to connect to, `host:port`.
     pub sbs: Vec<String>,
     /// Beast feeds to connect to, `host:port`.
@@ -64,6 +70,8 @@ impl Default for ServeConfig {
         Self {
             mavlink: Vec::new(),
             mavlink_to: Vec::new(),
+            mavlink_key: None,
+            mavlink_link_id: 0,
             sbs: Vec::new(),
             beast: Vec::new(),
             aircraft_json: Vec::new(),
@@ -149,6 +157,11 @@ impl ServeConfig {
         if !cfg.mavlink_to.is_empty() && !cfg.mavlink.iter().any(LinkSpec::is_udp) {
             return Err(ServeError::Config(
                 "--mavlink-to sends from the first UDP --mavlink link: give --mavlink too (udpin: or udpout:)".into(),
+            ));
+        }
+        if cfg.mavlink_key.is_some() && no_mavlink {
+            return Err(ServeError::Config(
+                "--mavlink-key signs MAVLink links: give --mavlink too".into(),
             ));
         }
         if cfg.mode == Mode::Guidance && no_mavlink {

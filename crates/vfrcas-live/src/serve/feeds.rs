@@ -383,10 +383,12 @@ pub(super) fn start(
     let ctx = link::Ctx {
         tx: tx.clone(),
         halt: halt.clone(),
+        key: cfg.mavlink_key.clone(),
     };
     let links = link::open(
         &cfg.mavlink,
         &cfg.mavlink_to,
+        cfg.mavlink_link_id,
         &ctx,
         &mut threads,
         &mut |name| {

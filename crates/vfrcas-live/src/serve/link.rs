@@ -17,6 +17,11 @@
 //!
 //! UDP datagrams are parsed with [`Parser::push_datagram`] (a frame never spans two); the
 //! stream links with [`Parser::push`] (frames split across reads are joined).
+//!
+//! Each peer is answered in the MAVLink version of the last frame it sent (v1 frames made
+//! with [`to_v1`]); a destination not heard from yet (`udpout:`, `--mavlink-to`, a TCP peer
+//! that has sent nothing) gets v2. With a signing key, incoming frames are verified and
+//! unsigned ones refused (counted per link), and every frame sent is signed (v2 only, then).
 
 use std::fmt;
 use std::fs::File;
@@ -28,7 +33,10 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use vfrcas_formats::mavlink::{Frame, MavlinkStats, Message, Parser};
+use vfrcas_formats::mavlink::{
+    signing_timestamp_now, to_v1, Frame, MavlinkStats, Message, Parser, Signer, SigningKey,
+    Version,
+};
 
 use super::config::ServeError;
 use super::feeds::Event;
@@ -182,7 +190,8 @@ impl LinkSpec {
     }
 }
 
-/// One MAVLink peer: the link it is on, and its address there (none on a serial link).
+/// One MAVLink peer: the link it is on, and its address there (none on a serial link), and
+/// the version it speaks. Two peers are the same when their link and address are.
 #[derive(Clone, Debug)]
 pub struct Peer {
     /// The link's index in the service's list.
@@ -191,6 +200,8 @@ pub struct Peer {
     pub addr: Option<SocketAddr>,
     /// The link, for the operator.
     pub name: Arc<str>,
+    /// The version of the last frame it sent: it is answered in it.
+    pub version: Version,
 }
 
 impl PartialEq for Peer {
@@ -215,6 +226,7 @@ impl Peer {
             link: 0,
             addr: Some(addr),
             name: Arc::from("udpin"),
+            version: Version::V2,
         }
     }
 }
@@ -264,6 +276,8 @@ pub struct Links {
     to: Vec<SocketAddr>,
     /// Frames that could not be written (a stream peer too slow, a full serial buffer).
     pub send_errors: u64,
+    /// Signs every frame sent, with `--mavlink-key`.
+    signer: Option<Signer>,
 }
 
 impl Links {
@@ -275,15 +289,35 @@ impl Links {
             }],
             to,
             send_errors: 0,
+            signer: None,
         }
     }
 
-    /// Sends `frame` to every peer of every link: on UDP links to the peers in `heard` and a
-    /// `udpout:` link's destination, and from the first UDP link to the `--mavlink-to`
-    /// addresses; on stream links to every connection. `encode` gives the bytes for a peer
-    /// (its MAVLink version); `None` is for a destination not heard from. Returns the frames
-    /// sent.
-    pub fn send(&mut self, heard: &[Peer], encode: &dyn Fn(Option<&Peer>) -> Vec<u8>) -> u64 {
+    /// Signs the frames sent from now on with `key` and `link_id`.
+    pub fn sign_with(&mut self, key: SigningKey, link_id: u8) {
+        self.signer = Some(Signer::new(key, link_id));
+    }
+
+    /// Sends `frame` (an unsigned v2 frame, as [`vfrcas_formats::mavlink::Encoder`] writes
+    /// it) to every peer of every link: on UDP links to the peers in `heard` and a `udpout:`
+    /// link's destination, and from the first UDP link to the `--mavlink-to` addresses; on
+    /// stream links to every connection. A peer heard in v1 gets it in v1; with a key, every
+    /// destination gets it signed. Returns the frames sent.
+    pub fn send(&mut self, heard: &[Peer], frame: &[u8]) -> u64 {
+        let signed = self
+            .signer
+            .as_mut()
+            .map(|s| s.sign(frame, signing_timestamp_now()));
+        let v2: &[u8] = signed.as_deref().unwrap_or(frame);
+        let v1 = (signed.is_none() && heard.iter().any(|p| p.version == Version::V1))
+            .then(|| to_v1(frame))
+            .flatten();
+        let encode = |p: Option<&Peer>| -> &[u8] {
+            match (p, &v1) {
+                (Some(p), Some(v1)) if p.version == Version::V1 => v1,
+                _ => v2,
+            }
+        };
         let mut sent = 0u64;
         let mut first_udp = true;
         let mut errors = 0u64;
@@ -305,7 +339,7 @@ impl Links {
                     }
                     first_udp = false;
                     for (a, p) in dests {
-                        if sock.send_to(&encode(p), a).is_ok() {
+                        if sock.send_to(encode(p), a).is_ok() {
                             sent += 1;
                         }
                     }
@@ -315,7 +349,7 @@ impl Links {
                     let heard: Vec<&Peer> = here.collect();
                     conns.retain_mut(|(addr, w)| {
                         let p = heard.iter().find(|p| p.addr == *addr).copied();
-                        match w.send(&encode(p)) {
+                        match w.send(encode(p)) {
                             Ok(()) => {
                                 sent += 1;
                                 true
@@ -344,13 +378,24 @@ impl Links {
 pub(super) struct Ctx {
     pub(super) tx: SyncSender<Event>,
     pub(super) halt: Arc<AtomicBool>,
+    /// Verify incoming signatures and refuse unsigned frames.
+    pub(super) key: Option<SigningKey>,
+}
+
+fn parser(key: &Option<SigningKey>) -> Parser {
+    match key {
+        Some(k) => Parser::with_signing(k.clone()),
+        None => Parser::new(),
+    }
 }
 
 /// Sends the events of the frames a peer sent; false when the service has stopped listening.
 fn deliver(frames: Vec<Frame>, peer: &Peer, tx: &SyncSender<Event>) -> bool {
     let mut traffic = Vec::new();
     let mut heard = false;
+    let mut peer = peer.clone();
     for f in frames {
+        peer.version = f.version;
         match f.message {
             Message::GlobalPosition(g) => {
                 if tx.send(Event::Own(g, peer.clone(), f.system_id)).is_err() {
@@ -377,9 +422,18 @@ struct Tally {
     total: Arc<Mutex<MavlinkStats>>,
     last: MavlinkStats,
     told: Option<Instant>,
+    /// Signing counters are told (a key is set).
+    signing: bool,
 }
 
 impl Tally {
+    fn new(signing: bool) -> Tally {
+        Tally {
+            signing,
+            ..Tally::default()
+        }
+    }
+
     /// Adds what `parser` counted since the last call, and tells the loop every 0.5 s.
     fn sync(&mut self, parser: &Parser, idx: usize, tx: &SyncSender<Event>, extra: &str) {
         let now = parser.stats;
@@ -392,10 +446,24 @@ impl Tally {
             t.bad_payload += now.bad_payload - l.bad_payload;
             t.other_messages += now.other_messages - l.other_messages;
             t.garbage_bytes += now.garbage_bytes - l.garbage_bytes;
-            format!(
+            t.unsupported_incompat += now.unsupported_incompat - l.unsupported_incompat;
+            t.bad_signature += now.bad_signature - l.bad_signature;
+            t.unsigned_refused += now.unsigned_refused - l.unsigned_refused;
+            t.replayed += now.replayed - l.replayed;
+            let mut line = format!(
                 "{}{} frames, {} bad checksum, {} bad payload, {} other messages, {} garbage bytes",
                 extra, t.frames, t.bad_checksum, t.bad_payload, t.other_messages, t.garbage_bytes
-            )
+            );
+            if t.unsupported_incompat > 0 {
+                line += &format!(", {} unsupported incompat flags", t.unsupported_incompat);
+            }
+            if self.signing {
+                line += &format!(
+                    ", {} unsigned refused, {} bad signatures, {} replayed",
+                    t.unsigned_refused, t.bad_signature, t.replayed
+                );
+            }
+            line
         };
         if self.told.is_none_or(|t| t.elapsed() > Duration::from_millis(500)) {
             self.told = Some(Instant::now());
@@ -408,6 +476,7 @@ impl Tally {
             total: self.total.clone(),
             last: MavlinkStats::default(),
             told: None,
+            signing: self.signing,
         }
     }
 }
@@ -423,11 +492,12 @@ fn resolve(spec: &LinkSpec, hp: &str) -> Result<SocketAddr, ServeError> {
         .ok_or_else(|| ServeError::Config(format!("MAVLink {spec}: {hp} has no address")))
 }
 
-/// Opens the links, starting a reader thread for each (and a thread per TCP client);
+/// Opens the links (signing with `ctx.key` and `link_id`), starting a reader thread for each (and a thread per TCP client);
 /// `feed_idx(name)` registers a link in the operator's feed list and returns its index.
 pub(super) fn open(
     specs: &[LinkSpec],
     to: &[SocketAddr],
+    link_id: u8,
     ctx: &Ctx,
     threads: &mut Vec<JoinHandle<()>>,
     feed_idx: &mut dyn FnMut(String) -> usize,
@@ -437,6 +507,9 @@ pub(super) fn open(
         to: to.to_vec(),
         ..Links::default()
     };
+    if let Some(k) = &ctx.key {
+        links.sign_with(k.clone(), link_id);
+    }
     for (i, spec) in specs.iter().enumerate() {
         let open = match spec {
             LinkSpec::UdpIn(hp) | LinkSpec::UdpOut(hp) => {
@@ -545,11 +618,11 @@ fn spawn_udp(
     idx: usize,
     ctx: &Ctx,
 ) -> JoinHandle<()> {
-    let (tx, halt) = (ctx.tx.clone(), ctx.halt.clone());
+    let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
     std::thread::spawn(move || {
         let _ = sock.set_read_timeout(Some(Duration::from_millis(50)));
-        let mut parser = Parser::new();
-        let mut tally = Tally::default();
+        let mut parser = parser(&key);
+        let mut tally = Tally::new(key.is_some());
         let mut buf = [0u8; 2048];
         while !halt.load(Ordering::Relaxed) {
             if let Ok((n, from)) = sock.recv_from(&mut buf) {
@@ -557,6 +630,7 @@ fn spawn_udp(
                     link,
                     addr: Some(from),
                     name: name.clone(),
+                    version: Version::V2,
                 };
                 if !deliver(parser.push_datagram(&buf[..n]), &peer, &tx) {
                     return;
@@ -569,7 +643,9 @@ fn spawn_udp(
 
 /// Reads one stream connection until it closes, fails or the service stops; returns why it
 /// ended (`None`: the service stopped).
+#[allow(clippy::too_many_arguments)]
 fn read_stream(
+    mut parser: Parser,
     r: &mut dyn Read,
     peer: &Peer,
     tally: &mut Tally,
@@ -578,7 +654,6 @@ fn read_stream(
     halt: &AtomicBool,
     extra: &dyn Fn() -> String,
 ) -> Option<String> {
-    let mut parser = Parser::new();
     let mut buf = [0u8; 4096];
     loop {
         if halt.load(Ordering::Relaxed) {
@@ -628,11 +703,11 @@ fn spawn_tcp_client(
     idx: usize,
     ctx: &Ctx,
 ) -> JoinHandle<()> {
-    let (tx, halt) = (ctx.tx.clone(), ctx.halt.clone());
+    let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
     std::thread::spawn(move || {
         let mut backoff = Duration::from_millis(250);
         let mut last_error: Option<String> = None;
-        let mut tally = Tally::default();
+        let mut tally = Tally::new(key.is_some());
         while !halt.load(Ordering::Relaxed) {
             let stream = hp
                 .to_socket_addrs()
@@ -667,8 +742,10 @@ fn spawn_tcp_client(
                 link,
                 addr: Some(addr),
                 name: name.clone(),
+                version: Version::V2,
             };
             let why = read_stream(
+                parser(&key),
                 &mut stream,
                 &peer,
                 &mut tally,
@@ -695,9 +772,9 @@ fn spawn_tcp_server(
     idx: usize,
     ctx: &Ctx,
 ) -> JoinHandle<()> {
-    let (tx, halt) = (ctx.tx.clone(), ctx.halt.clone());
+    let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
     std::thread::spawn(move || {
-        let tally = Tally::default();
+        let tally = Tally::new(key.is_some());
         let mut clients: Vec<JoinHandle<()>> = Vec::new();
         while !halt.load(Ordering::Relaxed) {
             clients.retain(|c| !c.is_finished());
@@ -728,13 +805,15 @@ fn spawn_tcp_server(
                 link,
                 addr: Some(addr),
                 name: name.clone(),
+                version: Version::V2,
             };
-            let (tx, halt, conns, mut tally, name) = (
+            let (tx, halt, conns, mut tally, name, key) = (
                 tx.clone(),
                 halt.clone(),
                 conns.clone(),
                 tally.fork(),
                 name.clone(),
+                key.clone(),
             );
             let count = conns.clone();
             clients.push(std::thread::spawn(move || {
@@ -743,7 +822,16 @@ fn spawn_tcp_server(
                     let n = count.lock().map(|c| c.len()).unwrap_or(0);
                     format!("{n} clients, ")
                 };
-                let why = read_stream(&mut stream, &peer, &mut tally, idx, &tx, &halt, &extra);
+                let why = read_stream(
+                    parser(&key),
+                    &mut stream,
+                    &peer,
+                    &mut tally,
+                    idx,
+                    &tx,
+                    &halt,
+                    &extra,
+                );
                 if let Ok(mut c) = conns.lock() {
                     c.retain(|(a, _)| *a != Some(addr));
                 }
@@ -853,16 +941,26 @@ impl Read for SerialReader {
 }
 
 fn spawn_serial(file: File, link: usize, name: Arc<str>, idx: usize, ctx: &Ctx) -> JoinHandle<()> {
-    let (tx, halt) = (ctx.tx.clone(), ctx.halt.clone());
+    let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
     std::thread::spawn(move || {
         let peer = Peer {
             link,
             addr: None,
             name: name.clone(),
+            version: Version::V2,
         };
-        let mut tally = Tally::default();
+        let mut tally = Tally::new(key.is_some());
         let mut r = SerialReader(file);
-        if let Some(why) = read_stream(&mut r, &peer, &mut tally, idx, &tx, &halt, &String::new)
+        if let Some(why) = read_stream(
+            parser(&key),
+            &mut r,
+            &peer,
+            &mut tally,
+            idx,
+            &tx,
+            &halt,
+            &String::new,
+        )
         {
             let _ = tx.send(Event::Log(format!("MAVLink {name}: {why}")));
         }

@@ -213,7 +213,7 @@ impl Loop<'_> {
     fn send(&mut self, frame: &[u8]) {
         let Some(links) = &mut self.links else { return };
         let heard: Vec<Peer> = self.peers.iter().map(|p| p.0.clone()).collect();
-        self.summary.mavlink_sent += links.send(&heard, &|_| frame.to_vec());
+        self.summary.mavlink_sent += links.send(&heard, frame);
     }
 
     fn event(&mut self, t: f64, ev: Event, counters: &mut [String], log: &mut dyn Write) {
@@ -271,7 +271,8 @@ impl Loop<'_> {
     fn add_peer(&mut self, from: Peer, t: f64, log: &mut dyn Write) {
         self.peers.retain(|p| t - p.1 <= PEER_TIMEOUT_S);
         if let Some(p) = self.peers.iter_mut().find(|p| p.0 == from) {
-            p.1 = t;
+            // The version it speaks now.
+            *p = (from, t);
             return;
         }
         if self.peers.len() >= MAX_PEERS {
