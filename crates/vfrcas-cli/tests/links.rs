@@ -75,7 +75,14 @@ impl Serve {
         let mut child = vfrcas()
             .arg("serve")
             .args(args)
-            .args(["--ownship-icao", "3C6444", "--stale-s", "1.5", "--status-s", "1"])
+            .args([
+                "--ownship-icao",
+                "3C6444",
+                "--stale-s",
+                "1.5",
+                "--status-s",
+                "1",
+            ])
             .arg("--out")
             .arg(&out)
             .stderr(Stdio::piped())
@@ -335,7 +342,10 @@ fn a_signing_pymavlink_gets_signed_advisories() {
         let texts = got["statustext"].as_array().unwrap();
         assert!(texts.iter().all(|t| t["signed"] == true), "{got}");
         let status = log.lines().rfind(|l| l.contains("feeds:")).unwrap();
-        assert!(status.contains(" 0 unsigned refused, 0 bad signatures"), "{status}");
+        assert!(
+            status.contains(" 0 unsigned refused, 0 bad signatures"),
+            "{status}"
+        );
     }
 }
 
@@ -344,7 +354,9 @@ fn unsigned_frames_are_refused_when_a_key_is_set() {
     if let Some((got, log)) = head_on_signed(Link::UdpOut, 2, None, Some(KEY)) {
         let texts = got["statustext"].as_array().unwrap();
         assert!(
-            !texts.iter().any(|t| t["text"].as_str().unwrap().contains("RA")),
+            !texts
+                .iter()
+                .any(|t| t["text"].as_str().unwrap().contains("RA")),
             "{got}"
         );
         assert!(!got["heartbeats"].as_array().unwrap().is_empty(), "{got}");
@@ -359,12 +371,18 @@ fn unsigned_frames_are_refused_when_a_key_is_set() {
     }
     // A key that is not one.
     let (ok, err) = run_cli(&["serve", "--mavlink", "127.0.0.1:0", "--mavlink-key", "abc"]);
-    assert!(!ok && err.contains("--mavlink-key: a MAVLink signing key in hex is 64"), "{err}");
+    assert!(
+        !ok && err.contains("--mavlink-key: a MAVLink signing key in hex is 64"),
+        "{err}"
+    );
 }
 
 fn run_cli(args: &[&str]) -> (bool, String) {
     let o = vfrcas().args(args).output().unwrap();
-    (o.status.success(), String::from_utf8_lossy(&o.stderr).to_string())
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    )
 }
 
 #[test]
@@ -373,9 +391,15 @@ fn addresses_that_cannot_work_are_told_once_and_clearly() {
     assert!(!ok);
     assert!(err.contains("unknown scheme 'mcast:'"), "{err}");
     let (ok, err) = run_cli(&["serve", "--mavlink", "udpin:0.0.0.0:145500"]);
-    assert!(!ok && err.contains("port '145500' is not a number from 0 to 65535"), "{err}");
+    assert!(
+        !ok && err.contains("port '145500' is not a number from 0 to 65535"),
+        "{err}"
+    );
     let (ok, err) = run_cli(&["serve", "--mavlink", "/dev/ttyACM0,12345"]);
-    assert!(!ok && err.contains("baud rate 12345 is not one termios supports"), "{err}");
+    assert!(
+        !ok && err.contains("baud rate 12345 is not one termios supports"),
+        "{err}"
+    );
     let (ok, err) = run_cli(&["serve", "--mavlink", "/dev/vfrcas-no-such-tty,57600"]);
     assert!(!ok);
     assert!(
@@ -437,14 +461,20 @@ fn a_tar1090_aircraft_json_over_http_gives_the_advisory() {
     let v = right_right(&lines).unwrap_or_else(|| panic!("no right_right:\n{log}"));
     assert_eq!(v["intruders"][0]["id"], "4840D6", "{v}");
     assert!(log.contains("new track 4840D6"), "{log}");
-    assert!(log.contains("new track ~2D4E1F"), "the TIS-B track file: {log}");
+    assert!(
+        log.contains("new track ~2D4E1F"),
+        "the TIS-B track file: {log}"
+    );
     assert!(
         log.contains("dropped: aircraft.json: aircraft 4 (3c4b27): field 'lat'"),
         "{log}"
     );
     // Polled 5 times a second, positions new twice a second: each taken once.
     let status = log.lines().rfind(|l| l.contains("feeds:")).unwrap();
-    assert!(status.contains(&format!("aircraft.json {url} (")), "{status}");
+    assert!(
+        status.contains(&format!("aircraft.json {url} (")),
+        "{status}"
+    );
     assert!(status.contains(" 0 failed"), "{status}");
     assert!(status.contains(" 0 duplicate"), "{status}");
 }
@@ -507,7 +537,9 @@ fn a_readsb_write_json_file_is_followed_and_a_404_is_named() {
     let (log, lines) = serve.finish();
     assert!(right_right(&lines).is_some(), "{log}");
     assert!(
-        log.contains(&format!("aircraft.json {url}: HTTP 404 Not Found; retrying")),
+        log.contains(&format!(
+            "aircraft.json {url}: HTTP 404 Not Found; retrying"
+        )),
         "{log}"
     );
     assert_eq!(log.matches("HTTP 404").count(), 1, "told once: {log}");

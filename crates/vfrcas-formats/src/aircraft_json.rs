@@ -216,7 +216,7 @@ fn aircraft(v: &Value, index: usize, now: f64) -> Result<Aircraft, AircraftJsonE
         .string("flight")?
         .map(str::trim)
         .filter(|s| !s.is_empty())
-        .map(|s| clip(s));
+        .map(clip);
     let lat = f.num("lat", -90.0, 90.0)?;
     let lon = f.num("lon", -180.0, 180.0)?;
     if let (Some(lat), Some(lon)) = (lat, lon) {
@@ -434,8 +434,8 @@ pub fn read_snapshots_counted(
             }
         };
         stats.documents += 1;
-        let snap = from_value(&doc)
-            .map_err(|e| fail(format!("document {}: {e}", stats.documents)))?;
+        let snap =
+            from_value(&doc).map_err(|e| fail(format!("document {}: {e}", stats.documents)))?;
         stats.aircraft += (snap.aircraft.len() + snap.bad.len()) as u64;
         stats.bad += snap.bad.len() as u64;
         for a in snap.aircraft {
@@ -506,7 +506,10 @@ mod tests {
         assert!((g.vertical_rate_m_s.unwrap() - 300.0 * 0.3048 / 60.0).abs() < 1e-12);
         // No position: no position time; a balloon.
         let b = &s.aircraft[3];
-        assert_eq!((b.position_time_s, b.update.category), (None, Some(Category::Balloon)));
+        assert_eq!(
+            (b.position_time_s, b.update.category),
+            (None, Some(Category::Balloon))
+        );
         // The bad ones, each named, the others kept.
         let bad: Vec<String> = s.bad.iter().map(|e| e.to_string()).collect();
         assert_eq!(
@@ -597,10 +600,20 @@ mod tests {
         let times: Vec<f64> = rows.iter().map(|r| (r.0 * 10.0).round() / 10.0).collect();
         assert_eq!(times, [99.7, 101.5, 102.8]);
         assert_eq!(stats.documents, 4);
-        assert_eq!((stats.positions, stats.repeated_or_no_position, stats.bad), (3, 1, 4));
+        assert_eq!(
+            (stats.positions, stats.repeated_or_no_position, stats.bad),
+            (3, 1, 4)
+        );
         let e = read_snapshots(b"{\"now\":1,\"aircraft\":[]}\n{oops", "log").unwrap_err();
-        assert!(e.to_string().starts_with("log: document 2 (byte 23): not JSON"), "{e}");
-        assert!(read_snapshots(b"  ", "log").unwrap_err().to_string().contains("no aircraft.json"));
+        assert!(
+            e.to_string()
+                .starts_with("log: document 2 (byte 23): not JSON"),
+            "{e}"
+        );
+        assert!(read_snapshots(b"  ", "log")
+            .unwrap_err()
+            .to_string()
+            .contains("no aircraft.json"));
         assert!(sniff(doc(1.0, 0.0, 1.0).as_bytes()));
         assert!(!sniff(b"[{\"timestamp\": 1}]"));
     }

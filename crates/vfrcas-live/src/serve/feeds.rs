@@ -12,12 +12,12 @@ use std::time::{Duration, Instant};
 
 use vfrcas_formats::aircraft_json;
 use vfrcas_formats::feed::Update;
-use vfrcas_formats::mavlink::GlobalPosition;
 use vfrcas_formats::sbs;
 
+pub(super) use super::link::Event;
+use super::link::{self, Links};
 use crate::serve::config::{ServeConfig, ServeError};
 use crate::serve::http;
-use crate::serve::link::{self, Links, Peer};
 
 /// A decoder of one TCP feed's byte stream.
 pub trait FeedDecoder: Send {
@@ -86,17 +86,6 @@ impl FeedDecoder for BeastFeed {
     fn last_error(&self) -> Option<String> {
         self.last_error.clone()
     }
-}
-
-pub(super) enum Event {
-    /// A GLOBAL_POSITION_INT, the peer it came from and the sender's system id.
-    Own(GlobalPosition, Peer, u8),
-    /// Traffic reports, each with the age it had when it was received, s.
-    Traffic(Vec<(Update, f64)>),
-    /// A MAVLink peer was heard (a frame other than GLOBAL_POSITION_INT).
-    Peer(Peer),
-    Log(String),
-    Counters(usize, String),
 }
 
 fn spawn_tcp(

@@ -142,7 +142,9 @@ pub fn get(url: &Url, timeout: Duration) -> Result<Vec<u8>, String> {
     let header = |name: &str| {
         head.split("\r\n").skip(1).find_map(|l| {
             let (k, v) = l.split_once(':')?;
-            k.trim().eq_ignore_ascii_case(name).then(|| v.trim().to_string())
+            k.trim()
+                .eq_ignore_ascii_case(name)
+                .then(|| v.trim().to_string())
         })
     };
     if (300..400).contains(&code) {
@@ -154,11 +156,12 @@ pub fn get(url: &Url, timeout: Duration) -> Result<Vec<u8>, String> {
     if code != 200 {
         return Err(format!("HTTP {code} {reason}"));
     }
-    let chunked = header("transfer-encoding")
-        .is_some_and(|v| v.to_ascii_lowercase().contains("chunked"));
-    if let Some(enc) = header("content-encoding").filter(|e| !e.eq_ignore_ascii_case("identity"))
-    {
-        return Err(format!("the body is {enc}-encoded, which was not asked for"));
+    let chunked =
+        header("transfer-encoding").is_some_and(|v| v.to_ascii_lowercase().contains("chunked"));
+    if let Some(enc) = header("content-encoding").filter(|e| !e.eq_ignore_ascii_case("identity")) {
+        return Err(format!(
+            "the body is {enc}-encoded, which was not asked for"
+        ));
     }
     if chunked {
         return r.chunked();
@@ -270,8 +273,12 @@ impl Reader {
         loop {
             let l = self.line()?;
             let size = l.split(';').next().unwrap_or("").trim();
-            let n = usize::from_str_radix(size, 16)
-                .map_err(|_| format!("chunk size '{}' is not hex", size.chars().take(20).collect::<String>()))?;
+            let n = usize::from_str_radix(size, 16).map_err(|_| {
+                format!(
+                    "chunk size '{}' is not hex",
+                    size.chars().take(20).collect::<String>()
+                )
+            })?;
             if n == 0 {
                 // Trailers, up to the empty line; a server that closes here is fine too.
                 while let Ok(t) = self.line() {
@@ -339,25 +346,48 @@ mod tests {
         let u = Url::parse("HTTP://10.0.0.5").unwrap();
         assert_eq!((u.port, u.path.as_str()), (80, "/"));
         let u = Url::parse("http://[::1]:8080/skyaware/data/aircraft.json?x=1#f").unwrap();
-        assert_eq!((u.host.as_str(), u.path.as_str()), ("[::1]", "/skyaware/data/aircraft.json?x=1"));
-        assert!(Url::parse("https://x/y").unwrap_err().contains("https is not supported"));
+        assert_eq!(
+            (u.host.as_str(), u.path.as_str()),
+            ("[::1]", "/skyaware/data/aircraft.json?x=1")
+        );
+        assert!(Url::parse("https://x/y")
+            .unwrap_err()
+            .contains("https is not supported"));
         assert!(Url::parse("ftp://x/y").unwrap_err().contains("not http"));
-        assert!(Url::parse("http://x:99999/").unwrap_err().contains("port '99999'"));
-        assert!(Url::parse("/run/readsb/aircraft.json").unwrap_err().contains("not an http"));
+        assert!(Url::parse("http://x:99999/")
+            .unwrap_err()
+            .contains("port '99999'"));
+        assert!(Url::parse("/run/readsb/aircraft.json")
+            .unwrap_err()
+            .contains("not an http"));
     }
 
     #[test]
     fn a_content_length_body_is_read_whole_across_reads() {
         let body = b"{\"now\": 1, \"aircraft\": []}";
-        let head = format!("HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n", body.len());
+        let head = format!(
+            "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+            body.len()
+        );
         let (url, h) = serve_once(
-            vec![head.as_bytes()[..10].to_vec(), head.as_bytes()[10..].to_vec(), body[..5].to_vec(), body[5..].to_vec()],
+            vec![
+                head.as_bytes()[..10].to_vec(),
+                head.as_bytes()[10..].to_vec(),
+                body[..5].to_vec(),
+                body[5..].to_vec(),
+            ],
             Duration::from_millis(20),
         );
         assert_eq!(get(&url, Duration::from_secs(2)).unwrap(), body);
         let req = h.join().unwrap();
-        assert!(req.starts_with("GET /data/aircraft.json HTTP/1.1\r\n"), "{req}");
-        assert!(req.contains(&format!("Host: 127.0.0.1:{}\r\n", url.port)), "{req}");
+        assert!(
+            req.starts_with("GET /data/aircraft.json HTTP/1.1\r\n"),
+            "{req}"
+        );
+        assert!(
+            req.contains(&format!("Host: 127.0.0.1:{}\r\n", url.port)),
+            "{req}"
+        );
         assert!(req.contains("Accept-Encoding: identity\r\n"), "{req}");
     }
 
@@ -383,9 +413,15 @@ mod tests {
             vec![b"HTTP/1.1 404 Not Found\r\nContent-Length: 9\r\n\r\nnot found".to_vec()],
             Duration::ZERO,
         );
-        assert_eq!(get(&url, Duration::from_secs(2)).unwrap_err(), "HTTP 404 Not Found");
+        assert_eq!(
+            get(&url, Duration::from_secs(2)).unwrap_err(),
+            "HTTP 404 Not Found"
+        );
         let (url, _h) = serve_once(
-            vec![b"HTTP/1.1 301 Moved Permanently\r\nLocation: /tar1090/data/aircraft.json\r\n\r\n".to_vec()],
+            vec![
+                b"HTTP/1.1 301 Moved Permanently\r\nLocation: /tar1090/data/aircraft.json\r\n\r\n"
+                    .to_vec(),
+            ],
             Duration::ZERO,
         );
         assert_eq!(
@@ -394,11 +430,17 @@ mod tests {
         );
         // A server that sends half a body and then nothing.
         let (url, _h) = serve_once(
-            vec![b"HTTP/1.1 200 OK\r\nContent-Length: 100\r\n\r\n{\"now\"".to_vec(), Vec::new()],
+            vec![
+                b"HTTP/1.1 200 OK\r\nContent-Length: 100\r\n\r\n{\"now\"".to_vec(),
+                Vec::new(),
+            ],
             Duration::from_millis(1500),
         );
         let t = Instant::now();
-        assert_eq!(get(&url, Duration::from_millis(300)).unwrap_err(), "timed out");
+        assert_eq!(
+            get(&url, Duration::from_millis(300)).unwrap_err(),
+            "timed out"
+        );
         assert!(t.elapsed() < Duration::from_millis(1000));
         // Closed early: the body is cut short.
         let (url, _h) = serve_once(
@@ -411,9 +453,17 @@ mod tests {
         );
         // Not HTTP at all, and nobody listening.
         let (url, _h) = serve_once(vec![b"SSH-2.0-OpenSSH\r\n\r\n".to_vec()], Duration::ZERO);
-        assert!(get(&url, Duration::from_secs(2)).unwrap_err().starts_with("not an HTTP/1.x answer"));
-        let port = TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        assert!(get(&url, Duration::from_secs(2))
+            .unwrap_err()
+            .starts_with("not an HTTP/1.x answer"));
+        let port = TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
         let url = Url::parse(&format!("http://127.0.0.1:{port}/")).unwrap();
-        assert!(get(&url, Duration::from_secs(1)).unwrap_err().starts_with("cannot connect"));
+        assert!(get(&url, Duration::from_secs(1))
+            .unwrap_err()
+            .starts_with("cannot connect"));
     }
 }

@@ -519,8 +519,8 @@ impl Loop<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::net::UdpSocket;
     use crate::track::TrackConfig;
+    use std::net::UdpSocket;
     use vfrcas_formats::feed::Update;
 
     /// 4840D6 at `north_east` m from `r0`, 1000 m up, flying south at 50 m/s.
@@ -563,7 +563,12 @@ mod tests {
             l.event(t, Event::Own(own(ms), from.clone(), 1), &mut [], &mut log);
         }
         // Another vehicle's position (system 2) is not the ownship.
-        l.event(0.5, Event::Own(own(90_000), from.clone(), 2), &mut [], &mut log);
+        l.event(
+            0.5,
+            Event::Own(own(90_000), from.clone(), 2),
+            &mut [],
+            &mut log,
+        );
         assert_eq!(l.other_system_positions, 1);
         // 50_050 is older and 50_100 a repeat: dropped; 1_000 is 49 s back: a reboot.
         assert_eq!(l.own_out_of_order, 2);

@@ -23,6 +23,13 @@
 //! that has sent nothing) gets v2. With a signing key, incoming frames are verified and
 //! unsigned ones refused (counted per link), and every frame sent is signed (v2 only, then).
 
+mod serial;
+mod spec;
+
+use serial::{open_serial, write_serial, SerialReader};
+
+pub use spec::{LinkSpec, BAUD_RATES, DEFAULT_BAUD};
+
 use std::fmt;
 use std::fs::File;
 use std::io::{Read, Write};
@@ -33,161 +40,25 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use vfrcas_formats::feed::Update;
 use vfrcas_formats::mavlink::{
-    signing_timestamp_now, to_v1, Frame, MavlinkStats, Message, Parser, Signer, SigningKey,
-    Version,
+    signing_timestamp_now, to_v1, Frame, GlobalPosition, MavlinkStats, Message, Parser, Signer,
+    SigningKey, Version,
 };
 
 use super::config::ServeError;
-use super::feeds::Event;
 
-/// The baud rate of a serial link given without one (MAVProxy's default).
-pub const DEFAULT_BAUD: u32 = 57600;
-
-/// The baud rates termios has a constant for (Linux `Bnnn`).
-pub const BAUD_RATES: [u32; 30] = [
-    50, 75, 110, 134, 150, 200, 300, 600, 1200, 1800, 2400, 4800, 9600, 19200, 38400, 57600,
-    115200, 230400, 460800, 500000, 576000, 921600, 1000000, 1152000, 1500000, 2000000, 2500000,
-    3000000, 3500000, 4000000,
-];
-
-/// Where a MAVLink link goes, as given on the command line.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum LinkSpec {
-    /// Bind `host:port` and answer every peer heard.
-    UdpIn(String),
-    /// Send to `host:port` from an ephemeral socket, and answer what comes back.
-    UdpOut(String),
-    /// Connect to a TCP server at `host:port`, reconnecting when it drops.
-    TcpClient(String),
-    /// Listen on `host:port` and accept clients, each a peer.
-    TcpServer(String),
-    /// A serial device.
-    Serial {
-        /// The device, e.g. `/dev/ttyACM0`.
-        path: String,
-        /// Its baud rate.
-        baud: u32,
-    },
-}
-
-impl fmt::Display for LinkSpec {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LinkSpec::UdpIn(a) => write!(f, "udpin:{a}"),
-            LinkSpec::UdpOut(a) => write!(f, "udpout:{a}"),
-            LinkSpec::TcpClient(a) => write!(f, "tcp:{a}"),
-            LinkSpec::TcpServer(a) => write!(f, "tcpin:{a}"),
-            LinkSpec::Serial { path, baud } => write!(f, "{path},{baud}"),
-        }
-    }
-}
-
-impl std::str::FromStr for LinkSpec {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        LinkSpec::parse(s)
-    }
-}
-
-const SCHEMES: &str = "udpin:, udpout:, udp:, tcp:, tcpin:, serial: or a device path";
-
-/// Checks `host:port` (a host name, an IPv4 address or a bracketed IPv6 address, and a port
-/// number) and returns it as given.
-fn host_port(whole: &str, hp: &str) -> Result<String, String> {
-    let Some((host, port)) = hp.rsplit_once(':') else {
-        return Err(format!(
-            "MAVLink address '{whole}': '{hp}' is not HOST:PORT (e.g. 127.0.0.1:14550)"
-        ));
-    };
-    if host.is_empty() {
-        return Err(format!(
-            "MAVLink address '{whole}': no host before the port (0.0.0.0:{port} listens on every interface)"
-        ));
-    }
-    if host.contains(':') && !(host.starts_with('[') && host.ends_with(']')) {
-        return Err(format!(
-            "MAVLink address '{whole}': an IPv6 host is written in brackets, [{host}]:{port}"
-        ));
-    }
-    if port.is_empty() || !port.bytes().all(|b| b.is_ascii_digit()) || port.parse::<u16>().is_err()
-    {
-        return Err(format!(
-            "MAVLink address '{whole}': port '{port}' is not a number from 0 to 65535"
-        ));
-    }
-    Ok(hp.to_string())
-}
-
-/// A serial device and its baud rate: `PATH`, `PATH,BAUD` or `PATH:BAUD`.
-fn serial(whole: &str, s: &str) -> Result<LinkSpec, String> {
-    let (path, baud) = match s.rsplit_once([',', ':']) {
-        Some((p, b)) if !b.contains('/') => (p, Some(b)),
-        _ => (s, None),
-    };
-    if path.is_empty() {
-        return Err(format!("MAVLink address '{whole}': no serial device"));
-    }
-    let baud = match baud {
-        None => DEFAULT_BAUD,
-        Some(b) => {
-            let n: u32 = b.trim().parse().map_err(|_| {
-                format!("MAVLink address '{whole}': baud rate '{b}' is not a number")
-            })?;
-            if !BAUD_RATES.contains(&n) {
-                return Err(format!(
-                    "MAVLink address '{whole}': baud rate {n} is not one termios supports (e.g. 57600, 115200, 921600)"
-                ));
-            }
-            n
-        }
-    };
-    Ok(LinkSpec::Serial {
-        path: path.to_string(),
-        baud,
-    })
-}
-
-impl LinkSpec {
-    /// Parses a link address: `udpin:`, `udpout:`, `udp:` (= udpin, as mavutil has it), `tcp:`,
-    /// `tcpin:` and `HOST:PORT`, a bare `HOST:PORT` (UDP in), or a serial device
-    /// (`/dev/ttyACM0`, `/dev/ttyACM0,57600`, `/dev/ttyUSB0:921600`, `serial:/dev/ttyS0:57600`).
-    pub fn parse(s: &str) -> Result<LinkSpec, String> {
-        let t = s.trim();
-        if t.is_empty() {
-            return Err("MAVLink address: empty".into());
-        }
-        if t.starts_with('/') {
-            return serial(s, t);
-        }
-        if let Some((scheme, rest)) = t.split_once(':') {
-            match scheme.to_ascii_lowercase().as_str() {
-                "udpin" | "udp" => return host_port(s, rest).map(LinkSpec::UdpIn),
-                "udpout" => return host_port(s, rest).map(LinkSpec::UdpOut),
-                "tcp" => return host_port(s, rest).map(LinkSpec::TcpClient),
-                "tcpin" => return host_port(s, rest).map(LinkSpec::TcpServer),
-                "serial" => return serial(s, rest),
-                _ => {}
-            }
-            let bare_port = !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_digit());
-            if bare_port || t.starts_with('[') {
-                return host_port(s, t).map(LinkSpec::UdpIn);
-            }
-            if !scheme.is_empty() && scheme.bytes().all(|b| b.is_ascii_alphanumeric()) {
-                return Err(format!(
-                    "MAVLink address '{s}': unknown scheme '{scheme}:'; use {SCHEMES}"
-                ));
-            }
-        }
-        Err(format!(
-            "MAVLink address '{s}': not HOST:PORT, {SCHEMES} (e.g. udpin:0.0.0.0:14550, tcp:127.0.0.1:5760, /dev/ttyACM0,57600)"
-        ))
-    }
-
-    /// A UDP link (the kinds `--mavlink-to` can send from).
-    pub fn is_udp(&self) -> bool {
-        matches!(self, LinkSpec::UdpIn(_) | LinkSpec::UdpOut(_))
-    }
+/// What the feed threads (these links' readers, and the traffic feeds of `feeds`) tell the
+/// service's loop.
+pub(crate) enum Event {
+    /// A GLOBAL_POSITION_INT, the peer it came from and the sender's system id.
+    Own(GlobalPosition, Peer, u8),
+    /// Traffic reports, each with the age it had when it was received, s.
+    Traffic(Vec<(Update, f64)>),
+    /// A MAVLink peer was heard (a frame other than GLOBAL_POSITION_INT).
+    Peer(Peer),
+    Log(String),
+    Counters(usize, String),
 }
 
 /// One MAVLink peer: the link it is on, and its address there (none on a serial link), and
@@ -345,7 +216,9 @@ impl Links {
                     }
                 }
                 Sender::Stream(conns) => {
-                    let Ok(mut conns) = conns.lock() else { continue };
+                    let Ok(mut conns) = conns.lock() else {
+                        continue;
+                    };
                     let heard: Vec<&Peer> = here.collect();
                     conns.retain_mut(|(addr, w)| {
                         let p = heard.iter().find(|p| p.addr == *addr).copied();
@@ -465,7 +338,10 @@ impl Tally {
             }
             line
         };
-        if self.told.is_none_or(|t| t.elapsed() > Duration::from_millis(500)) {
+        if self
+            .told
+            .is_none_or(|t| t.elapsed() > Duration::from_millis(500))
+        {
             self.told = Some(Instant::now());
             let _ = tx.send(Event::Counters(idx, line));
         }
@@ -800,7 +676,9 @@ fn spawn_tcp_server(
             if let Ok(mut c) = conns.lock() {
                 c.push((Some(addr), w));
             }
-            let _ = tx.send(Event::Log(format!("MAVLink {name}: client {addr} connected")));
+            let _ = tx.send(Event::Log(format!(
+                "MAVLink {name}: client {addr} connected"
+            )));
             let peer = Peer {
                 link,
                 addr: Some(addr),
@@ -846,100 +724,6 @@ fn spawn_tcp_server(
     })
 }
 
-/// Opens a serial device read/write, not as the controlling terminal, non-blocking, in raw
-/// mode (8N1, no flow control) at `baud`.
-fn open_serial(path: &str, baud: u32) -> Result<File, ServeError> {
-    use rustix::termios::{self, ControlModes, OptionalActions, SpecialCodeIndex};
-    use std::os::unix::fs::OpenOptionsExt;
-    let cannot = |cause| ServeError::Io {
-        what: format!("MAVLink: cannot open {path}"),
-        cause,
-    };
-    let flags = rustix::fs::OFlags::NOCTTY | rustix::fs::OFlags::NONBLOCK;
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .custom_flags(flags.bits() as i32)
-        .open(path)
-        .map_err(cannot)?;
-    let not_a_tty = |e: rustix::io::Errno| ServeError::Io {
-        what: format!("MAVLink: {path} is not a serial device"),
-        cause: e.into(),
-    };
-    let mut t = termios::tcgetattr(&file).map_err(not_a_tty)?;
-    t.make_raw();
-    t.control_modes |= ControlModes::CLOCAL | ControlModes::CREAD;
-    t.control_modes -= ControlModes::CSTOPB | ControlModes::PARENB | ControlModes::CRTSCTS;
-    t.special_codes[SpecialCodeIndex::VMIN] = 0;
-    t.special_codes[SpecialCodeIndex::VTIME] = 0;
-    t.set_speed(baud).map_err(|e| ServeError::Io {
-        what: format!("MAVLink: {path}: baud rate {baud}"),
-        cause: e.into(),
-    })?;
-    termios::tcsetattr(&file, OptionalActions::Now, &t).map_err(|e| ServeError::Io {
-        what: format!("MAVLink: {path}: cannot set raw mode at {baud} baud"),
-        cause: e.into(),
-    })?;
-    let _ = termios::tcflush(&file, termios::QueueSelector::IOFlush);
-    Ok(file)
-}
-
-/// Waits up to `ms` for the device to be readable (`out`: writable); true when it is.
-fn wait_for(f: &File, out: bool, ms: i64) -> bool {
-    use rustix::event::{poll, PollFd, PollFlags, Timespec};
-    let flags = if out { PollFlags::OUT } else { PollFlags::IN };
-    let mut fds = [PollFd::new(f, flags)];
-    let timeout = Timespec {
-        tv_sec: 0,
-        tv_nsec: ms * 1_000_000,
-    };
-    matches!(poll(&mut fds, Some(&timeout)), Ok(n) if n > 0)
-}
-
-/// Writes a whole frame to a non-blocking serial device, waiting a little for room; a device
-/// that takes nothing for 50 ms loses the rest of the frame (the peer's parser resynchronises).
-fn write_serial(f: &mut File, mut frame: &[u8]) -> std::io::Result<()> {
-    while !frame.is_empty() {
-        match f.write(frame) {
-            Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
-            Ok(n) => frame = &frame[n..],
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                if !wait_for(f, true, 50) {
-                    return Err(e);
-                }
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(())
-}
-
-/// A serial device for [`read_stream`]: waits for data (so that the service's stop is seen
-/// within 100 ms) and reads it.
-struct SerialReader(File);
-
-impl Read for SerialReader {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        if !wait_for(&self.0, false, 100) {
-            return Err(std::io::ErrorKind::WouldBlock.into());
-        }
-        match self.0.read(buf) {
-            // A pty whose other end is closed reads 0 or EIO; a USB adapter unplugged, 0:
-            // not the end of a device, so wait and read again.
-            Ok(0) => {
-                std::thread::sleep(Duration::from_millis(100));
-                Err(std::io::ErrorKind::WouldBlock.into())
-            }
-            Err(e) if e.raw_os_error() == Some(5) => {
-                std::thread::sleep(Duration::from_millis(100));
-                Err(std::io::ErrorKind::WouldBlock.into())
-            }
-            r => r,
-        }
-    }
-}
-
 fn spawn_serial(file: File, link: usize, name: Arc<str>, idx: usize, ctx: &Ctx) -> JoinHandle<()> {
     let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
     std::thread::spawn(move || {
@@ -960,85 +744,8 @@ fn spawn_serial(file: File, link: usize, name: Arc<str>, idx: usize, ctx: &Ctx) 
             &tx,
             &halt,
             &String::new,
-        )
-        {
+        ) {
             let _ = tx.send(Event::Log(format!("MAVLink {name}: {why}")));
         }
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn p(s: &str) -> Result<LinkSpec, String> {
-        LinkSpec::parse(s)
-    }
-
-    #[test]
-    fn mavutil_addresses_are_read() {
-        let hp = |s: &str| s.to_string();
-        assert_eq!(p("0.0.0.0:14550"), Ok(LinkSpec::UdpIn(hp("0.0.0.0:14550"))));
-        assert_eq!(p("localhost:14550"), Ok(LinkSpec::UdpIn(hp("localhost:14550"))));
-        assert_eq!(p("[::1]:14550"), Ok(LinkSpec::UdpIn(hp("[::1]:14550"))));
-        assert_eq!(p("udpin:0.0.0.0:14550"), Ok(LinkSpec::UdpIn(hp("0.0.0.0:14550"))));
-        assert_eq!(p("udp:127.0.0.1:14550"), Ok(LinkSpec::UdpIn(hp("127.0.0.1:14550"))));
-        assert_eq!(
-            p("udpout:10.0.0.2:14550"),
-            Ok(LinkSpec::UdpOut(hp("10.0.0.2:14550")))
-        );
-        assert_eq!(
-            p("tcp:127.0.0.1:5760"),
-            Ok(LinkSpec::TcpClient(hp("127.0.0.1:5760")))
-        );
-        assert_eq!(
-            p("TCPIN:0.0.0.0:5760"),
-            Ok(LinkSpec::TcpServer(hp("0.0.0.0:5760")))
-        );
-        let serial = |path: &str, baud| {
-            Ok(LinkSpec::Serial {
-                path: path.into(),
-                baud,
-            })
-        };
-        assert_eq!(p("/dev/ttyACM0,57600"), serial("/dev/ttyACM0", 57600));
-        assert_eq!(p("/dev/ttyUSB0:921600"), serial("/dev/ttyUSB0", 921600));
-        assert_eq!(p("serial:/dev/ttyS0:57600"), serial("/dev/ttyS0", 57600));
-        assert_eq!(p("serial:/dev/ttyS0,115200"), serial("/dev/ttyS0", 115200));
-        assert_eq!(p("/dev/ttyAMA0"), serial("/dev/ttyAMA0", DEFAULT_BAUD));
-        assert_eq!(
-            p("/dev/serial/by-id/usb-ArduPilot_fmuv3-if00,115200"),
-            serial("/dev/serial/by-id/usb-ArduPilot_fmuv3-if00", 115200)
-        );
-        // Shown back as mavutil writes it.
-        assert_eq!(p("udp:1.2.3.4:5").unwrap().to_string(), "udpin:1.2.3.4:5");
-        assert_eq!(p("/dev/ttyUSB0:921600").unwrap().to_string(), "/dev/ttyUSB0,921600");
-    }
-
-    #[test]
-    fn bad_addresses_say_what_is_wrong() {
-        let e = |s: &str| p(s).unwrap_err();
-        assert!(e("mcast:239.0.0.1:14550").contains("unknown scheme 'mcast:'"), "{}", e("mcast:1:2"));
-        assert!(e("udpin:0.0.0.0:99999").contains("port '99999' is not a number from 0 to 65535"));
-        assert!(e("tcp:127.0.0.1:http").contains("port 'http'"));
-        assert!(e("udpout:14550").contains("not HOST:PORT"));
-        assert!(e("udpin::14550").contains("no host"));
-        assert!(e("tcp:::1:5760").contains("brackets"));
-        assert!(e("/dev/ttyACM0,12345").contains("baud rate 12345 is not one termios supports"));
-        assert!(e("/dev/ttyACM0,fast").contains("baud rate 'fast' is not a number"));
-        assert!(e("serial:").contains("no serial device"));
-        assert!(e("").contains("empty"));
-        assert!(e("nonsense").contains("not HOST:PORT"));
-    }
-
-    #[test]
-    fn a_missing_device_is_named() {
-        let e = open_serial("/dev/does-not-exist-vfrcas", 57600).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "MAVLink: cannot open /dev/does-not-exist-vfrcas: No such file or directory (os error 2)"
-        );
-        let e = open_serial("/dev/null", 57600).unwrap_err();
-        assert!(e.to_string().contains("/dev/null is not a serial device"), "{e}");
-    }
 }
