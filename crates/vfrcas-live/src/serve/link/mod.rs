@@ -476,7 +476,15 @@ pub(super) fn open(
                 let name: Arc<str> = Arc::from(spec.to_string());
                 let conns: Conns = Arc::new(Mutex::new(vec![(None, Writer::Serial(writer))]));
                 let idx = feed_idx(format!("MAVLink {spec}"));
-                threads.push(spawn_serial(file, i, name.clone(), idx, ctx));
+                threads.push(spawn_serial(
+                    file,
+                    (path.clone(), *baud),
+                    i,
+                    name.clone(),
+                    conns.clone(),
+                    idx,
+                    ctx,
+                ));
                 Open {
                     sender: Sender::Stream(conns),
                 }
@@ -724,7 +732,17 @@ fn spawn_tcp_server(
     })
 }
 
-fn spawn_serial(file: File, link: usize, name: Arc<str>, idx: usize, ctx: &Ctx) -> JoinHandle<()> {
+/// Reads a serial device; when it fails (unplugged, hung up) it is reopened every second,
+/// as a TCP client reconnects, and the sender writes to the new one.
+fn spawn_serial(
+    file: File,
+    (path, baud): (String, u32),
+    link: usize,
+    name: Arc<str>,
+    conns: Conns,
+    idx: usize,
+    ctx: &Ctx,
+) -> JoinHandle<()> {
     let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
     std::thread::spawn(move || {
         let peer = Peer {
@@ -734,18 +752,55 @@ fn spawn_serial(file: File, link: usize, name: Arc<str>, idx: usize, ctx: &Ctx) 
             version: Version::V2,
         };
         let mut tally = Tally::new(key.is_some());
-        let mut r = SerialReader(file);
-        if let Some(why) = read_stream(
-            parser(&key),
-            &mut r,
-            &peer,
-            &mut tally,
-            idx,
-            &tx,
-            &halt,
-            &String::new,
-        ) {
-            let _ = tx.send(Event::Log(format!("MAVLink {name}: {why}")));
+        let mut file = file;
+        loop {
+            let mut r = SerialReader(file);
+            let Some(why) = read_stream(
+                parser(&key),
+                &mut r,
+                &peer,
+                &mut tally,
+                idx,
+                &tx,
+                &halt,
+                &String::new,
+            ) else {
+                return;
+            };
+            if let Ok(mut c) = conns.lock() {
+                c.clear();
+            }
+            let _ = tx.send(Event::Log(format!("MAVLink {name}: {why}; reopening")));
+            let mut last_error: Option<String> = None;
+            file = loop {
+                sleep_unless(&halt, Duration::from_secs(1));
+                if halt.load(Ordering::Relaxed) {
+                    return;
+                }
+                let opened = open_serial(&path, baud).and_then(|f| {
+                    let w = f.try_clone().map_err(|cause| ServeError::Io {
+                        what: format!("MAVLink: cannot open {path}"),
+                        cause,
+                    })?;
+                    Ok((f, w))
+                });
+                match opened {
+                    Ok((f, w)) => {
+                        if let Ok(mut c) = conns.lock() {
+                            c.push((None, Writer::Serial(w)));
+                        }
+                        let _ = tx.send(Event::Log(format!("MAVLink {name}: reopened")));
+                        break f;
+                    }
+                    Err(e) => {
+                        let e = e.to_string();
+                        if last_error.as_ref() != Some(&e) {
+                            let _ = tx.send(Event::Log(format!("{e}; retrying")));
+                            last_error = Some(e);
+                        }
+                    }
+                }
+            };
         }
     })
 }

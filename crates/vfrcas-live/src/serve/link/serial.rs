@@ -4,7 +4,6 @@
 
 use std::fs::File;
 use std::io::{Read, Write};
-use std::time::Duration;
 
 use crate::serve::config::ServeError;
 
@@ -87,16 +86,9 @@ impl Read for SerialReader {
             return Err(std::io::ErrorKind::WouldBlock.into());
         }
         match self.0.read(buf) {
-            // A pty whose other end is closed reads 0 or EIO; a USB adapter unplugged, 0:
-            // not the end of a device, so wait and read again.
-            Ok(0) => {
-                std::thread::sleep(Duration::from_millis(100));
-                Err(std::io::ErrorKind::WouldBlock.into())
-            }
-            Err(e) if e.raw_os_error() == Some(5) => {
-                std::thread::sleep(Duration::from_millis(100));
-                Err(std::io::ErrorKind::WouldBlock.into())
-            }
+            // Readable but nothing to read: hung up (a USB adapter unplugged, a pty's other
+            // end closed; they also read EIO).
+            Ok(0) => Err(std::io::Error::other("hung up")),
             r => r,
         }
     }
