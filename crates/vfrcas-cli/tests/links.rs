@@ -375,6 +375,17 @@ fn unsigned_frames_are_refused_when_a_key_is_set() {
         !ok && err.contains("--mavlink-key: a MAVLink signing key in hex is 64"),
         "{err}"
     );
+    let (ok, err) = run_cli(&[
+        "serve",
+        "--mavlink",
+        "127.0.0.1:0",
+        "--mavlink-key-file",
+        "/nonexistent/vfrcas.key",
+    ]);
+    assert!(
+        !ok && err.contains("--mavlink-key-file /nonexistent/vfrcas.key: No such file"),
+        "{err}"
+    );
 }
 
 fn run_cli(args: &[&str]) -> (bool, String) {

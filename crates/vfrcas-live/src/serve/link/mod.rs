@@ -312,40 +312,55 @@ impl Tally {
         let now = parser.stats;
         let l = self.last;
         self.last = now;
-        let line = {
-            let Ok(mut t) = self.total.lock() else { return };
-            t.frames += now.frames - l.frames;
-            t.bad_checksum += now.bad_checksum - l.bad_checksum;
-            t.bad_payload += now.bad_payload - l.bad_payload;
-            t.other_messages += now.other_messages - l.other_messages;
-            t.garbage_bytes += now.garbage_bytes - l.garbage_bytes;
-            t.unsupported_incompat += now.unsupported_incompat - l.unsupported_incompat;
-            t.bad_signature += now.bad_signature - l.bad_signature;
-            t.unsigned_refused += now.unsigned_refused - l.unsigned_refused;
-            t.replayed += now.replayed - l.replayed;
-            let mut line = format!(
-                "{}{} frames, {} bad checksum, {} bad payload, {} other messages, {} garbage bytes",
-                extra, t.frames, t.bad_checksum, t.bad_payload, t.other_messages, t.garbage_bytes
-            );
-            if t.unsupported_incompat > 0 {
-                line += &format!(", {} unsupported incompat flags", t.unsupported_incompat);
-            }
-            if self.signing {
-                line += &format!(
-                    ", {} unsigned refused, {} bad signatures, {} replayed",
-                    t.unsigned_refused, t.bad_signature, t.replayed
-                );
-            }
-            line
-        };
-        if self
+        let due = self
             .told
-            .is_none_or(|t| t.elapsed() > Duration::from_millis(500))
-        {
-            self.told = Some(Instant::now());
-            let _ = tx.send(Event::Counters(idx, line));
+            .is_none_or(|t| t.elapsed() > Duration::from_millis(500));
+        let Ok(mut t) = self.total.lock() else { return };
+        // Saturating: a parser's counters only grow, and `reset` starts each new one at 0.
+        let add = |a: &mut u64, n: u64, o: u64| *a += n.saturating_sub(o);
+        add(&mut t.frames, now.frames, l.frames);
+        add(&mut t.bad_checksum, now.bad_checksum, l.bad_checksum);
+        add(&mut t.bad_payload, now.bad_payload, l.bad_payload);
+        add(&mut t.other_messages, now.other_messages, l.other_messages);
+        add(&mut t.garbage_bytes, now.garbage_bytes, l.garbage_bytes);
+        add(
+            &mut t.unsupported_incompat,
+            now.unsupported_incompat,
+            l.unsupported_incompat,
+        );
+        add(&mut t.bad_signature, now.bad_signature, l.bad_signature);
+        add(
+            &mut t.unsigned_refused,
+            now.unsigned_refused,
+            l.unsigned_refused,
+        );
+        add(&mut t.replayed, now.replayed, l.replayed);
+        if !due {
+            return;
         }
+        let mut line = format!(
+            "{}{} frames, {} bad checksum, {} bad payload, {} other messages, {} garbage bytes",
+            extra, t.frames, t.bad_checksum, t.bad_payload, t.other_messages, t.garbage_bytes
+        );
+        if t.unsupported_incompat > 0 {
+            line += &format!(", {} unsupported incompat flags", t.unsupported_incompat);
+        }
+        if self.signing {
+            line += &format!(
+                ", {} unsigned refused, {} bad signatures, {} replayed",
+                t.unsigned_refused, t.bad_signature, t.replayed
+            );
+        }
+        drop(t);
+        self.told = Some(Instant::now());
+        let _ = tx.send(Event::Counters(idx, line));
     }
+
+    /// A new parser's counters start at 0.
+    fn reset(&mut self) {
+        self.last = MavlinkStats::default();
+    }
+
     /// A tally for another connection of the same link.
     fn fork(&self) -> Tally {
         Tally {
@@ -539,6 +554,7 @@ fn read_stream(
     extra: &dyn Fn() -> String,
 ) -> Option<String> {
     let mut buf = [0u8; 4096];
+    tally.reset();
     loop {
         if halt.load(Ordering::Relaxed) {
             return None;
