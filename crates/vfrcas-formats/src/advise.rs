@@ -368,6 +368,12 @@ impl Session {
     pub fn dms(&self) -> &Dms {
         &self.dms
     }
+
+    /// The decision-making system, to tell it what the input does not carry (that the
+    /// ownship can hover, once a service hears the vehicle's type).
+    pub fn dms_mut(&mut self) -> &mut Dms {
+        &mut self.dms
+    }
 }
 
 #[cfg(test)]

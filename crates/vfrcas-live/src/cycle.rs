@@ -8,8 +8,9 @@
 use serde_json::{json, Value};
 use vfrcas_core::dms::advise::Ra;
 use vfrcas_core::dms::assess::Encounter;
+use vfrcas_core::dms::hover::HoverMove;
 use vfrcas_core::dms::{
-    validate_state, Command, CycleOutput, Dms, DmsConfig, DmsError, Guidance, InputLimits,
+    validate_state, AlertLevel, Command, CycleOutput, Dms, DmsConfig, DmsError, Guidance, InputLimits,
     IntruderReport,
 };
 use vfrcas_core::traffic::AircraftState;
@@ -32,6 +33,26 @@ pub fn cycle_input(
     pressure_offset_m: f64,
     limits: &InputLimits,
 ) -> (CycleInput, u64) {
+    cycle_input_with_heading(
+        table,
+        t_s,
+        frame,
+        (ownship, vel_m_s, None),
+        pressure_offset_m,
+        limits,
+    )
+}
+
+/// [`cycle_input`] with the ownship's heading (its nose, rad), when the autopilot tells it:
+/// the side of a hovering ownship's move is seen from it.
+pub fn cycle_input_with_heading(
+    table: &TrackTable,
+    t_s: f64,
+    frame: Frame<Anchored>,
+    (ownship, vel_m_s, heading_rad): (Geodetic, [f64; 3], Option<f64>),
+    pressure_offset_m: f64,
+    limits: &InputLimits,
+) -> (CycleInput, u64) {
     let own = AircraftState::new(frame.to_local(ownship).to_array(), vel_m_s);
     let mut intruders = table.intruders_near(t_s, frame.origin(), own.pos_m, pressure_offset_m);
     let before = intruders.len();
@@ -45,10 +66,90 @@ pub fn cycle_input(
             airspeed_m_s: None,
             intruders,
             formation_with: Vec::new(),
-            heading_rad: None,
+            heading_rad,
         },
         implausible,
     )
+}
+
+/// Traffic information on an aircraft that reports no altitude: horizontal only, as TCAS
+/// gives a traffic advisory (never a resolution) on traffic without Mode C. It is an alert
+/// (`alert`) when its horizontal closest approach, on both straight paths, falls inside the
+/// protection volume's radius within the alerting time, or it is inside that radius now.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HorizontalTraffic {
+    /// The intruder's id.
+    pub id: String,
+    /// Horizontal range, m.
+    pub range_m: f64,
+    /// Bearing relative to the ownship's track, rad in (-pi, pi], positive right.
+    pub relative_bearing_rad: f64,
+    /// Horizontal closure rate, m/s (positive closing).
+    pub closure_rate_m_s: f64,
+    /// Time to the horizontal closest approach, s (0 when it is past).
+    pub time_to_cpa_s: f64,
+    /// Horizontal miss distance at it, m.
+    pub horizontal_miss_m: f64,
+    /// Traffic information is given: the horizontal protection radius may be lost.
+    pub alert: bool,
+}
+
+/// The horizontal traffic information on `traffic` (id, position and velocity north and east)
+/// for an ownship at `own`, with the protection radius `radius_m` and the alerting time
+/// `alerting_s`.
+pub fn horizontal_traffic(
+    own: &AircraftState,
+    traffic: &[(String, [f64; 2], [f64; 2])],
+    radius_m: f64,
+    alerting_s: f64,
+) -> Vec<HorizontalTraffic> {
+    traffic
+        .iter()
+        .map(|(id, p, v)| {
+            let dp = [p[0] - own.pos_m.x, p[1] - own.pos_m.y];
+            let dv = [v[0] - own.vel_m_s.x, v[1] - own.vel_m_s.y];
+            let range = dp[0].hypot(dp[1]);
+            let vv = dv[0] * dv[0] + dv[1] * dv[1];
+            let t_cpa = if vv > 1e-9 {
+                (-(dp[0] * dv[0] + dp[1] * dv[1]) / vv).max(0.0)
+            } else {
+                0.0
+            };
+            let miss = (dp[0] + dv[0] * t_cpa).hypot(dp[1] + dv[1] * t_cpa);
+            let closure = if range > 0.0 {
+                -(dp[0] * dv[0] + dp[1] * dv[1]) / range
+            } else {
+                0.0
+            };
+            let bearing = dp[1].atan2(dp[0]);
+            let track = own.vel_m_s.y.atan2(own.vel_m_s.x);
+            HorizontalTraffic {
+                id: id.clone(),
+                range_m: range,
+                relative_bearing_rad: vfrcas_core::geometry::wrap_pi(bearing - track),
+                closure_rate_m_s: closure,
+                time_to_cpa_s: t_cpa,
+                horizontal_miss_m: miss,
+                alert: range < radius_m || (miss < radius_m && t_cpa <= alerting_s),
+            }
+        })
+        .collect()
+}
+
+impl HorizontalTraffic {
+    /// As in the output line's `traffic_without_altitude`.
+    pub fn json(&self) -> Value {
+        json!({
+            "id": self.id,
+            "range_m": self.range_m,
+            "relative_bearing_rad": self.relative_bearing_rad,
+            "closure_rate_m_s": self.closure_rate_m_s,
+            "time_to_cpa_s": self.time_to_cpa_s,
+            "horizontal_miss_m": self.horizontal_miss_m,
+            "alert_level": if self.alert { "traffic" } else { "none" },
+            "altitude": "unknown",
+        })
+    }
 }
 
 /// The output line of a cycle that could not run: `{"t_s": .., "error": ..}`.
@@ -121,6 +222,10 @@ pub struct Advice {
     pub command: Option<Command>,
     /// What is flown: the plan's kind, `parallel` or `capture` (the line's `manoeuvre.kind`).
     pub manoeuvre: Option<&'static str>,
+    /// A hovering ownship's move (the line's `hover`).
+    pub hover: Option<HoverMove>,
+    /// The alert level (the line's `advisory.alert_level`).
+    pub alert_level: AlertLevel,
 }
 
 impl Advice {
@@ -153,6 +258,8 @@ impl Advice {
             reports,
             command: out.command,
             manoeuvre,
+            hover: out.hover,
+            alert_level: out.alert_level(),
         }
     }
 
@@ -224,6 +331,11 @@ impl Engine {
     /// The decision-making system.
     pub fn dms(&self) -> &Dms {
         self.session.dms()
+    }
+
+    /// The decision-making system, to tell it what the input does not carry.
+    pub fn dms_mut(&mut self) -> &mut Dms {
+        self.session.dms_mut()
     }
 }
 

@@ -434,6 +434,47 @@ impl TrackTable {
         out.into_iter().map(|(_, i)| i).collect()
     }
 
+    /// The tracks that report no altitude (a transponder without Mode C, an ADSB_VEHICLE
+    /// without VALID_ALTITUDE), or whose altitude is stale while their position and velocity
+    /// are fresh, within `max_range_m` of `centre_m`: their id, and their horizontal position
+    /// and velocity at `t_s` (local about `reference`, north and east, m and m/s).
+    pub fn without_altitude_near(
+        &self,
+        t_s: f64,
+        reference: Geodetic,
+        centre_m: Vec3,
+    ) -> Vec<(String, [f64; 2], [f64; 2])> {
+        let stale = self.config.stale_after_s;
+        let mut out: Vec<(u32, String, [f64; 2], [f64; 2])> = self
+            .tracks
+            .values()
+            .filter(|t| Some(t.icao) != self.config.ownship_icao && !t.on_ground)
+            .filter(|t| t.altitude.is_none_or(|(_, heard)| t_s - heard > stale))
+            .filter_map(|t| {
+                let (lat, lon, t_pos) = t.position?;
+                let (gs, trk, t_vel) = t.velocity?;
+                if t_s - t_pos > stale || t_s - t_vel > stale {
+                    return None;
+                }
+                let here = Geodetic {
+                    lat_deg: lat,
+                    lon_deg: lon,
+                    alt_m: reference.alt_m,
+                }
+                .to_local(reference);
+                let v = [gs * trk.cos(), gs * trk.sin()];
+                let dt = t_s - t_pos;
+                let p = [here[0] + v[0] * dt, here[1] + v[1] * dt];
+                if (p[0] - centre_m.x).hypot(p[1] - centre_m.y) > self.config.max_range_m {
+                    return None;
+                }
+                Some((t.icao, icao_id(t.icao), p, v))
+            })
+            .collect();
+        out.sort_by_key(|x| x.0);
+        out.into_iter().map(|(_, id, p, v)| (id, p, v)).collect()
+    }
+
     /// The number of tracks that are held but too old to be given to the DMS at `t_s`.
     pub fn stale_count(&self, t_s: f64) -> usize {
         self.tracks
