@@ -10,8 +10,10 @@ pub enum Altitude {
     Baro25Ft(i32),
     /// Barometric altitude, feet, from the 100 ft Gillham code (Q = 0).
     BaroGillhamFt(i32),
-    /// GNSS height above the ellipsoid, metres (TC 20-22).
-    GnssM(f64),
+    /// GNSS height above the ellipsoid (HAE), feet (TC 20-22): the same 12-bit code as the
+    /// barometric altitude, 25 ft (Q = 1) or 100 ft Gillham (Q = 0) steps, see
+    /// [`gnss_altitude`].
+    GnssFt(i32),
     /// The field is all zeros: no altitude.
     Unavailable,
     /// A Gillham code that no altitude has.
@@ -22,8 +24,9 @@ impl Altitude {
     /// The altitude in metres, if there is one.
     pub fn metres(self) -> Option<f64> {
         match self {
-            Self::Baro25Ft(ft) | Self::BaroGillhamFt(ft) => Some(f64::from(ft) * M_PER_FT),
-            Self::GnssM(m) => Some(m),
+            Self::Baro25Ft(ft) | Self::BaroGillhamFt(ft) | Self::GnssFt(ft) => {
+                Some(f64::from(ft) * M_PER_FT)
+            }
             Self::Unavailable | Self::Invalid => None,
         }
     }
@@ -48,6 +51,30 @@ pub fn baro_altitude(field: u16) -> Altitude {
     match gillham_ft(field) {
         Some(ft) => Altitude::BaroGillhamFt(ft),
         None => Altitude::Invalid,
+    }
+}
+
+/// Decodes the 12-bit altitude field of an airborne position with GNSS height (TC 20-22, ME
+/// bits 9-20) as a height above the ellipsoid in feet.
+///
+/// The decoders disagree here. pyModeS 3.6.1 (`pyModeS/decoder/bds/bds05.py`) and The
+/// 1090 MHz Riddle read the field as a plain binary number of metres (`int(ac * 3.28084)`
+/// ft). readsb (`mode_s.c`, `decodeESAirbornePosition`, commit 0c87e59: the same
+/// `decodeAC12Field` for TC 9-18 and 20-22, into `geom_alt`), dump1090-fa (from which
+/// readsb's decoder comes) and rs1090 (`crates/rs1090/src/decode/bds/bds05.rs`,
+/// `decode_ac12` with `Source::Gnss`, commit 4615787) read it with the barometric
+/// altitude's code, in feet. The standard was not at hand here (DO-260B is not public); what
+/// is on record of its text is The 1090 MHz Riddle's discussion #71, whose author, reading
+/// DO-260, found the encoding of barometric altitude and of GNSS height defined in one
+/// paragraph that does not tell the two apart, and nothing about metres; no reply there
+/// cites a metric encoding. So the feet reading is followed: the standard's text as quoted
+/// and the reading of the decoders that feed most receivers (readsb, dump1090-fa, rs1090 /
+/// jet1090). If an edition of DO-260 is found that says metres, this is the one function to
+/// change.
+pub fn gnss_altitude(field: u16) -> Altitude {
+    match baro_altitude(field) {
+        Altitude::Baro25Ft(ft) | Altitude::BaroGillhamFt(ft) => Altitude::GnssFt(ft),
+        other => other,
     }
 }
 

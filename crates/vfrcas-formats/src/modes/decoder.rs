@@ -36,8 +36,11 @@ pub struct ModesStats {
     pub not_adsb: u64,
     /// DF17/DF18 frames with a non-zero CRC residual, rejected.
     pub bad_crc: u64,
-    /// DF18 frames with a control field that is not decoded (CF other than 0, 2, 6).
+    /// DF18 frames with a control field that is not decoded (CF 3, 4, 7).
     pub unsupported_df18: u64,
+    /// DF18 frames decoded with a non-ICAO address (CF 1, CF 5, CF 2 or 6 with the IMF bit
+    /// set): filed under the address with [`crate::feed::NON_ICAO`] set.
+    pub non_icao: u64,
     /// DF17/DF18 frames with a good CRC whose ME field was decoded (or tried).
     pub adsb: u64,
     /// Identification messages decoded (TC 1-4).
@@ -265,8 +268,12 @@ impl AdsbDecoder {
             }
         };
         self.stats.adsb += 1;
+        self.stats.non_icao += u64::from(frame.non_icao);
+        // The CPR state is kept under the same key, so a TIS-B track file's frames never pair
+        // with an aircraft's.
+        let address = frame.address();
         let mut update = Update {
-            icao: frame.icao,
+            icao: address,
             ..Update::default()
         };
         match frame.message {
@@ -283,11 +290,11 @@ impl AdsbDecoder {
                     Altitude::BaroGillhamFt(_) => self.stats.altitude_gillham += 1,
                     Altitude::Invalid => self.stats.altitude_invalid += 1,
                     Altitude::Unavailable => self.stats.altitude_unavailable += 1,
-                    Altitude::Baro25Ft(_) | Altitude::GnssM(_) => {}
+                    Altitude::Baro25Ft(_) | Altitude::GnssFt(_) => {}
                 }
                 update.altitude_m = altitude.metres();
-                update.altitude_is_geometric = matches!(altitude, Altitude::GnssM(_));
-                update.lat_lon_deg = self.airborne_position(frame.icao, cpr, t_s);
+                update.altitude_is_geometric = matches!(altitude, Altitude::GnssFt(_));
+                update.lat_lon_deg = self.airborne_position(address, cpr, t_s);
                 update.on_ground = Some(false);
             }
             AdsbMessage::SurfacePosition {
@@ -299,7 +306,7 @@ impl AdsbDecoder {
                 update.on_ground = Some(true);
                 update.ground_speed_m_s = ground_speed_kt.map(|v| v * M_S_PER_KT);
                 update.track_rad = track_deg.map(|d| normalize_rad(d.to_radians()));
-                update.lat_lon_deg = self.surface_position(frame.icao, cpr, t_s);
+                update.lat_lon_deg = self.surface_position(address, cpr, t_s);
             }
             AdsbMessage::GroundVelocity {
                 east_north_kt,

@@ -1,7 +1,7 @@
 //! Mode S frames and the ME field of an extended squitter: the frame length and downlink format
 //! checks, and the decoding of one DF17/DF18 frame into an [`AdsbFrame`].
 
-use super::altitude::{baro_altitude, Altitude};
+use super::altitude::{baro_altitude, gnss_altitude, Altitude};
 use super::cpr::Cpr;
 use super::crc::crc24_residual;
 use super::ModesError;
@@ -103,12 +103,30 @@ pub enum AdsbMessage {
 pub struct AdsbFrame {
     /// 17 or 18.
     pub df: u8,
-    /// The 24-bit address (frame bits 9-32).
+    /// The 24-bit address (frame bits 9-32), as sent.
     pub icao: u32,
+    /// The address is not an ICAO aircraft address: DF18 with CF 1 (ADS-B with an anonymous,
+    /// ground vehicle or obstruction address), CF 5 (fine TIS-B with a non-ICAO address), or
+    /// CF 2 / 6 (fine TIS-B, ADS-R) with the IMF bit set. See [`AdsbFrame::address`].
+    pub non_icao: bool,
     /// Type code, ME bits 1-5.
     pub type_code: u8,
     /// The decoded ME field.
     pub message: AdsbMessage,
+}
+
+impl AdsbFrame {
+    /// The address as a track key ([`crate::feed::Update::icao`]): the 24-bit address, with
+    /// [`crate::feed::NON_ICAO`] set for a non-ICAO one, as the SBS-1 feed's `~` does, so a
+    /// TIS-B track file number never shares a track with the aircraft whose ICAO address has
+    /// the same digits.
+    pub fn address(&self) -> u32 {
+        if self.non_icao {
+            self.icao | crate::feed::NON_ICAO
+        } else {
+            self.icao
+        }
+    }
 }
 
 /// The 6-bit character set of the identification message (Annex 10 Vol IV; The
@@ -124,8 +142,23 @@ fn bits(me: u64, first: u32, last: u32) -> u32 {
 /// Checks length and CRC of a DF17/DF18 frame and decodes its ME field.
 ///
 /// Frame layout (Doc 9871 C.2.1): DF (bits 1-5), CA or CF (6-8), address AA (9-32), ME (33-88),
-/// parity PI (89-112). DF18 is decoded for CF 0 (ADS-B from a non-transponder device), 2 (fine
-/// TIS-B with an ICAO address) and 6 (ADS-R), with the DF17 ME layouts.
+/// parity PI (89-112). DF18 is decoded, with the DF17 ME layouts, for the control fields of
+/// DO-260B §2.2.3.2.1.2 (Table 2-11 there; the same list in readsb's `mode_s.c`,
+/// `decodeExtendedSquitter`, commit 0c87e59):
+///
+/// | CF | what | address |
+/// |---|---|---|
+/// | 0 | ADS-B from a non-transponder device | ICAO |
+/// | 1 | ADS-B from a non-transponder device, other address | non-ICAO (anonymous, ground vehicle, obstruction) |
+/// | 2 | fine TIS-B | ICAO if IMF = 0, else non-ICAO (Mode A code and track file number) |
+/// | 5 | fine TIS-B, other address | non-ICAO |
+/// | 6 | ADS-R (rebroadcast from another link) | ICAO if IMF = 0, else non-ICAO |
+///
+/// CF 3 (coarse TIS-B), 4 (TIS-B / ADS-R management) and 7 (reserved) are refused. The IMF
+/// bit is where the DF17 format has another flag: ME bit 8 in an airborne position (SAF /
+/// NIC-B in DF17), 21 in a surface position (T), 9 in an airborne velocity (intent change).
+/// An identification has none: its address is taken as the CF says with IMF = 0, as readsb
+/// does.
 pub fn parse_adsb(frame: &[u8]) -> Result<AdsbFrame, ModesError> {
     let df = checked_df(frame)?;
     if df != 17 && df != 18 {
@@ -136,7 +169,7 @@ pub fn parse_adsb(frame: &[u8]) -> Result<AdsbFrame, ModesError> {
         return Err(ModesError::BadCrc { df, residual });
     }
     let cf = frame[0] & 0x7;
-    if df == 18 && !matches!(cf, 0 | 2 | 6) {
+    if df == 18 && !matches!(cf, 0 | 1 | 2 | 5 | 6) {
         return Err(ModesError::UnsupportedDf18 { cf });
     }
     let icao = u32::from_be_bytes([0, frame[1], frame[2], frame[3]]);
@@ -144,6 +177,18 @@ pub fn parse_adsb(frame: &[u8]) -> Result<AdsbFrame, ModesError> {
         .iter()
         .fold(0u64, |acc, &b| (acc << 8) | u64::from(b));
     let type_code = bits(me, 1, 5) as u8;
+    let imf_bit = match type_code {
+        5..=8 => Some(21),
+        9..=18 | 20..=22 => Some(8),
+        19 => Some(9),
+        _ => None,
+    };
+    let non_icao = df == 18
+        && match cf {
+            1 | 5 => true,
+            2 | 6 => imf_bit.is_some_and(|b| bits(me, b, b) == 1),
+            _ => false,
+        };
     let message = match type_code {
         1..=4 => identification(icao, me)?,
         5..=8 => surface_position(me),
@@ -152,22 +197,16 @@ pub fn parse_adsb(frame: &[u8]) -> Result<AdsbFrame, ModesError> {
             cpr: cpr_fields(me),
         },
         19 => velocity(icao, me)?,
-        20..=22 => {
-            let h = bits(me, 9, 20);
-            AdsbMessage::AirbornePosition {
-                altitude: if h == 0 {
-                    Altitude::Unavailable
-                } else {
-                    Altitude::GnssM(f64::from(h))
-                },
-                cpr: cpr_fields(me),
-            }
-        }
+        20..=22 => AdsbMessage::AirbornePosition {
+            altitude: gnss_altitude(bits(me, 9, 20) as u16),
+            cpr: cpr_fields(me),
+        },
         _ => return Err(ModesError::UnsupportedTypeCode { icao, type_code }),
     };
     Ok(AdsbFrame {
         df,
         icao,
+        non_icao,
         type_code,
         message,
     })

@@ -19,7 +19,9 @@
 //! airborne position with barometric altitude (TC 9-18, 25 ft and Gillham 100 ft codes) and
 //! with GNSS height (TC 20-22), airborne velocity (TC 19) over ground (subtypes 1-2) and, for
 //! the vertical rate only, airspeed (subtypes 3-4). Everything else (DF other than 17/18, TC 0
-//! and 23-31, DF18 TIS-B coarse and management formats) is counted and ignored.
+//! and 23-31, DF18 TIS-B coarse and management formats) is counted and ignored. DF18 frames
+//! with a non-ICAO address (CF 1, CF 5, CF 2 / 6 with the IMF bit) are decoded under the
+//! address flagged [`crate::feed::NON_ICAO`], as SBS-1 writes `~`.
 
 mod altitude;
 mod cpr;
@@ -27,7 +29,7 @@ mod crc;
 mod decoder;
 mod message;
 
-pub use altitude::{baro_altitude, gillham_ft, Altitude};
+pub use altitude::{baro_altitude, gillham_ft, gnss_altitude, Altitude};
 pub use cpr::{cpr_global_airborne, cpr_local, cpr_nl, Cpr};
 pub use crc::{crc24, crc24_residual, CRC24_GENERATOR};
 pub use decoder::{
@@ -81,9 +83,9 @@ pub enum ModesError {
         /// The 24-bit remainder ([`crc24_residual`]).
         residual: u32,
     },
-    /// A DF18 control field whose ME formats are not the DF17 ones, or whose address is not an
-    /// ICAO aircraft address.
-    #[error("DF18 with control field CF={cf}: only CF 0 (ADS-B), 2 (fine TIS-B) and 6 (ADS-R) are decoded")]
+    /// A DF18 control field whose ME formats are not the DF17 ones (CF 3 coarse TIS-B, 4
+    /// management, 7 reserved).
+    #[error("DF18 with control field CF={cf}: only CF 0, 1 (ADS-B), 2, 5 (fine TIS-B) and 6 (ADS-R) are decoded")]
     UnsupportedDf18 {
         /// The control field, 0-7.
         cf: u8,
