@@ -365,11 +365,13 @@ fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
     era * 146_097 + doe - 719_468
 }
 
-/// An SBS-1 date and time (`2021/10/07`, `12:34:56.789`, UTC) as s since the epoch.
+/// An SBS-1 date and time (`2021/10/07` or the ISO `2021-10-07`; `12:34:56.789` or
+/// `12:34:56`, UTC) as s since the epoch.
 pub fn sbs_time_s(date: &str, time: &str) -> Option<f64> {
+    let date = date.trim();
+    let sep = if date.contains('-') { '-' } else { '/' };
     let d: Vec<i64> = date
-        .trim()
-        .split('/')
+        .split(sep)
         .map(|x| x.parse().ok())
         .collect::<Option<_>>()?;
     let [y, mo, da] = d[..] else { return None };

@@ -14,6 +14,16 @@
 //! Transmission types 1 (identification), 2 (surface position), 3 (airborne position), 4
 //! (airborne velocity), 5-8 (altitude, squawk, air-to-air, all-call) each fill the fields they
 //! have; the other fields are empty.
+//!
+//! What receivers write beyond that, checked against readsb's writer (`net_io.c`,
+//! `modesSendSBSOutput`, commit 0c87e59, which dump1090-fa's is the parent of):
+//! - with `--gnss`, an altitude that is GNSS height carries an `H` suffix (`3125H`), and so
+//!   does a geometric vertical rate (`-640H`): the altitude is then read as geometric
+//!   ([`Update::altitude_is_geometric`]), the rate as a rate;
+//! - latitude and longitude with six decimals, times with milliseconds; logs written by other
+//!   tools have times without them (`12:00:01`) and ISO dates (`2023-07-01`), both read;
+//! - 22 fields and a CR LF; a line of 21 fields (the on-ground flag left off) is read with no
+//!   on-ground flag, and fields after the 22nd (a trailing comma) are ignored.
 
 use crate::feed::Update;
 use vfrcas_core::geometry::{FT_M, KT_M_S};
@@ -63,6 +73,19 @@ fn opt_num(f: &str, name: &str, lo: f64, hi: f64) -> Result<Option<f64>, String>
     Ok(Some(x))
 }
 
+/// A number with an optional `H` suffix (readsb's GNSS marker): the value, and whether the
+/// suffix was there.
+fn opt_num_h(f: &str, name: &str, lo: f64, hi: f64) -> Result<(Option<f64>, bool), String> {
+    let t = f.trim();
+    match t.strip_suffix(['H', 'h']) {
+        Some(n) => Ok((opt_num(n, name, lo, hi)?, true)),
+        None => Ok((opt_num(t, name, lo, hi)?, false)),
+    }
+}
+
+/// The fewest fields of a MSG line: 21 (the on-ground flag, the 22nd, may be left off).
+pub const MIN_FIELDS: usize = 21;
+
 /// Parses one line. `Ok(None)` for a record that carries no MSG (SEL, ID, AIR, STA, CLK).
 pub fn parse_line(line: &str) -> Result<Option<Update>, String> {
     let f: Vec<&str> = line.trim_end_matches(['\r', '\n']).split(',').collect();
@@ -76,8 +99,11 @@ pub fn parse_line(line: &str) -> Result<Option<Update>, String> {
             ))
         };
     }
-    if f.len() < 22 {
-        return Err(format!("expected 22 fields, got {}", f.len()));
+    if f.len() < MIN_FIELDS {
+        return Err(format!(
+            "expected 22 fields (or 21 without the on-ground flag), got {}",
+            f.len()
+        ));
     }
     // The transmission type is checked, not used: every type fills only the fields it has.
     let _kind: u8 = f[1]
@@ -96,7 +122,9 @@ pub fn parse_line(line: &str) -> Result<Option<Update>, String> {
     if !callsign.is_empty() {
         u.callsign = Some(callsign.to_string());
     }
-    u.altitude_m = opt_num(f[11], "altitude", -2000.0, 100_000.0)?.map(|ft| ft * FT_M);
+    let (altitude_ft, geometric) = opt_num_h(f[11], "altitude", -2000.0, 100_000.0)?;
+    u.altitude_m = altitude_ft.map(|ft| ft * FT_M);
+    u.altitude_is_geometric = geometric && altitude_ft.is_some();
     u.ground_speed_m_s = opt_num(f[12], "ground speed", 0.0, 2000.0)?.map(|kt| kt * KT_M_S);
     u.track_rad = opt_num(f[13], "track", -360.0, 360.0)?.map(|d| d.rem_euclid(360.0).to_radians());
     let lat = opt_num(f[14], "latitude", -90.0, 90.0)?;
@@ -106,9 +134,10 @@ pub fn parse_line(line: &str) -> Result<Option<Update>, String> {
         (None, None) => None,
         _ => return Err("latitude and longitude: one is given without the other".into()),
     };
-    u.vertical_rate_m_s =
-        opt_num(f[16], "vertical rate", -30_000.0, 30_000.0)?.map(|fpm| fpm * FT_MIN_M_S);
-    u.on_ground = match f[21].trim() {
+    u.vertical_rate_m_s = opt_num_h(f[16], "vertical rate", -30_000.0, 30_000.0)?
+        .0
+        .map(|fpm| fpm * FT_MIN_M_S);
+    u.on_ground = match f.get(21).map_or("", |g| g.trim()) {
         "" => None,
         "0" => Some(false),
         "-1" | "1" => Some(true),
@@ -269,7 +298,8 @@ mod tests {
             ),
             (POSITION.replace("38000", "NaN"), "altitude"),
             (POSITION.replace("MSG,3", "MSG,9"), "transmission type"),
-            ("MSG,3,1,1".to_string(), "expected 22 fields, got 4"),
+            ("MSG,3,1,1".to_string(), "expected 22 fields (or 21 without the on-ground flag), got 4"),
+            (POSITION.replace("38000", "38000X"), "altitude: '38000X'"),
             ("HELLO,1".to_string(), "record type 'HELLO'"),
         ];
         for (line, want) in cases {
