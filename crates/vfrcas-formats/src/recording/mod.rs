@@ -18,6 +18,8 @@
 
 use std::io::Read;
 
+mod csv;
+
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use vfrcas_core::geometry::{FT_M, KT_M_S};
@@ -45,8 +47,11 @@ pub struct RecordingStats {
     pub rows: u64,
     /// Rows kept.
     pub used: u64,
-    /// Rows without a latitude or longitude.
+    /// Rows that carry nothing used: no position, altitude, velocity or callsign (JSON rows).
     pub no_position: u64,
+    /// Rows kept without a position: a velocity, an altitude or a callsign alone (jet1090
+    /// writes one row per message; SBS-1 lines and Beast frames are counted here too).
+    pub without_position: u64,
     /// Rows with a position off the earth, a negative or supersonic-plus ground speed, an
     /// impossible altitude or vertical rate.
     pub impossible: u64,
@@ -76,9 +81,15 @@ pub struct RecordingError {
     pub reason: String,
 }
 
+/// A JSON row as any of the three families writes it (see the module doc): every field
+/// optional but the address; which names are read, and in which units, is told by the time
+/// field ([`Schema`]).
 #[derive(Deserialize)]
 struct RawRow {
-    timestamp: f64,
+    #[serde(default)]
+    timestamp: Option<f64>,
+    #[serde(default)]
+    time: Option<f64>,
     icao24: String,
     #[serde(default)]
     callsign: Option<String>,
@@ -87,15 +98,39 @@ struct RawRow {
     #[serde(default)]
     longitude: Option<f64>,
     #[serde(default)]
+    lat: Option<f64>,
+    #[serde(default)]
+    lon: Option<f64>,
+    #[serde(default)]
     altitude: Option<f64>,
+    #[serde(default)]
+    baroaltitude: Option<f64>,
+    #[serde(default)]
+    geoaltitude: Option<f64>,
     #[serde(default)]
     groundspeed: Option<f64>,
     #[serde(default)]
+    velocity: Option<f64>,
+    #[serde(default)]
     track: Option<f64>,
+    #[serde(default)]
+    heading: Option<f64>,
     #[serde(default)]
     vertical_rate: Option<f64>,
     #[serde(default)]
+    vertrate: Option<f64>,
+    #[serde(default)]
     onground: Option<bool>,
+    /// rs1090 / jet1090: the altitude source of an airborne position (`"barometric"`,
+    /// `"GNSS"`).
+    #[serde(default)]
+    source: Option<serde_json::Value>,
+    /// rs1090 / jet1090: the Mode S frame, hex.
+    #[serde(default)]
+    frame: Option<serde_json::Value>,
+    /// rs1090 / jet1090: the DF18 control field's name.
+    #[serde(default)]
+    tisb: Option<serde_json::Value>,
     #[serde(default)]
     actype: Option<AircraftType>,
     #[serde(default)]
@@ -104,6 +139,69 @@ struct RawRow {
     aircraft_type: Option<AircraftType>,
     #[serde(default)]
     aircrafttype: Option<AircraftType>,
+}
+
+/// Which names a row uses, told by its time field.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Schema {
+    /// `timestamp`: the `traffic` library's names, and rs1090 / jet1090's (the same names and
+    /// units): `latitude`, `longitude`, `altitude` (ft), `geoaltitude` (ft), `groundspeed`
+    /// (kt), `track` (deg), `vertical_rate` (ft/min).
+    Traffic,
+    /// `time`: OpenSky's own state-vector names, in SI: `lat`, `lon`, `baroaltitude` and
+    /// `geoaltitude` (m), `velocity` (m/s), `heading` (deg, the true track), `vertrate` (m/s).
+    OpenSky,
+}
+
+/// The unit of a file's timestamps, from the magnitude of its first one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimeUnit {
+    /// Seconds since the epoch: 1e8 to 1e11 (1973 to 5138), as jet1090 / rs1090 and OpenSky
+    /// write them.
+    Seconds,
+    /// Milliseconds since the epoch: 1e11 to 1e14, as the `traffic` library writes them.
+    Millis,
+    /// Microseconds: 1e14 to 1e17.
+    Micros,
+    /// Nanoseconds: 1e17 and more.
+    Nanos,
+    /// Below 1e8: not a time since the epoch in s in any year after 1973, so read as ms, the
+    /// unit this reader has always given `timestamp` (test files and hand-made rows count from
+    /// 0).
+    SmallMillis,
+}
+
+impl TimeUnit {
+    /// The unit a timestamp's magnitude says.
+    pub fn of(t: f64) -> Self {
+        match t.abs() {
+            x if x >= 1e17 => Self::Nanos,
+            x if x >= 1e14 => Self::Micros,
+            x if x >= 1e11 => Self::Millis,
+            x if x >= 1e8 => Self::Seconds,
+            _ => Self::SmallMillis,
+        }
+    }
+
+    /// Seconds per unit.
+    pub fn seconds(self) -> f64 {
+        match self {
+            Self::Seconds => 1.0,
+            Self::Millis | Self::SmallMillis => 1e-3,
+            Self::Micros => 1e-6,
+            Self::Nanos => 1e-9,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Seconds => "s",
+            Self::Millis => "ms",
+            Self::Micros => "µs",
+            Self::Nanos => "ns",
+            Self::SmallMillis => "ms (a small value)",
+        }
+    }
 }
 
 /// An aircraft type as rows write it: a designator or name, or a FLARM type number.
@@ -164,31 +262,130 @@ fn row_category(r: &RawRow, index: u64) -> Result<Option<Category>, String> {
     }
 }
 
-fn convert(r: RawRow, index: u64, stats: &mut RecordingStats) -> Result<Option<Row>, String> {
+/// The track key of a row's address: `~` (non-ICAO) from the address itself, or, for rs1090 /
+/// jet1090 rows of a DF18 frame, from the frame ([`crate::modes::AdsbFrame::address`]), or
+/// from the control field's name when the frame cannot be parsed (rs1090 calls CF 1
+/// `ADSB_ES_NT_ALT` and CF 5 `TISB_ADSB_RELAY`).
+fn row_address(r: &RawRow, index: u64) -> Result<u32, String> {
     let icao = parse_icao(&r.icao24)
         .ok_or_else(|| format!("row {index}: icao24 '{}' is not a hex address", r.icao24))?;
-    if !r.timestamp.is_finite() || r.timestamp < 0.0 {
+    let frame = r.frame.as_ref().and_then(|f| f.as_str()).and_then(|h| {
+        (h.len() == 28 && h.is_ascii())
+            .then(|| {
+                (0..14)
+                    .map(|i| u8::from_str_radix(&h[2 * i..2 * i + 2], 16).ok())
+                    .collect::<Option<Vec<u8>>>()
+            })
+            .flatten()
+    });
+    if let Some(f) = frame.filter(|f| crate::modes::downlink_format(f) == 18) {
+        if let Ok(p) = crate::modes::parse_adsb(&f) {
+            if p.icao == icao & 0xff_ffff {
+                return Ok(icao | (p.address() & crate::feed::NON_ICAO));
+            }
+        }
+    }
+    let cf_non_icao = r
+        .tisb
+        .as_ref()
+        .and_then(|t| t.as_str())
+        .is_some_and(|t| matches!(t, "ADSB_ES_NT_ALT" | "TISB_ADSB_RELAY"));
+    Ok(if cf_non_icao {
+        icao | crate::feed::NON_ICAO
+    } else {
+        icao
+    })
+}
+
+/// Turns a row into a [`Row`], with the file's time unit (set by the first row).
+fn convert(
+    r: RawRow,
+    index: u64,
+    unit: &mut Option<TimeUnit>,
+    stats: &mut RecordingStats,
+) -> Result<Option<Row>, String> {
+    let (schema, t) = match (r.timestamp, r.time) {
+        (Some(t), _) => (Schema::Traffic, t),
+        (None, Some(t)) => (Schema::OpenSky, t),
+        (None, None) => {
+            return Err(format!(
+                "row {index}: missing field `timestamp` (or OpenSky's `time`)"
+            ))
+        }
+    };
+    if !t.is_finite() || t < 0.0 {
         return Err(format!(
-            "row {index}: timestamp {} is not a time in ms",
-            r.timestamp
+            "row {index}: timestamp {t} is not a time since the epoch"
         ));
     }
+    let this = TimeUnit::of(t);
+    let file_unit = *unit.get_or_insert(this);
+    if this != file_unit {
+        return Err(format!(
+            "row {index}: timestamp {t} looks like {} since the epoch, but the file's first row has {}: one file has one unit",
+            this.name(),
+            file_unit.name()
+        ));
+    }
+    let icao = row_address(&r, index)?;
     let category = row_category(&r, index)?;
-    let (Some(lat), Some(lon)) = (r.latitude, r.longitude) else {
+    let (lat, lon, alt_m, alt_geo, gs_m_s, track_deg, vr_m_s) = match schema {
+        Schema::Traffic => {
+            // jet1090 says where its altitude comes from; `altitude` is barometric otherwise.
+            let gnss = r
+                .source
+                .as_ref()
+                .and_then(|s| s.as_str())
+                .is_some_and(|s| s.eq_ignore_ascii_case("GNSS"));
+            let (alt, geo) = match (r.altitude, r.geoaltitude) {
+                (Some(a), _) => (Some(a * FT_M), gnss),
+                (None, Some(g)) => (Some(g * FT_M), true),
+                (None, None) => (None, false),
+            };
+            (
+                r.latitude,
+                r.longitude,
+                alt,
+                geo,
+                r.groundspeed.map(|kt| kt * KT_M_S),
+                r.track,
+                r.vertical_rate.map(|fpm| fpm * FT_M / 60.0),
+            )
+        }
+        Schema::OpenSky => {
+            let (alt, geo) = match (r.baroaltitude, r.geoaltitude) {
+                (Some(a), _) => (Some(a), false),
+                (None, Some(g)) => (Some(g), true),
+                (None, None) => (None, false),
+            };
+            (r.lat, r.lon, alt, geo, r.velocity, r.heading, r.vertrate)
+        }
+    };
+    let position = lat.zip(lon);
+    let callsign = r
+        .callsign
+        .map(|c| c.trim().to_string())
+        .filter(|c| !c.is_empty());
+    let carries = position.is_some()
+        || alt_m.is_some()
+        || gs_m_s.is_some()
+        || track_deg.is_some()
+        || vr_m_s.is_some()
+        || callsign.is_some();
+    if !carries {
         stats.no_position += 1;
         return Ok(None);
-    };
+    }
     // 360 is north, as often written: not counted.
-    let wrapped = r.track.is_some_and(|d| !(0.0..=360.0).contains(&d));
+    let wrapped = track_deg.is_some_and(|d| !(0.0..=360.0).contains(&d));
     let u = Update {
         icao,
-        lat_lon_deg: Some((lat, lon)),
-        // OpenSky's `altitude` is barometric (`geoaltitude` would be GNSS).
-        altitude_m: r.altitude.map(|ft| ft * FT_M),
-        altitude_is_geometric: false,
-        ground_speed_m_s: r.groundspeed.map(|kt| kt * KT_M_S),
+        lat_lon_deg: position,
+        altitude_m: alt_m,
+        altitude_is_geometric: alt_geo,
+        ground_speed_m_s: gs_m_s,
         // -74 is 286, 521 is 161; rem_euclid can round a tiny negative up to 360 itself.
-        track_rad: r.track.map(|d| {
+        track_rad: track_deg.map(|d| {
             let w = d.rem_euclid(360.0);
             if w >= 360.0 {
                 0.0
@@ -196,17 +393,13 @@ fn convert(r: RawRow, index: u64, stats: &mut RecordingStats) -> Result<Option<R
                 w.to_radians()
             }
         }),
-        vertical_rate_m_s: r.vertical_rate.map(|fpm| fpm * FT_M / 60.0),
-        callsign: r
-            .callsign
-            .map(|c| c.trim().to_string())
-            .filter(|c| !c.is_empty()),
+        vertical_rate_m_s: vr_m_s,
+        callsign,
         on_ground: r.onground,
         category,
     };
     let bad = |x: Option<f64>, lo: f64, hi: f64| x.is_some_and(|v| !(lo..=hi).contains(&v));
-    if !(-90.0..=90.0).contains(&lat)
-        || !(-180.0..=180.0).contains(&lon)
+    if position.is_some_and(|(a, b)| !(-90.0..=90.0).contains(&a) || !(-180.0..=180.0).contains(&b))
         || bad(u.altitude_m, -1000.0, 30_000.0)
         || bad(u.ground_speed_m_s, 0.0, MAX_GROUND_SPEED_M_S)
         || bad(
@@ -214,18 +407,20 @@ fn convert(r: RawRow, index: u64, stats: &mut RecordingStats) -> Result<Option<R
             -MAX_VERTICAL_RATE_M_S,
             MAX_VERTICAL_RATE_M_S,
         )
+        || track_deg.is_some_and(|d| !d.is_finite())
     {
         stats.impossible += 1;
         return Ok(None);
     }
     stats.tracks_wrapped += u64::from(wrapped);
+    stats.without_position += u64::from(position.is_none());
     Ok(Some(Row {
-        t_s: r.timestamp / 1000.0,
+        t_s: t * file_unit.seconds(),
         update: u,
     }))
 }
 
-struct Rows<'a>(&'a mut Recording);
+struct Rows<'a>(&'a mut Recording, &'a mut Option<TimeUnit>);
 
 impl<'de> de::DeserializeSeed<'de> for Rows<'_> {
     type Value = ();
@@ -240,7 +435,7 @@ impl<'de> Visitor<'de> for Rows<'_> {
         f.write_str("a list of ADS-B rows")
     }
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
-        let rec = self.0;
+        let (rec, unit) = (self.0, self.1);
         loop {
             let index = rec.stats.rows;
             let row = seq
@@ -248,7 +443,7 @@ impl<'de> Visitor<'de> for Rows<'_> {
                 .map_err(|e| de::Error::custom(format!("row {index}: {e}")))?;
             let Some(row) = row else { return Ok(()) };
             rec.stats.rows += 1;
-            if let Some(r) = convert(row, index, &mut rec.stats).map_err(de::Error::custom)? {
+            if let Some(r) = convert(row, index, unit, &mut rec.stats).map_err(de::Error::custom)? {
                 rec.stats.used += 1;
                 rec.rows.push(r);
             }
@@ -274,12 +469,13 @@ pub fn read(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
         bytes
     };
     let mut rec = Recording::default();
+    let mut unit = None;
     let first = text.iter().find(|b| !b.is_ascii_whitespace());
     match first {
         None => return Err(err("empty file".into())),
         Some(b'[') => {
             let mut d = serde_json::Deserializer::from_slice(text);
-            de::DeserializeSeed::deserialize(Rows(&mut rec), &mut d)
+            de::DeserializeSeed::deserialize(Rows(&mut rec, &mut unit), &mut d)
                 .and_then(|()| d.end())
                 .map_err(|e| err(e.to_string()))?;
         }
@@ -292,7 +488,7 @@ pub fn read(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
                 let raw: RawRow = serde_json::from_slice(line)
                     .map_err(|e| err(format!("line {}: {e}", n + 1)))?;
                 rec.stats.rows += 1;
-                if let Some(r) = convert(raw, index, &mut rec.stats)
+                if let Some(r) = convert(raw, index, &mut unit, &mut rec.stats)
                     .map_err(|m| err(format!("line {}: {m}", n + 1)))?
                 {
                     rec.stats.used += 1;
@@ -300,9 +496,10 @@ pub fn read(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
                 }
             }
         }
+        Some(_) if csv::is_header(text) => csv::read_rows(text, &mut rec, &mut unit).map_err(err)?,
         Some(_) => {
             return Err(err(
-                "expected a JSON list of rows or JSON Lines of rows".into()
+                "expected a JSON list of rows, JSON Lines of rows or an OpenSky CSV with a header line".into()
             ))
         }
     }
@@ -319,6 +516,9 @@ pub enum Format {
     Sbs,
     /// A Beast binary capture (`nc receiver 30005 > capture.bin`).
     Beast,
+    /// CSV rows with a header line: OpenSky state vectors (`time`, `icao24`, `lat`, ...) or the
+    /// JSON rows' names.
+    Csv,
 }
 
 /// Tells the format of a recording from its first bytes: gzip or `[` / `{` is JSON, `0x1a` is
@@ -336,6 +536,9 @@ pub fn sniff(bytes: &[u8]) -> Option<Format> {
     if rest[0] == b'[' || rest[0] == b'{' {
         return Some(Format::AdsbJson);
     }
+    if csv::is_header(rest) {
+        return Some(Format::Csv);
+    }
     ["MSG,", "SEL,", "ID,", "AIR,", "STA,", "CLK,"]
         .iter()
         .any(|p| rest.starts_with(p.as_bytes()))
@@ -345,12 +548,12 @@ pub fn sniff(bytes: &[u8]) -> Option<Format> {
 /// Reads a recording of any of the [`Format`]s.
 pub fn read_any(bytes: &[u8], path: &str) -> Result<(Format, Recording), RecordingError> {
     match sniff(bytes) {
-        Some(Format::AdsbJson) => Ok((Format::AdsbJson, read(bytes, path)?)),
+        Some(f @ (Format::AdsbJson | Format::Csv)) => Ok((f, read(bytes, path)?)),
         Some(Format::Sbs) => Ok((Format::Sbs, read_sbs(bytes, path)?)),
         Some(Format::Beast) => Ok((Format::Beast, read_beast(bytes, path)?)),
         None => Err(RecordingError {
             path: path.into(),
-            reason: "not ADS-B JSON, an SBS-1 log or a Beast capture".into(),
+            reason: "not ADS-B JSON, CSV rows with a header, an SBS-1 log or a Beast capture".into(),
         }),
     }
 }
@@ -422,6 +625,7 @@ pub fn read_sbs(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
         match (crate::sbs::parse_line(&text), time(6).or_else(|| time(8))) {
             (Ok(Some(u)), Some(t_s)) => {
                 rec.stats.used += 1;
+                rec.stats.without_position += u64::from(u.lat_lon_deg.is_none());
                 rec.rows.push(Row { t_s, update: u });
             }
             _ => rec.stats.undecoded += 1,
@@ -445,6 +649,7 @@ pub fn read_beast(bytes: &[u8], path: &str) -> Result<Recording, RecordingError>
             match adsb.decode(f.data(), t_s) {
                 Ok(Some(u)) if f.timestamp_12mhz > 0 => {
                     rec.stats.used += 1;
+                    rec.stats.without_position += u64::from(u.lat_lon_deg.is_none());
                     rec.rows.push(Row { t_s, update: u });
                 }
                 _ => rec.stats.undecoded += 1,
@@ -476,6 +681,7 @@ mod tests {
                 rows: 3,
                 used: 1,
                 no_position: 1,
+                without_position: 0,
                 impossible: 1,
                 tracks_wrapped: 0,
                 undecoded: 0
