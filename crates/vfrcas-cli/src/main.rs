@@ -178,8 +178,11 @@ struct ServeArgs {
 
 #[derive(clap::Args)]
 struct ReplayArgs {
-    /// The recording: ADS-B JSON rows (a list or JSON Lines, .gz or not), an SBS-1 log (nc host 30003 > log), a Beast capture (nc host 30005 > capture) or a DAIDALUS .daa file.
+    /// The recording: ADS-B JSON rows (the traffic library's, jet1090 / rs1090's, OpenSky state vectors; a list or JSON Lines, .gz or not), CSV rows with a header (OpenSky state vectors), an SBS-1 log (nc host 30003 > log), a Beast capture (nc host 30005 > capture) or a DAIDALUS .daa file.
     file: PathBuf,
+    /// A Beast capture's first frame was received at this UTC time (ISO 8601 or s since the epoch): its rows are then timed since the epoch like the other formats'. Without it a Beast capture is timed in s on the receiver's 12 MHz clock, which has no date.
+    #[arg(long, value_name = "TIME")]
+    beast_start: Option<String>,
     /// The equipped aircraft: ICAO address (hex), callsign, or .daa name (default for .daa: its first aircraft).
     #[arg(long, value_name = "ID")]
     ownship: Option<String>,
@@ -189,7 +192,7 @@ struct ReplayArgs {
     /// Pair search: a pair within the distances again after this long apart is a new episode, s.
     #[arg(long, default_value_t = 120.0)]
     apart_s: f64,
-    /// Replay only from this time: seconds on the recording's clock (since the epoch for JSON rows and SBS-1 logs) or an ISO 8601 UTC time (2021-10-07T12:00:00Z).
+    /// Replay only from this time: seconds on the recording's clock (since the epoch for JSON and CSV rows, SBS-1 logs and a Beast capture with --beast-start; on the receiver's clock for a Beast capture without) or an ISO 8601 UTC time (2021-10-07T12:00:00Z).
     #[arg(long, value_name = "TIME")]
     from: Option<String>,
     /// Replay only up to this time (as --from).
@@ -241,14 +244,40 @@ fn replay(a: ReplayArgs) -> Result<()> {
         );
     }
     let path = a.file.display().to_string();
+    let beast_start_s = a
+        .beast_start
+        .as_deref()
+        .map(replay::parse_time)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("--beast-start: {e}"))?;
+    // Only a .daa file names a default ownship: say so before reading a whole recording.
+    if a.ownship.is_none() && !a.pairs {
+        use std::io::Read;
+        let mut head = Vec::new();
+        std::fs::File::open(&a.file)
+            .and_then(|f| f.take(4096).read_to_end(&mut head))
+            .with_context(|| path.clone())?;
+        anyhow::ensure!(
+            vfrcas_formats::recording::sniff(&head).is_none(),
+            "{path}: give --ownship ID (ICAO hex or callsign) or --pairs: a recording has no default ownship"
+        );
+    }
     let bytes = std::fs::read(&a.file).with_context(|| path.clone())?;
     let (all_rows, names, default_ownship) = if vfrcas_formats::recording::sniff(&bytes).is_some() {
-        let (format, rec) = vfrcas_formats::recording::read_any(&bytes, &path)?;
+        let options = vfrcas_formats::recording::ReadOptions { beast_start_s };
+        let (format, rec) = vfrcas_formats::recording::read_any_with(&bytes, &path, &options)?;
         let s = rec.stats;
         eprintln!(
-            "{path} ({format:?}): {} rows, {} used, {} without a position, {} with an impossible value, {} tracks wrapped into [0, 360), {} not decoded",
-            s.rows, s.used, s.no_position, s.impossible, s.tracks_wrapped, s.undecoded
+            "{path} ({format:?}): {} rows, {} used ({} without a position), {} carrying nothing used, {} with an impossible value, {} tracks wrapped into [0, 360), {} not decoded",
+            s.rows, s.used, s.without_position, s.no_position, s.impossible, s.tracks_wrapped, s.undecoded
         );
+        match (format, beast_start_s) {
+            (vfrcas_formats::recording::Format::Beast, None) => eprintln!(
+                "{path}: the Beast clock has no date: times are s on the receiver's 12 MHz clock (give --beast-start TIME for UTC)"
+            ),
+            (vfrcas_formats::recording::Format::Beast, Some(_)) | (_, None) => {}
+            (f, Some(_)) => anyhow::bail!("--beast-start: {path} is not a Beast capture ({f:?})"),
+        }
         (rec.rows, HashMap::new(), None)
     } else {
         let file = vfrcas_formats::daa::read_bytes(&bytes, &path)?;

@@ -32,11 +32,12 @@ use crate::feed::{MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
 /// One usable row: when, and what it says.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
-    /// Time, s: since the epoch (JSON rows, SBS-1 logs) or since the receiver started (the
-    /// Beast 12 MHz clock).
+    /// Time, s: since the epoch (JSON and CSV rows, SBS-1 logs, a Beast capture given its start
+    /// time) or on the receiver's 12 MHz clock (a Beast capture without one).
     pub t_s: f64,
-    /// What the row says: a JSON row always has a position; an SBS-1 line or a Beast frame
-    /// carries what its message carries (a position, or a velocity, or a callsign).
+    /// What the row says: what its message or row carries (a position, or a velocity, an
+    /// altitude or a callsign alone): an SBS-1 line, a Beast frame and a jet1090 row carry one
+    /// message's; a `traffic` or OpenSky row usually all of them.
     pub update: Update,
 }
 
@@ -545,12 +546,33 @@ pub fn sniff(bytes: &[u8]) -> Option<Format> {
         .then_some(Format::Sbs)
 }
 
-/// Reads a recording of any of the [`Format`]s.
+/// How [`read_any_with`] reads what a file does not say itself.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReadOptions {
+    /// The UTC time, s since the epoch, of a Beast capture's first frame: its rows are then
+    /// timed in s since the epoch like the other formats' ([`read_beast_from`]). `None`: s on
+    /// the receiver's 12 MHz clock.
+    pub beast_start_s: Option<f64>,
+}
+
+/// Reads a recording of any of the [`Format`]s (a Beast capture on its receiver's clock).
 pub fn read_any(bytes: &[u8], path: &str) -> Result<(Format, Recording), RecordingError> {
+    read_any_with(bytes, path, &ReadOptions::default())
+}
+
+/// Reads a recording of any of the [`Format`]s, with [`ReadOptions`].
+pub fn read_any_with(
+    bytes: &[u8],
+    path: &str,
+    options: &ReadOptions,
+) -> Result<(Format, Recording), RecordingError> {
     match sniff(bytes) {
         Some(f @ (Format::AdsbJson | Format::Csv)) => Ok((f, read(bytes, path)?)),
         Some(Format::Sbs) => Ok((Format::Sbs, read_sbs(bytes, path)?)),
-        Some(Format::Beast) => Ok((Format::Beast, read_beast(bytes, path)?)),
+        Some(Format::Beast) => Ok((
+            Format::Beast,
+            read_beast_from(bytes, path, options.beast_start_s)?,
+        )),
         None => Err(RecordingError {
             path: path.into(),
             reason: "not ADS-B JSON, CSV rows with a header, an SBS-1 log or a Beast capture".into(),
@@ -636,17 +658,46 @@ pub fn read_sbs(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
 
 /// Reads a Beast capture: frames timed by their 12 MHz clock (s since the receiver started),
 /// decoded as Mode S / ADS-B in file order. Frames with no clock (0) cannot be replayed and
-/// are counted as undecoded.
+/// are counted as undecoded. The same as [`read_beast_from`] without a start time.
 pub fn read_beast(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
+    read_beast_from(bytes, path, None)
+}
+
+/// Reads a Beast capture, timed in s since the epoch when the UTC time of its first frame
+/// (`start_s`, s since the epoch) is known: a row's time is then `start_s` plus its clock
+/// minus the first frame's clock. The Beast clock itself has no date (dump1090 and readsb
+/// count 12 MHz ticks since they started; a GPS-timed receiver's other timestamp layout is not
+/// decoded here), so without `start_s` the rows are timed in s on that clock, not comparable
+/// with an SBS-1 log's or JSON rows' times.
+pub fn read_beast_from(
+    bytes: &[u8],
+    path: &str,
+    start_s: Option<f64>,
+) -> Result<Recording, RecordingError> {
+    if let Some(s) = start_s.filter(|s| !s.is_finite() || *s < 0.0) {
+        return Err(RecordingError {
+            path: path.into(),
+            reason: format!("start time {s} is not a time since the epoch"),
+        });
+    }
     let mut rec = Recording::default();
     let mut framer = crate::beast::BeastFramer::new();
     let mut adsb = crate::modes::AdsbDecoder::new();
+    let mut first_clock = None;
     for chunk in bytes.chunks(4096) {
         framer.push(chunk);
         while let Some(f) = framer.next_frame() {
             rec.stats.rows += 1;
-            let t_s = f.timestamp_s();
-            match adsb.decode(f.data(), t_s) {
+            let clock_s = f.timestamp_s();
+            if f.timestamp_12mhz > 0 && first_clock.is_none() {
+                first_clock = Some(clock_s);
+            }
+            let t_s = match (start_s, first_clock) {
+                (Some(s), Some(c)) => s + (clock_s - c),
+                _ => clock_s,
+            };
+            // The decoder times CPR pairs on the clock itself: it does not jump.
+            match adsb.decode(f.data(), clock_s) {
                 Ok(Some(u)) if f.timestamp_12mhz > 0 => {
                     rec.stats.used += 1;
                     rec.stats.without_position += u64::from(u.lat_lon_deg.is_none());
@@ -856,5 +907,33 @@ mod tests {
                 .count(),
             3
         );
+    }
+
+    #[test]
+    fn a_beast_capture_given_its_start_is_timed_since_the_epoch() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/adsb/sample_dump1090.bin"
+        );
+        let bytes = std::fs::read(path).expect("data/adsb/sample_dump1090.bin");
+        let clock = read_beast(&bytes, path).unwrap();
+        let start = 1_581_502_020.0;
+        let options = ReadOptions {
+            beast_start_s: Some(start),
+        };
+        let (_, utc) = read_any_with(&bytes, path, &options).unwrap();
+        assert_eq!(clock.stats, utc.stats);
+        let mut framer = crate::beast::BeastFramer::new();
+        framer.push(&bytes);
+        let first = framer.next_frame().unwrap().timestamp_s();
+        for (c, u) in clock.rows.iter().zip(&utc.rows) {
+            assert_eq!(c.update, u.update);
+            assert!((u.t_s - (start + c.t_s - first)).abs() < 1e-6);
+        }
+        assert!(utc.rows[0].t_s > start && utc.rows[0].t_s < start + 24.0);
+        assert!(read_beast_from(&bytes, path, Some(f64::NAN))
+            .unwrap_err()
+            .to_string()
+            .contains("is not a time since the epoch"));
     }
 }
