@@ -298,7 +298,10 @@ mod tests {
             ),
             (POSITION.replace("38000", "NaN"), "altitude"),
             (POSITION.replace("MSG,3", "MSG,9"), "transmission type"),
-            ("MSG,3,1,1".to_string(), "expected 22 fields (or 21 without the on-ground flag), got 4"),
+            (
+                "MSG,3,1,1".to_string(),
+                "expected 22 fields (or 21 without the on-ground flag), got 4",
+            ),
             (POSITION.replace("38000", "38000X"), "altitude: '38000X'"),
             ("HELLO,1".to_string(), "record type 'HELLO'"),
         ];

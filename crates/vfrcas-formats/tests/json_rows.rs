@@ -30,7 +30,11 @@ fn rs1090_rows_are_seconds_and_velocity_rows_join_the_track() {
     let (_, beast) = data("sample_dump1090.bin");
     let b = read_beast(&beast, "sample_dump1090.bin").unwrap();
     assert!(span > 20.0 && span < 24.0, "{span}");
-    let ours: Vec<_> = rec.rows.iter().filter(|r| r.update.icao == 0x48520A).collect();
+    let ours: Vec<_> = rec
+        .rows
+        .iter()
+        .filter(|r| r.update.icao == 0x48520A)
+        .collect();
     // Every velocity (BDS 0,9: 8 frames) is kept, without a position, with rs1090's speed and
     // track; our own Beast decoding gives the same eight.
     let velocities: Vec<_> = ours
@@ -45,7 +49,9 @@ fn rs1090_rows_are_seconds_and_velocity_rows_join_the_track() {
     assert_eq!(velocities.len(), 8);
     assert_eq!(beast_velocities.len(), 8);
     for (j, bv) in velocities.iter().zip(&beast_velocities) {
-        assert!((j.update.ground_speed_m_s.unwrap() - bv.update.ground_speed_m_s.unwrap()).abs() < 1e-9);
+        assert!(
+            (j.update.ground_speed_m_s.unwrap() - bv.update.ground_speed_m_s.unwrap()).abs() < 1e-9
+        );
         assert!((j.update.track_rad.unwrap() - bv.update.track_rad.unwrap()).abs() < 1e-9);
         // The same instant on the two clocks.
         assert!(((j.t_s - t0) - (bv.t_s - beast_first_clock(&beast))).abs() < 1e-5);
@@ -53,10 +59,17 @@ fn rs1090_rows_are_seconds_and_velocity_rows_join_the_track() {
     // The three positions rs1090 decoded, the callsign.
     let positions: Vec<_> = ours.iter().filter_map(|r| r.update.lat_lon_deg).collect();
     assert_eq!(positions.len(), 3);
-    assert!((positions[0].0 - 43.644_212_6).abs() < 1e-6 && (positions[0].1 - 1.231_515).abs() < 1e-6);
-    assert!(ours.iter().any(|r| r.update.callsign.as_deref() == Some("TRA89M")));
+    assert!(
+        (positions[0].0 - 43.644_212_6).abs() < 1e-6 && (positions[0].1 - 1.231_515).abs() < 1e-6
+    );
+    assert!(ours
+        .iter()
+        .any(|r| r.update.callsign.as_deref() == Some("TRA89M")));
     assert!(rec.stats.without_position > 8);
-    assert_eq!(rec.stats.used, rec.stats.rows - rec.stats.no_position - rec.stats.impossible);
+    assert_eq!(
+        rec.stats.used,
+        rec.stats.rows - rec.stats.no_position - rec.stats.impossible
+    );
 }
 
 /// The 12 MHz clock of the capture's first frame, s.
@@ -68,7 +81,9 @@ fn beast_first_clock(bytes: &[u8]) -> f64 {
 
 #[test]
 fn one_file_one_time_unit() {
-    let row = |t: &str| format!(r#"{{"timestamp": {t}, "icao24": "4840d6", "latitude": 48.0, "longitude": 2.0}}"#);
+    let row = |t: &str| {
+        format!(r#"{{"timestamp": {t}, "icao24": "4840d6", "latitude": 48.0, "longitude": 2.0}}"#)
+    };
     for (t, want) in [
         ("1700000000.5", 1_700_000_000.5),
         ("1700000000500", 1_700_000_000.5),
@@ -76,17 +91,33 @@ fn one_file_one_time_unit() {
         ("1700000000500000000", 1_700_000_000.5),
     ] {
         let (_, rec) = read_any(row(t).as_bytes(), "t.jsonl").unwrap();
-        assert!((rec.rows[0].t_s - want).abs() < 1e-3, "{t}: {}", rec.rows[0].t_s);
+        assert!(
+            (rec.rows[0].t_s - want).abs() < 1e-3,
+            "{t}: {}",
+            rec.rows[0].t_s
+        );
     }
-    let mixed = [row("1700000000.5"), row("1700000001.5"), row("1700000002500")].join("\n");
-    let e = read_any(mixed.as_bytes(), "mixed.jsonl").unwrap_err().to_string();
+    let mixed = [
+        row("1700000000.5"),
+        row("1700000001.5"),
+        row("1700000002500"),
+    ]
+    .join("\n");
+    let e = read_any(mixed.as_bytes(), "mixed.jsonl")
+        .unwrap_err()
+        .to_string();
     assert!(
         e.starts_with("mixed.jsonl: line 3: row 2: timestamp 1700000002500 looks like ms since the epoch, but the file's first row has s"),
         "{e}"
     );
     let list = format!("[{}, {}]", row("1700000000500"), row("1700000001"));
-    let e = read_any(list.as_bytes(), "list.json").unwrap_err().to_string();
-    assert!(e.contains("row 1: timestamp 1700000001 looks like s"), "{e}");
+    let e = read_any(list.as_bytes(), "list.json")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("row 1: timestamp 1700000001 looks like s"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -172,9 +203,18 @@ fn opensky_csv_reads_as_the_rows_it_came_from() {
 fn csv_errors_name_the_line_and_the_field() {
     let head = "time,icao24,lat,lon,velocity\n";
     let cases = [
-        (format!("{head}1633608773,0101de,48.0,3.0\n"), "line 2: 4 fields, the header has 5"),
-        (format!("{head}1633608773,0101de,48.0,3.0,100\n1633608774,0101de,48.0,north,100\n"), "line 3: invalid type: string \"north\""),
-        (format!("{head}1633608773,zz,48.0,3.0,100\n"), "line 2: row 0: icao24 'zz'"),
+        (
+            format!("{head}1633608773,0101de,48.0,3.0\n"),
+            "line 2: 4 fields, the header has 5",
+        ),
+        (
+            format!("{head}1633608773,0101de,48.0,3.0,100\n1633608774,0101de,48.0,north,100\n"),
+            "line 3: invalid type: string \"north\"",
+        ),
+        (
+            format!("{head}1633608773,zz,48.0,3.0,100\n"),
+            "line 2: row 0: icao24 'zz'",
+        ),
     ];
     for (text, want) in cases {
         let e = read_any(text.as_bytes(), "s.csv").unwrap_err().to_string();

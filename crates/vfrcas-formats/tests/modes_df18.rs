@@ -76,7 +76,10 @@ fn a_tis_b_track_never_pairs_its_cpr_with_an_aircraft() {
     let u = d.decode(&hex(CF2_POSITION_IMF0), 2.0).unwrap().unwrap();
     let (lat, lon) = u.lat_lon_deg.unwrap();
     // The Riddle: 52.2572 N, 3.91937 E.
-    assert!((lat - 52.2572).abs() < 1e-4 && (lon - 3.91937).abs() < 1e-4, "{lat} {lon}");
+    assert!(
+        (lat - 52.2572).abs() < 1e-4 && (lon - 3.91937).abs() < 1e-4,
+        "{lat} {lon}"
+    );
 }
 
 #[test]

@@ -17,7 +17,10 @@ fn readsb_gnss_altitudes_and_rates_are_read_not_dropped() {
                MSG,3,1,1,4CA2D7,1,2023/07/01,12:00:01.000,2023/07/01,12:00:01.010,,3000,,,52.1,3.9,,,,,,0\r\n";
     let (format, rec) = read_any(log.as_bytes(), "gnss.sbs").unwrap();
     assert_eq!(format, Format::Sbs);
-    assert_eq!((rec.stats.rows, rec.stats.used, rec.stats.undecoded), (3, 3, 0));
+    assert_eq!(
+        (rec.stats.rows, rec.stats.used, rec.stats.undecoded),
+        (3, 3, 0)
+    );
     let p = &rec.rows[0].update;
     assert_eq!(p.lat_lon_deg, Some((52.2572, 3.91937)));
     assert!((p.altitude_m.unwrap() - 3125.0 * FT_M).abs() < 1e-9);
@@ -46,7 +49,10 @@ fn field_counts_dates_and_times_that_other_tools_write() {
     ];
     let log = lines.join("\n");
     let (_, rec) = read_any(log.as_bytes(), "variants.sbs").unwrap();
-    assert_eq!((rec.stats.rows, rec.stats.used, rec.stats.undecoded), (6, 5, 1));
+    assert_eq!(
+        (rec.stats.rows, rec.stats.used, rec.stats.undecoded),
+        (6, 5, 1)
+    );
     // 2023-07-01 12:00:00 UTC.
     let t0 = 1_688_212_800.0;
     let t: Vec<f64> = rec.rows.iter().map(|r| r.t_s - t0).collect();

@@ -13,7 +13,9 @@ use serde_json::{Map, Value};
 
 /// The first line is a header naming `icao24` and a time (`time` or `timestamp`).
 pub(super) fn is_header(text: &[u8]) -> bool {
-    let line = text.split(|&b| b == b'\n').find(|l| !l.iter().all(u8::is_ascii_whitespace));
+    let line = text
+        .split(|&b| b == b'\n')
+        .find(|l| !l.iter().all(u8::is_ascii_whitespace));
     let Some(line) = line else { return false };
     let names: Vec<String> = split(&String::from_utf8_lossy(line))
         .into_iter()
@@ -95,7 +97,12 @@ pub(super) fn read_rows(
         }
         let fields = split(&String::from_utf8_lossy(line));
         let Some(names) = &header else {
-            header = Some(fields.iter().map(|f| f.trim().to_ascii_lowercase()).collect());
+            header = Some(
+                fields
+                    .iter()
+                    .map(|f| f.trim().to_ascii_lowercase())
+                    .collect(),
+            );
             continue;
         };
         if fields.len() != names.len() {
@@ -135,6 +142,9 @@ mod tests {
         assert_eq!(value("icao24", "400123"), Value::String("400123".into()));
         assert_eq!(value("onground", "False"), Value::Bool(false));
         assert_eq!(value("lat", ""), Value::Null);
-        assert_eq!(value("time", "2021-10-07 12:00:00+00:00"), serde_json::json!(1_633_608_000.0));
+        assert_eq!(
+            value("time", "2021-10-07 12:00:00+00:00"),
+            serde_json::json!(1_633_608_000.0)
+        );
     }
 }

@@ -1,20 +1,47 @@
-//! Recorded ADS-B traffic in the JSON row format of the `traffic` Python package and of
-//! OpenSky exports (`data/adsb/quickstart.json.gz`): a JSON list of rows, or one row
-//! per line (JSON Lines), gzipped or not. A row:
+//! Recorded ADS-B traffic: JSON rows (a JSON list of rows, or one row per line, JSON Lines,
+//! gzipped or not), CSV rows with a header line (`recording/csv.rs`), SBS-1 logs and Beast
+//! captures.
 //!
-//! `{"timestamp": 1633608773000, "icao24": "0101de", "callsign": "MSR799",
+//! JSON rows come in three families, told apart per row by the time field's name:
+//!
+//! - the `traffic` Python package's rows (`data/adsb/quickstart.json.gz`, OpenSky data
+//!   renamed): `{"timestamp": 1633608773000, "icao24": "0101de", "callsign": "MSR799",
 //!   "latitude": 48.48, "longitude": 3.83, "altitude": 13650.0, "groundspeed": 325.0,
-//!   "track": 311.1, "vertical_rate": -896.0, "onground": false, "squawk": "1000"}`
+//!   "track": 311.1, "vertical_rate": -896.0, "onground": false, "squawk": "1000"}`, with
+//!   `timestamp` in ms since the epoch, `altitude` in ft (barometric; `geoaltitude`, ft, is
+//!   used when it is missing, marked geometric), `groundspeed` in kt, `track` in degrees true
+//!   and `vertical_rate` in ft/min;
+//! - rs1090 / jet1090's JSON Lines, one object per decoded message, with the same names and
+//!   units but `timestamp` in s since the epoch (a float), and `frame`, `df`, `bds` and the
+//!   message's own fields: `{"timestamp": 1581502025.04, "frame": "8d48520a...", "df": "17",
+//!   "icao24": "48520a", "bds": "09", "groundspeed": 395.3, "track": 353.8,
+//!   "vertical_rate": 0}`; `source: "GNSS"` marks an airborne position's altitude geometric,
+//!   and a DF18 row's address is non-ICAO when its frame says so
+//!   ([`crate::modes::AdsbFrame::address`]);
+//! - OpenSky's state vectors with OpenSky's own names (the REST API's history, the Impala
+//!   `state_vectors_data4` table, the datasets' files): `time` (s since the epoch), `icao24`,
+//!   `lat`, `lon`, `velocity` (m/s), `heading` (deg, the true track), `vertrate` (m/s),
+//!   `callsign`, `onground`, `baroaltitude` (m; `geoaltitude`, m, when it is missing, marked
+//!   geometric); `lastposupdate`, `lastcontact`, `alert`, `spi`, `squawk` are read past.
 //!
-//! with `timestamp` in ms since the epoch, `altitude` in ft (barometric), `groundspeed` in kt,
-//! `track` in degrees true and `vertical_rate` in ft/min. Any of the measured fields may be
-//! null; a row is kept with what it has. A track outside [0, 360) (some decoders write -74 or
-//! 521) is wrapped into it and counted, not dropped. The aircraft type, when a row has one
-//! (`actype`, `typecode`, `aircraft_type` or `aircrafttype`: an ICAO type designator, a FLARM
-//! aircraft type number or name), gives the category for the rules of the air
-//! ([`category_of_type`]). A row without a position, or with an impossible value,
-//! is dropped and counted by reason; a row that is not a row (a missing `icao24`, a string
-//! where a number belongs) is an error that names the row.
+//! The unit of a file's timestamps is decided once, from its first row's magnitude
+//! ([`TimeUnit::of`]): 1e8 to 1e11 is s, 1e11 to 1e14 ms, then µs and ns; below 1e8, ms (this
+//! reader's unit before; test files count from 0). A row of another magnitude is an error that
+//! names it: one file has one unit.
+//!
+//! Any of the measured fields may be null; a row is kept with what it has: a position, or a
+//! velocity, an altitude or a callsign alone, as a jet1090 row of one message has, joins its
+//! aircraft's track (counted in [`RecordingStats::without_position`]). A track outside
+//! [0, 360) (some decoders write -74 or 521) is wrapped into it and counted, not dropped. The
+//! aircraft type, when a row has one (`actype`, `typecode`, `aircraft_type` or
+//! `aircrafttype`: an ICAO type designator, a FLARM aircraft type number or name), gives the
+//! category for the rules of the air ([`category_of_type`]). A row that carries nothing used,
+//! or an impossible value, is dropped and counted by reason; a row that is not a row (a
+//! missing `icao24`, a string where a number belongs) is an error that names the row.
+//!
+//! SBS-1 logs are timed by each line's UTC date and time; Beast captures by the receiver's
+//! 12 MHz clock, which has no date, or since the epoch when the first frame's UTC time is
+//! given ([`read_beast_from`], [`ReadOptions::beast_start_s`], `replay --beast-start`).
 
 use std::io::Read;
 
@@ -497,12 +524,13 @@ pub fn read(bytes: &[u8], path: &str) -> Result<Recording, RecordingError> {
                 }
             }
         }
-        Some(_) if csv::is_header(text) => csv::read_rows(text, &mut rec, &mut unit).map_err(err)?,
-        Some(_) => {
-            return Err(err(
-                "expected a JSON list of rows, JSON Lines of rows or an OpenSky CSV with a header line".into()
-            ))
+        Some(_) if csv::is_header(text) => {
+            csv::read_rows(text, &mut rec, &mut unit).map_err(err)?
         }
+        Some(_) => return Err(err(
+            "expected a JSON list of rows, JSON Lines of rows or an OpenSky CSV with a header line"
+                .into(),
+        )),
     }
     rec.rows.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     Ok(rec)
@@ -575,7 +603,8 @@ pub fn read_any_with(
         )),
         None => Err(RecordingError {
             path: path.into(),
-            reason: "not ADS-B JSON, CSV rows with a header, an SBS-1 log or a Beast capture".into(),
+            reason: "not ADS-B JSON, CSV rows with a header, an SBS-1 log or a Beast capture"
+                .into(),
         }),
     }
 }
