@@ -10,8 +10,8 @@ use vfrcas_core::dms::advise::Ra;
 use vfrcas_core::dms::assess::Encounter;
 use vfrcas_core::dms::hover::HoverMove;
 use vfrcas_core::dms::{
-    validate_state, AlertLevel, Command, CycleOutput, Dms, DmsConfig, DmsError, Guidance, InputLimits,
-    IntruderReport,
+    validate_state, AlertLevel, Command, CycleOutput, Dms, DmsConfig, DmsError, Guidance,
+    InputLimits, IntruderReport,
 };
 use vfrcas_core::traffic::AircraftState;
 use vfrcas_formats::advise::{output_json, CycleInput, Session};

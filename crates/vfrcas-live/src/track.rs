@@ -475,6 +475,15 @@ impl TrackTable {
         out.into_iter().map(|(_, id, p, v)| (id, p, v)).collect()
     }
 
+    /// Some track other than the ownship reports a barometric altitude.
+    pub fn has_barometric(&self) -> bool {
+        self.tracks.values().any(|t| {
+            Some(t.icao) != self.config.ownship_icao
+                && t.altitude.is_some()
+                && !t.altitude_is_geometric
+        })
+    }
+
     /// The number of tracks that are held but too old to be given to the DMS at `t_s`.
     pub fn stale_count(&self, t_s: f64) -> usize {
         self.tracks

@@ -201,6 +201,12 @@ impl Dms {
         self.cfg.hover.enabled = can_hover;
     }
 
+    /// Sets `hover.floor_altitude_m`, when only the service knows it (10 m above the home
+    /// that a MAVLink autopilot reports).
+    pub fn set_hover_floor_altitude_m(&mut self, floor_m: Option<f64>) {
+        self.cfg.hover.floor_altitude_m = floor_m.filter(|f| f.is_finite());
+    }
+
     /// The ownship is hovering: it can (`hover.enabled`) and it is slower than
     /// `hover.below_speed_m_s`, or it is flying a move (which is faster).
     pub(super) fn hovering(&self, own: &AircraftState) -> bool {

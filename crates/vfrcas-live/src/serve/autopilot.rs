@@ -177,6 +177,15 @@ pub enum Route {
 }
 
 impl Route {
+    /// How `v` is guided once it is in its guided mode.
+    pub fn of_vehicle_in_guided(v: &Vehicle) -> Route {
+        let mut guided = *v;
+        if let Some(m) = v.guided_mode() {
+            guided.custom_mode = m;
+        }
+        Vehicle::route(Some(&guided))
+    }
+
     /// The name used in the operator's log.
     pub fn name(self) -> &'static str {
         match self {
@@ -311,7 +320,15 @@ pub fn message_interval(msg_id: u32, interval_s: f64, target: (u8, u8)) -> Comma
         target_component: target.1,
         command: MAV_CMD_SET_MESSAGE_INTERVAL,
         confirmation: 0,
-        params: [msg_id as f32, (interval_s * 1e6) as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        params: [
+            msg_id as f32,
+            (interval_s * 1e6) as f32,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
     }
 }
 
@@ -332,9 +349,15 @@ mod tests {
         let rover = Vehicle::from_heartbeat(10, 3, 15);
         assert_eq!(Vehicle::route(rover.as_ref()), Route::PositionTarget);
         let px4 = |t, mode| Vehicle::from_heartbeat(t, 12, mode);
-        assert_eq!(Vehicle::route(px4(1, 6 << 16).as_ref()), Route::PositionTarget);
+        assert_eq!(
+            Vehicle::route(px4(1, 6 << 16).as_ref()),
+            Route::PositionTarget
+        );
         // PX4 Hold (AUTO, LOITER): reposition
-        assert_eq!(Vehicle::route(px4(2, 0x0304_0000).as_ref()), Route::Reposition);
+        assert_eq!(
+            Vehicle::route(px4(2, 0x0304_0000).as_ref()),
+            Route::Reposition
+        );
         // a ground station's HEARTBEAT is no autopilot's; nothing heard: as before
         assert_eq!(Vehicle::from_heartbeat(6, 8, 0), None);
         assert_eq!(Vehicle::route(None), Route::PositionTarget);

@@ -90,8 +90,24 @@ pub(super) enum Event {
     /// Traffic reports, each with the age it had when it was received, s.
     Traffic(Vec<(Update, f64)>),
     Peer(SocketAddr),
+    /// A frame of the autopilot's state (HEARTBEAT, GPS_RAW_INT, ATTITUDE, VFR_HUD,
+    /// COMMAND_ACK, and GLOBAL_POSITION_INT for its heading), from whichever system sent it.
+    Autopilot(Box<mavlink::Frame>),
     Log(String),
     Counters(usize, String),
+}
+
+/// The messages that say what state the autopilot is in (see [`Event::Autopilot`]).
+pub(super) fn is_autopilot_state(m: &Message) -> bool {
+    matches!(
+        m,
+        Message::Heartbeat { .. }
+            | Message::GpsRaw(_)
+            | Message::Attitude(_)
+            | Message::VfrHud(_)
+            | Message::CommandAck(_)
+            | Message::GlobalPosition(_)
+    )
 }
 
 fn spawn_mavlink(
@@ -112,6 +128,11 @@ fn spawn_mavlink(
             let mut traffic = Vec::new();
             let mut peer = false;
             for f in parser.push_datagram(&buf[..n]) {
+                if is_autopilot_state(&f.message)
+                    && tx.send(Event::Autopilot(Box::new(f.clone()))).is_err()
+                {
+                    return;
+                }
                 match f.message {
                     Message::GlobalPosition(g) => {
                         if tx.send(Event::Own(g, from, f.system_id)).is_err() {

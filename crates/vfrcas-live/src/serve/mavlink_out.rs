@@ -94,6 +94,37 @@ pub fn collision(advice: &Advice, ended: Option<&str>) -> Option<mavlink::Collis
     })
 }
 
+/// The STATUSTEXT of traffic information on traffic without altitude: `VFRCAS TRAFFIC
+/// 4840D6 ALT UNKNOWN 1.2KM 12 OCLOCK` (the clock position of its bearing from the track).
+pub fn horizontal_text(h: &crate::cycle::HorizontalTraffic) -> String {
+    let clock = (h.relative_bearing_rad.to_degrees() / 30.0)
+        .round()
+        .rem_euclid(12.0) as u32;
+    let mut text = format!(
+        "VFRCAS TRAFFIC {} ALT UNKNOWN {:.1}KM {} OCLOCK",
+        h.id,
+        h.range_m / 1000.0,
+        if clock == 0 { 12 } else { clock }
+    )
+    .to_uppercase();
+    text.truncate(text.char_indices().nth(50).map_or(text.len(), |(i, _)| i));
+    text
+}
+
+/// The COLLISION report of traffic information on traffic without altitude: threat low,
+/// action report, no vertical distance (unknown).
+pub fn horizontal_collision(h: &crate::cycle::HorizontalTraffic) -> mavlink::Collision {
+    mavlink::Collision {
+        src: 0,
+        id: icao_or_zero(&h.id),
+        action: 1,
+        threat_level: 1,
+        time_to_minimum_delta_s: h.time_to_cpa_s as f32,
+        altitude_minimum_delta_m: f32::NAN,
+        horizontal_minimum_delta_m: h.horizontal_miss_m as f32,
+    }
+}
+
 /// The guidance-mode setpoint of a cycle, while a manoeuvre is flown: [`guidance_target`]
 /// for the cycle's command, ahead of the ownship (`own`, at the origin of `here`).
 pub fn guidance(
@@ -185,6 +216,8 @@ mod tests {
             reports: Vec::new(),
             command: None,
             manoeuvre: None,
+            hover: None,
+            alert_level: vfrcas_core::dms::AlertLevel::None,
         }
     }
 

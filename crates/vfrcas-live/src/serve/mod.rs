@@ -22,6 +22,7 @@
 //! [`mavlink_out`] (announcements and setpoints); the cycle itself is [`crate::cycle`], in
 //! the frame of [`crate::frame`], as in `replay`.
 
+pub mod autopilot;
 pub mod config;
 mod feeds;
 pub mod mavlink_out;
@@ -30,6 +31,7 @@ pub use config::{Mode, ServeConfig, ServeError};
 pub use feeds::{BeastFeed, FeedDecoder};
 pub use mavlink_out::{collision, collision_end, guidance_target, status_text};
 
+use std::collections::BTreeSet;
 use std::io::Write;
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -40,12 +42,16 @@ use serde_json::Value;
 use vfrcas_core::dms::advise::Ra;
 use vfrcas_core::traffic::AircraftState;
 use vfrcas_formats::feed::icao_id;
-use vfrcas_formats::mavlink::{Encoder, GlobalPosition};
+use vfrcas_formats::mavlink::{Encoder, GlobalPosition, Message};
 
-use crate::cycle::{cycle_input, error_line, Answer, Engine};
+use crate::cycle::{
+    cycle_input_with_heading, error_line, horizontal_traffic, Advice, Answer, Engine,
+    HorizontalTraffic,
+};
 use crate::frame::{Anchor, Frame};
 use crate::geodesy::Geodetic;
 use crate::track::TrackTable;
+use autopilot::{Outgoing, Route, Vehicle};
 use feeds::{Event, Feeds};
 
 /// What a run did, returned when it stops.
@@ -92,6 +98,12 @@ pub fn run(
         mut counters,
     } = feeds::start(cfg, start, log)?;
     let mut state = Loop::new(cfg, udp);
+    // One time base: `t_s` is Unix time, s (the wall clock at the start plus the monotonic
+    // time since, so that a clock step does not send the cycles back in time).
+    let clock0 = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    state.clock0_s = clock0;
     let period = 1.0 / cfg.rate_hz;
     let mut next_cycle = period;
     let mut next_status = cfg.status_every_s;
@@ -109,7 +121,7 @@ pub fn run(
         if now >= next_cycle {
             // Late cycles are not run twice: the next one is a period after this one.
             next_cycle = (next_cycle + period).max(now + period * 0.5);
-            let line = state.cycle(now, &mut engine, log);
+            let line = state.cycle(clock0 + now, &mut engine, log);
             if let Some(v) = line {
                 // A closed output ends the service quietly, as `advise` does.
                 if writeln!(out, "{v}").and_then(|_| out.flush()).is_err() {
@@ -119,11 +131,16 @@ pub fn run(
         }
         if cfg.status_every_s > 0.0 && now >= next_status {
             next_status += cfg.status_every_s;
-            state.status(now, &feed_names, &counters, log);
+            state.status(clock0 + now, &feed_names, &counters, log);
         }
         let wait = (next_cycle.min(next_heartbeat) - start.elapsed().as_secs_f64()).max(0.0);
         match rx.recv_timeout(Duration::from_secs_f64(wait.min(0.05))) {
-            Ok(ev) => state.event(start.elapsed().as_secs_f64(), ev, &mut counters, log),
+            Ok(ev) => state.event(
+                clock0 + start.elapsed().as_secs_f64(),
+                ev,
+                &mut counters,
+                log,
+            ),
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => {
                 std::thread::sleep(Duration::from_secs_f64(wait.min(0.05)))
@@ -133,7 +150,12 @@ pub fn run(
         // hold the next cycle back.
         for _ in 0..1024 {
             let Ok(ev) = rx.try_recv() else { break };
-            state.event(start.elapsed().as_secs_f64(), ev, &mut counters, log);
+            state.event(
+                clock0 + start.elapsed().as_secs_f64(),
+                ev,
+                &mut counters,
+                log,
+            );
         }
     }
     halt.store(true, Ordering::SeqCst);
@@ -141,7 +163,7 @@ pub fn run(
     for t in threads {
         let _ = t.join();
     }
-    let now = start.elapsed().as_secs_f64();
+    let now = clock0 + start.elapsed().as_secs_f64();
     state.status(now, &feed_names, &counters, log);
     state.summary.expired_tracks = state.table.stats.expired;
     Ok(state.summary)
@@ -172,7 +194,49 @@ struct Loop<'a> {
     last_cycle_error: Option<String>,
     /// Where the pressure-altitude correction comes from, as last told.
     pressure_source: Option<&'static str>,
+    /// The clock of `t_s`: Unix time at the start of the service (0 in tests); the operator's
+    /// log counts seconds since the start.
+    clock0_s: f64,
+    /// The served autopilot, from its HEARTBEAT.
+    autopilot: AutopilotState,
+    /// Traffic without altitude whose traffic information is given now.
+    horizontal_alerts: BTreeSet<String>,
+    /// When their COLLISION reports are due again.
+    next_horizontal_collision_s: f64,
 }
+
+/// What the served autopilot says about itself, and what guidance has done with it.
+#[derive(Debug, Default)]
+struct AutopilotState {
+    /// Its HEARTBEAT, and when it was heard.
+    vehicle: Option<(Vehicle, f64)>,
+    /// GPS_RAW_INT's fix type, and when.
+    gps_fix: Option<(u8, f64)>,
+    /// The heading (rad) by source, in order of preference: ATTITUDE, GLOBAL_POSITION_INT's
+    /// `hdg`, VFR_HUD; each with when it was heard.
+    headings: [Option<(f64, f64)>; 3],
+    /// The home altitude, from GLOBAL_POSITION_INT's altitude less its `relative_alt`, m.
+    home_alt_m: Option<f64>,
+    /// The message streams were asked for.
+    streams_requested: bool,
+    /// Guidance: the route last told to the operator.
+    route_told: Option<Route>,
+    /// Guidance: its mode before vfrcas took it into its guided mode.
+    mode_before: Option<u32>,
+    /// Guidance is being sent.
+    guiding: bool,
+    /// The last command (COMMAND_INT) sent: when, and the heading it carried.
+    last_command: Option<(f64, f64)>,
+    /// Hover protection as told to the DMS.
+    hover_told: Option<bool>,
+}
+
+/// A heading older than this is not used, s.
+const HEADING_FRESH_S: f64 = 2.0;
+/// Commands (COMMAND_INT) are sent again this often while guidance lasts, s.
+const COMMAND_EVERY_S: f64 = 1.0;
+/// The hover floor is this far above the home altitude, m.
+const HOVER_FLOOR_ABOVE_HOME_M: f64 = 10.0;
 
 /// The most MAVLink peers answered at once; a peer not heard for [`PEER_TIMEOUT_S`] is
 /// dropped, and when the list is full the one heard longest ago gives way to a new one.
@@ -201,6 +265,10 @@ impl<'a> Loop<'a> {
             anchor: Anchor::new(),
             last_cycle_error: None,
             pressure_source: None,
+            clock0_s: 0.0,
+            autopilot: AutopilotState::default(),
+            horizontal_alerts: BTreeSet::new(),
+            next_horizontal_collision_s: 0.0,
         }
     }
 }
@@ -216,6 +284,7 @@ impl Loop<'_> {
     }
 
     fn event(&mut self, t: f64, ev: Event, counters: &mut [String], log: &mut dyn Write) {
+        let since = t - self.clock0_s;
         match ev {
             Event::Own(g, from, system) => {
                 self.add_peer(from, t, log);
@@ -247,7 +316,7 @@ impl Loop<'_> {
                     if let Ok(true) = self.table.update(u, t - age_s) {
                         let _ = writeln!(
                             log,
-                            "vfrcas serve: {t:.1} s: new track {} ({} tracks)",
+                            "vfrcas serve: {since:.1} s: new track {} ({} tracks)",
                             icao_id(u.icao),
                             self.table.len()
                         );
@@ -256,8 +325,9 @@ impl Loop<'_> {
                 self.summary.max_tracks = self.summary.max_tracks.max(self.table.len());
             }
             Event::Peer(from) => self.add_peer(from, t, log),
+            Event::Autopilot(f) => self.autopilot_frame(t, &f, log),
             Event::Log(line) => {
-                let _ = writeln!(log, "vfrcas serve: {t:.1} s: {line}");
+                let _ = writeln!(log, "vfrcas serve: {since:.1} s: {line}");
             }
             Event::Counters(i, c) => {
                 if let Some(slot) = counters.get_mut(i) {
@@ -284,11 +354,121 @@ impl Loop<'_> {
         let _ = writeln!(log, "vfrcas serve: MAVLink peer {from}");
     }
 
+    /// The served autopilot's state messages (feeds' [`Event::Autopilot`]); those of other
+    /// systems are ignored.
+    fn autopilot_frame(&mut self, t: f64, f: &vfrcas_formats::mavlink::Frame, log: &mut dyn Write) {
+        if f.system_id != self.cfg.target_system {
+            return;
+        }
+        let since = t - self.clock0_s;
+        let a = &mut self.autopilot;
+        match &f.message {
+            Message::Heartbeat {
+                mav_type,
+                autopilot,
+                custom_mode,
+                ..
+            } => {
+                let Some(v) = Vehicle::from_heartbeat(*mav_type, *autopilot, *custom_mode) else {
+                    return;
+                };
+                let before = a.vehicle.map(|(b, _)| b);
+                if before.map(|b| (b.autopilot, b.airframe)) != Some((v.autopilot, v.airframe)) {
+                    let _ = writeln!(
+                        log,
+                        "vfrcas serve: {since:.1} s: autopilot {:?}, {:?} (MAV_TYPE {mav_type}), mode {custom_mode}; guidance by {}",
+                        v.autopilot,
+                        v.airframe,
+                        Route::of_vehicle_in_guided(&v).name()
+                    );
+                } else if before.map(|b| b.custom_mode) != Some(v.custom_mode) {
+                    let _ = writeln!(
+                        log,
+                        "vfrcas serve: {since:.1} s: autopilot mode {} -> {custom_mode}{}",
+                        before.map_or(0, |b| b.custom_mode),
+                        if v.in_guided() { " (guided)" } else { "" }
+                    );
+                }
+                a.vehicle = Some((v, t));
+                if !a.streams_requested {
+                    a.streams_requested = true;
+                    // ArduCopter streams nothing until asked: the position and the GNSS fix
+                    // at 5 and 1 Hz, the attitude at 5 Hz
+                    let target = (self.cfg.target_system, self.cfg.target_component);
+                    for (id, every) in [
+                        (vfrcas_formats::mavlink::GLOBAL_POSITION_INT, 0.2),
+                        (vfrcas_formats::mavlink::GPS_RAW_INT, 1.0),
+                        (vfrcas_formats::mavlink::ATTITUDE, 0.2),
+                    ] {
+                        let c = autopilot::message_interval(id, every, target);
+                        let frame = self.encoder.command_long(&c);
+                        self.send(&frame);
+                    }
+                }
+            }
+            Message::GpsRaw(g) => a.gps_fix = Some((g.fix_type, t)),
+            Message::Attitude(x) => {
+                a.headings[0] = Some((f64::from(x.yaw_rad).rem_euclid(std::f64::consts::TAU), t))
+            }
+            Message::GlobalPosition(g) => {
+                if let Some(x) = f.global_position_extra() {
+                    a.headings[1] = x.heading_deg.map(|h| (h.to_radians(), t));
+                    a.home_alt_m = Some(g.alt_msl_m - x.relative_alt_m);
+                }
+            }
+            Message::VfrHud(h) => {
+                a.headings[2] = Some((
+                    f64::from(h.heading_deg)
+                        .to_radians()
+                        .rem_euclid(std::f64::consts::TAU),
+                    t,
+                ))
+            }
+            Message::CommandAck(ack) if ack.result != 0 => {
+                let _ = writeln!(
+                    log,
+                    "vfrcas serve: {since:.1} s: autopilot refused command {}: MAV_RESULT {}",
+                    ack.command, ack.result
+                );
+            }
+            _ => {}
+        }
+    }
+
+    /// The ownship's heading at `t` (rad), from the freshest source in order of preference.
+    fn heading_rad(&self, t: f64) -> Option<f64> {
+        self.autopilot
+            .headings
+            .iter()
+            .flatten()
+            .find(|(_, heard)| t - heard <= HEADING_FRESH_S)
+            .map(|(h, _)| *h)
+    }
+
+    /// Why the autopilot's position cannot be used, when it cannot: no GNSS fix (GPS_RAW_INT),
+    /// or the 0, 0 that an autopilot without a fix reports.
+    fn no_fix(&self, t: f64) -> Option<String> {
+        let stale = self.cfg.tracks.stale_after_s;
+        if let Some((fix, _)) = self.autopilot.gps_fix.filter(|(_, h)| t - h <= stale) {
+            if fix < 3 {
+                return Some(format!("no 3D GNSS fix (GPS_RAW_INT fix type {fix})"));
+            }
+        }
+        let o = self.own.as_ref()?;
+        (o.pos.lat_deg == 0.0 && o.pos.lon_deg == 0.0)
+            .then(|| "GLOBAL_POSITION_INT at latitude 0, longitude 0 (no fix)".to_string())
+    }
+
     /// The ownship at `t`: the autopilot's GLOBAL_POSITION_INT, or else the feed track of the
-    /// ownship's ICAO address; `None` when neither is fresh.
+    /// ownship's ICAO address; `None` when neither is fresh, or the autopilot has no fix.
     fn ownship(&self, t: f64) -> Option<(Geodetic, [f64; 3])> {
         let stale = self.cfg.tracks.stale_after_s;
-        if let Some(o) = self.own.as_ref().filter(|o| t - o.heard_s <= stale) {
+        let fixed = self.no_fix(t).is_none();
+        if let Some(o) = self
+            .own
+            .as_ref()
+            .filter(|o| t - o.heard_s <= stale && fixed)
+        {
             let dt = t - o.heard_s;
             let v = o.pos.vel_neu_m_s;
             let g = Geodetic {
@@ -310,6 +490,7 @@ impl Loop<'_> {
     /// when heard, gives the difference; else the QNH (`--qnh-hpa`), at 8.3 m per hPa (27 ft,
     /// the ISA lapse near sea level); else nothing, which the operator is told once.
     fn pressure_offset_m(&mut self, t: f64, here: Geodetic, log: &mut dyn Write) -> f64 {
+        let since = t - self.clock0_s;
         let stale = self.cfg.tracks.stale_after_s;
         let from_autopilot = self.own.as_ref().is_some_and(|o| t - o.heard_s <= stale);
         let (offset, source) = if !from_autopilot {
@@ -335,21 +516,23 @@ impl Loop<'_> {
         } else {
             (0.0, "none: give --ownship-icao or --qnh-hpa")
         };
-        if self.pressure_source != Some(source) {
+        // said only when there is barometric traffic to correct
+        if self.pressure_source != Some(source) && self.table.has_barometric() {
             self.pressure_source = Some(source);
             let _ = writeln!(
                 log,
-                "vfrcas serve: {t:.1} s: traffic pressure altitudes + {offset:.0} m ({source})"
+                "vfrcas serve: {since:.1} s: traffic pressure altitudes + {offset:.0} m ({source})"
             );
         }
         offset
     }
 
     fn cycle(&mut self, t: f64, engine: &mut Engine, log: &mut dyn Write) -> Option<Value> {
+        let since = t - self.clock0_s;
         for icao in self.table.expire(t) {
             let _ = writeln!(
                 log,
-                "vfrcas serve: {t:.1} s: track {} stale, removed",
+                "vfrcas serve: {since:.1} s: track {} stale, removed",
                 icao_id(icao)
             );
         }
@@ -357,50 +540,143 @@ impl Loop<'_> {
         let fresh = own.is_some();
         if self.ownship_fresh != Some(fresh) {
             self.ownship_fresh = Some(fresh);
+            let why = self.no_fix(t);
             let _ = writeln!(
                 log,
-                "vfrcas serve: {t:.1} s: ownship position {}",
-                if fresh {
-                    "heard"
-                } else {
-                    "missing or stale: no advisories"
+                "vfrcas serve: {since:.1} s: ownship position {}",
+                match (fresh, &why) {
+                    (true, _) => "heard".to_string(),
+                    (false, Some(why)) => format!("none: {why}; no advisories"),
+                    (false, None) => "missing or stale: no advisories".to_string(),
                 }
             );
-            if !fresh && self.summary.cycles > 0 {
+            if !fresh && (self.summary.cycles > 0 || why.is_some()) {
                 self.summary.cycles_without_ownship += 1;
                 // Tell the pilot (MAV_SEVERITY_CRITICAL); the next advisory is told afresh.
                 let frame = self.encoder.status_text(2, mavlink_out::NO_OWNSHIP_TEXT);
                 self.send(&frame);
                 self.last_advisory = None;
-                return Some(error_line(
-                    t,
-                    &format!(
+                // and the ground station: the threat it was shown is no longer assessed
+                if let Some(old) = self.last_cleared.take() {
+                    let frame = self.encoder.collision(&collision_end(&old));
+                    self.send(&frame);
+                }
+                let message = match why {
+                    Some(why) => {
+                        format!("ownship: no position: {why}; no advisory until there is one")
+                    }
+                    None => format!(
                         "ownship: no position for more than {} s; no advisory until it is heard",
                         self.cfg.tracks.stale_after_s
                     ),
-                ));
+                };
+                return Some(error_line(t, &message));
             }
         }
         let Some((here, vel)) = own else {
             self.summary.cycles_without_ownship += 1;
             return None;
         };
+        self.tell_dms_about_the_vehicle(engine, log);
         let frame = self.anchor.frame(here, engine.dms());
         let offset = self.pressure_offset_m(t, here, log);
-        let (input, implausible) = cycle_input(
+        let heading = self.heading_rad(t);
+        let (input, implausible) = cycle_input_with_heading(
             &self.table,
             t,
             frame,
-            here,
-            vel,
+            (here, vel, heading),
             offset,
             &self.cfg.dms.input,
         );
         self.summary.implausible_intruders += implausible;
-        let answer = engine.run(&input);
+        let mut answer = engine.run(&input);
         self.summary.cycles += 1;
+        // traffic that reports no altitude: horizontal traffic information only
+        let unknown = self
+            .table
+            .without_altitude_near(t, frame.origin(), input.ownship.pos_m);
+        let volume = engine
+            .dms()
+            .config()
+            .well_clear
+            .volume(engine.dms().config().manoeuvre.clearance_m);
+        let horizontal = horizontal_traffic(
+            &input.ownship,
+            &unknown,
+            volume.horizontal_m,
+            engine.dms().config().resolution.alerting_time_s,
+        );
+        if !horizontal.is_empty() && answer.result.is_ok() {
+            answer.line["traffic_without_altitude"] =
+                Value::Array(horizontal.iter().map(HorizontalTraffic::json).collect());
+        }
         self.publish(t, &answer, here, &input.ownship, log);
+        self.publish_horizontal(t, &horizontal, log);
         Some(answer.line)
+    }
+
+    /// Tells the DMS what the vehicle's HEARTBEAT says: a multirotor or a helicopter can hover
+    /// (its resolutions are then moves), and it must not descend to within 10 m of its home.
+    fn tell_dms_about_the_vehicle(&mut self, engine: &mut Engine, log: &mut dyn Write) {
+        let heard = self.autopilot.vehicle.map(|(v, _)| v.airframe.can_hover());
+        let hover = self.cfg.dms.hover.enabled || heard == Some(true);
+        if self.autopilot.hover_told != Some(hover) {
+            self.autopilot.hover_told = Some(hover);
+            engine.dms_mut().set_can_hover(hover);
+            if hover {
+                let _ = writeln!(
+                    log,
+                    "vfrcas serve: hover protection on: below {} m/s the resolutions are moves",
+                    self.cfg.dms.hover.below_speed_m_s
+                );
+            }
+        }
+        if let Some(home) = self.autopilot.home_alt_m {
+            if self.cfg.dms.hover.floor_altitude_m.is_none() {
+                engine
+                    .dms_mut()
+                    .set_hover_floor_altitude_m(Some(home + HOVER_FLOOR_ABOVE_HOME_M));
+            }
+        }
+    }
+
+    /// Traffic information on traffic without altitude: a STATUSTEXT at its onset and a
+    /// COLLISION report (threat low, action report) every second while it lasts; threat none
+    /// when it ends.
+    fn publish_horizontal(&mut self, t: f64, traffic: &[HorizontalTraffic], log: &mut dyn Write) {
+        let since = t - self.clock0_s;
+        let now: BTreeSet<String> = traffic
+            .iter()
+            .filter(|h| h.alert)
+            .map(|h| h.id.clone())
+            .collect();
+        for h in traffic.iter().filter(|h| h.alert) {
+            let onset = !self.horizontal_alerts.contains(&h.id);
+            if onset {
+                let text = mavlink_out::horizontal_text(h);
+                let _ = writeln!(log, "vfrcas serve: {since:.1} s: traffic: {text}");
+                let frame = self.encoder.status_text(4, &text);
+                self.send(&frame);
+            }
+            if onset || t >= self.next_horizontal_collision_s {
+                self.next_horizontal_collision_s = t + 1.0;
+                let frame = self
+                    .encoder
+                    .collision(&mavlink_out::horizontal_collision(h));
+                self.send(&frame);
+            }
+        }
+        for gone in self
+            .horizontal_alerts
+            .difference(&now)
+            .cloned()
+            .collect::<Vec<_>>()
+        {
+            let frame = self.encoder.collision(&collision_end(&gone));
+            self.send(&frame);
+        }
+        self.horizontal_alerts = now;
     }
 
     fn publish(
@@ -411,6 +687,7 @@ impl Loop<'_> {
         own: &AircraftState,
         log: &mut dyn Write,
     ) {
+        let since = t - self.clock0_s;
         let advice = match &answer.result {
             Ok(a) => a,
             Err(e) => {
@@ -418,7 +695,7 @@ impl Loop<'_> {
                 // a JSON string, quoted, as the line has it.
                 let e = Value::from(e.to_string()).to_string();
                 if self.last_cycle_error.as_ref() != Some(&e) {
-                    let _ = writeln!(log, "vfrcas serve: {t:.1} s: cycle error: {e}");
+                    let _ = writeln!(log, "vfrcas serve: {since:.1} s: cycle error: {e}");
                     self.last_cycle_error = Some(e);
                 }
                 return;
@@ -436,7 +713,7 @@ impl Loop<'_> {
             if tell {
                 self.summary.advisory_changes += 1;
                 let text = status_text(advice);
-                let _ = writeln!(log, "vfrcas serve: {t:.1} s: advisory: {text}");
+                let _ = writeln!(log, "vfrcas serve: {since:.1} s: advisory: {text}");
                 let frame = self
                     .encoder
                     .status_text(mavlink_out::status_severity(advice), &text);
@@ -458,21 +735,146 @@ impl Loop<'_> {
         }
         self.last_cleared = advising.then(|| who.to_string());
         if self.cfg.mode == Mode::Guidance {
-            if let Some(target) = mavlink_out::guidance(
-                advice,
-                Frame::at(here),
-                own,
-                self.cfg.guidance_lead_s,
-                (t * 1000.0) as u32,
-                (self.cfg.target_system, self.cfg.target_component),
-            ) {
-                let frame = self.encoder.position_target(&target);
-                self.send(&frame);
-            }
+            self.guide(t, advice, here, own, log);
         }
     }
 
+    /// Guidance mode: the cycle's command or move, in the message that the served autopilot
+    /// flies ([`autopilot`]), and its mode given back when the manoeuvre is over.
+    fn guide(
+        &mut self,
+        t: f64,
+        advice: &Advice,
+        here: Geodetic,
+        own: &AircraftState,
+        log: &mut dyn Write,
+    ) {
+        let since = t - self.clock0_s;
+        let vehicle = self.autopilot.vehicle.map(|(v, _)| v);
+        let route = Vehicle::route(vehicle.as_ref());
+        let target = (self.cfg.target_system, self.cfg.target_component);
+        let boot_ms = ((t - self.clock0_s) * 1000.0) as u32;
+        if advice.command.is_none() && advice.hover.is_none() {
+            if std::mem::take(&mut self.autopilot.guiding) {
+                self.autopilot.last_command = None;
+                let back = match (self.autopilot.mode_before.take(), vehicle) {
+                    (Some(mode), Some(v)) => {
+                        let _ = writeln!(
+                            log,
+                            "vfrcas serve: {since:.1} s: guidance over: autopilot back to mode {mode}"
+                        );
+                        Some(Outgoing::CommandLong(autopilot::set_mode(&v, mode, target)))
+                    }
+                    // a Plane left in GUIDED on a heading: back to its guided point
+                    _ if route == Route::ChangeHeading => {
+                        let mut c = autopilot::change_heading(0.0, 0.0, target);
+                        c.params[0] = 2.0;
+                        Some(Outgoing::CommandInt(c))
+                    }
+                    _ => None,
+                };
+                if let Some(m) = back {
+                    self.send_outgoing(&m);
+                }
+            }
+            return;
+        }
+        if self.autopilot.route_told != Some(route) {
+            self.autopilot.route_told = Some(route);
+            let _ = writeln!(
+                log,
+                "vfrcas serve: {since:.1} s: guidance by {}",
+                route.name()
+            );
+        }
+        self.autopilot.guiding = true;
+        let reference = here;
+        let heading = advice.command.map(|c| c.heading_rad);
+        let due = |last: Option<(f64, f64)>, h: Option<f64>| {
+            last.is_none_or(|(when, sent)| {
+                t - when >= COMMAND_EVERY_S
+                    || h.is_some_and(|h| {
+                        vfrcas_core::geometry::wrap_pi(h - sent).abs() > 1f64.to_radians()
+                    })
+            })
+        };
+        let out = match route {
+            Route::PositionTarget => Some(Outgoing::PositionTarget(match advice.hover {
+                Some(m) => autopilot::velocity_target(
+                    reference,
+                    m.velocity_m_s.to_array(),
+                    boot_ms,
+                    target,
+                ),
+                None => {
+                    let c = advice.command.expect("a command or a move is flown");
+                    guidance_target(
+                        reference,
+                        own,
+                        c.heading_rad,
+                        c.guidance_rate_rad_s,
+                        self.cfg.guidance_lead_s,
+                        boot_ms,
+                        target,
+                    )
+                }
+            })),
+            Route::ChangeHeading => match (heading, due(self.autopilot.last_command, heading)) {
+                (Some(h), true) => {
+                    self.autopilot.last_command = Some((t, h));
+                    let bank = self.cfg.dms.ownship.limits.max_bank_rad;
+                    let accel = vfrcas_core::geometry::G_M_S2 * bank.tan();
+                    Some(Outgoing::CommandInt(autopilot::change_heading(
+                        h, accel, target,
+                    )))
+                }
+                _ => None,
+            },
+            Route::Reposition => {
+                if let Some(v) = vehicle.filter(|v| !v.in_guided()) {
+                    self.autopilot.mode_before.get_or_insert(v.custom_mode);
+                }
+                match due(self.autopilot.last_command, None) {
+                    true => {
+                        let point = match (advice.hover, heading) {
+                            (Some(m), _) => {
+                                let v = m.velocity_m_s;
+                                Frame::<crate::frame::Centred>::at(reference).to_geodetic(
+                                    crate::frame::Local::new([
+                                        v.x * self.cfg.guidance_lead_s,
+                                        v.y * self.cfg.guidance_lead_s,
+                                        reference.alt_m + v.z * self.cfg.guidance_lead_s,
+                                    ]),
+                                )
+                            }
+                            (None, Some(h)) => autopilot::reposition_point(reference, own, h),
+                            (None, None) => return,
+                        };
+                        self.autopilot.last_command = Some((t, heading.unwrap_or(0.0)));
+                        Some(Outgoing::CommandInt(autopilot::reposition(
+                            point, -1.0, target,
+                        )))
+                    }
+                    false => None,
+                }
+            }
+        };
+        if let Some(m) = out {
+            self.send_outgoing(&m);
+        }
+    }
+
+    fn send_outgoing(&mut self, m: &Outgoing) {
+        let frame = match m {
+            Outgoing::PositionTarget(p) => self.encoder.position_target(p),
+            Outgoing::CommandInt(c) => self.encoder.command_int(c),
+            Outgoing::CommandLong(c) => self.encoder.command_long(c),
+        };
+        self.send(&frame);
+    }
+
     fn status(&self, t: f64, names: &[String], counters: &[String], log: &mut dyn Write) {
+        let since = t - self.clock0_s;
         let feeds: Vec<String> = names
             .iter()
             .zip(counters)
@@ -487,7 +889,7 @@ impl Loop<'_> {
         let s = self.table.stats;
         let _ = writeln!(
             log,
-            "vfrcas serve: {t:.1} s: feeds: {}; ownship {} ({} reordered positions dropped, {} from other systems ignored); tracks {} ({} reports stale on arrival, {} stale or incomplete, {} removed, {} refused: {} out of order, {} duplicate, {} invalid, {} table full; held back: {} repeated positions, {} position and {} altitude jumps); cycles {} ({} without ownship, {} implausible intruders left out); advisory changes {}; MAVLink peers {}, frames sent {}",
+            "vfrcas serve: {since:.1} s: feeds: {}; ownship {} ({} reordered positions dropped, {} from other systems ignored); tracks {} ({} reports stale on arrival, {} stale or incomplete, {} removed, {} refused: {} out of order, {} duplicate, {} invalid, {} table full; held back: {} repeated positions, {} position and {} altitude jumps); cycles {} ({} without ownship, {} implausible intruders left out); advisory changes {}; MAVLink peers {}, frames sent {}",
             feeds.join(", "),
             if self.ownship(t).is_some() { "fresh" } else { "missing" },
             self.own_out_of_order,
