@@ -462,11 +462,8 @@ pub struct MavlinkStats {
     pub replayed: u64,
 }
 
-/// Why a frame that framed correctly is not passed on.
-enum Refused {
-    /// Drop the whole frame (its framing is sound).
-    Frame,
-}
+/// A well-framed frame that [`Parser::admit`] refused (it has counted and recorded why).
+struct Dropped;
 
 /// An incremental MAVLink parser: bytes in (any split), frames out. Its buffer never holds more
 /// than one maximum-length frame.
@@ -551,7 +548,7 @@ impl Parser {
     /// The checks after the checksum, on the whole frame `f` (a well-framed one): incompat
     /// flags, then the signature and its timestamp when a key is set. Counts and records
     /// what it refuses.
-    fn admit(&mut self, f: &[u8], v2: bool, msg_id: u32) -> Result<Option<Signature>, Refused> {
+    fn admit(&mut self, f: &[u8], v2: bool, msg_id: u32) -> Result<Option<Signature>, Dropped> {
         let (incompat, sys, comp) = if v2 {
             (f[2], f[5], f[6])
         } else {
@@ -563,7 +560,7 @@ impl Parser {
                 "message {msg_id} from {sys}/{comp}: incompat flags {incompat:#04x}, of which \
                  only {IFLAG_SIGNED:#04x} (signed) is supported"
             ));
-            return Err(Refused::Frame);
+            return Err(Dropped);
         }
         let signed = incompat & IFLAG_SIGNED != 0;
         let block = signed.then(|| {
@@ -589,7 +586,7 @@ impl Parser {
                 "message {msg_id} from {sys}/{comp}: unsigned {v} frame refused (a signing key \
                  is set)"
             ));
-            return Err(Refused::Frame);
+            return Err(Dropped);
         };
         let n = f.len();
         if sign::signature_of(key, &f[..n - 6]) != f[n - 6..] {
@@ -597,7 +594,7 @@ impl Parser {
             self.last_error = Some(format!(
                 "message {msg_id} from {sys}/{comp} link {link_id}: bad signature"
             ));
-            return Err(Refused::Frame);
+            return Err(Dropped);
         }
         let stream = (sys, comp, link_id);
         if let Some(&last) = self.streams.get(&stream) {
@@ -607,7 +604,7 @@ impl Parser {
                     "message {msg_id} from {sys}/{comp} link {link_id}: signing timestamp {ts} \
                      is not after the last accepted one, {last}"
                 ));
-                return Err(Refused::Frame);
+                return Err(Dropped);
             }
         }
         self.streams.insert(stream, ts);
