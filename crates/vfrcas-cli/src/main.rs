@@ -174,6 +174,9 @@ struct ServeArgs {
     /// TOML file overriding the DMS defaults.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Take ADSB_VEHICLE reports flagged SIMULATED as traffic (a simulator, SITL); by default they are counted and ignored.
+    #[arg(long)]
+    simulated_traffic: bool,
 }
 
 #[derive(clap::Args)]
@@ -413,6 +416,7 @@ fn serve(a: ServeArgs) -> Result<()> {
         target_system: a.autopilot_system,
         target_component: a.autopilot_component,
         qnh_hpa: a.qnh_hpa,
+        accept_simulated_traffic: a.simulated_traffic,
         ..ServeConfig::default()
     };
     let stop = stop_on_signals()?;

@@ -307,7 +307,9 @@ fn an_sbs_feed_over_tcp_gives_the_advise_decisions_and_a_stopped_feed_none() {
         assert_eq!(decision(s), decision(a), "serve {s}\nadvise {a}");
     }
     // No advisory from a stale track: once the feed is silent, the cycles stop advising.
-    let last_good = good.last().unwrap()["t_s"].as_f64().unwrap();
+    // (`t_s` is Unix time; the test's clock counts from the feed's start.)
+    let t0 = served[0]["t_s"].as_f64().unwrap();
+    let last_good = good.last().unwrap()["t_s"].as_f64().unwrap() - t0;
     // (serve's clock started a little before the feed's: allow for it)
     assert!(last_good < stopped_at + 3.0, "{last_good} {stopped_at}");
     let stale = served

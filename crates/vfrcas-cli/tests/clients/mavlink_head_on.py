@@ -57,7 +57,10 @@ def listen(end):
 start = time.monotonic()
 while time.monotonic() - start < seconds:
     t = time.monotonic() - start
-    conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_FIXED_WING, mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0)
+    # A generic autopilot (MAV_AUTOPILOT_GENERIC) that flies position targets: vfrcas sends it
+    # SET_POSITION_TARGET_GLOBAL_INT. ArduPilot and PX4 get the messages they fly
+    # (tests/autopilots.rs).
+    conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_FIXED_WING, mavutil.mavlink.MAV_AUTOPILOT_GENERIC, 0, 0, 0)
     own_north = 50.0 * t
     conn.mav.global_position_int_send(
         int(t * 1000),

@@ -798,16 +798,26 @@ fn lat_lon(lat_e7: i32, lon_e7: i32) -> Result<(f64, f64), String> {
 }
 
 /// ADSB_FLAGS bits.
-mod flags {
+pub mod flags {
+    /// Latitude and longitude are valid.
     pub const VALID_COORDS: u16 = 1;
+    /// The altitude is valid.
     pub const VALID_ALTITUDE: u16 = 2;
+    /// The heading (track) is valid.
     pub const VALID_HEADING: u16 = 4;
+    /// The horizontal velocity is valid.
     pub const VALID_VELOCITY: u16 = 8;
+    /// The callsign is valid.
     pub const VALID_CALLSIGN: u16 = 16;
+    /// The squawk is valid.
     pub const VALID_SQUAWK: u16 = 32;
+    /// The report is of a simulated aircraft.
     pub const SIMULATED: u16 = 64;
+    /// The vertical velocity is valid.
     pub const VERTICAL_VELOCITY_VALID: u16 = 128;
+    /// The barometric altitude is valid.
     pub const BARO_VALID: u16 = 256;
+    /// Heard on UAT (978 MHz).
     pub const SOURCE_UAT: u16 = 32768;
 }
 
@@ -1168,8 +1178,18 @@ impl Encoder {
 
     /// ADSB_VEHICLE with every field of `u` that is present marked valid.
     pub fn adsb_vehicle(&mut self, u: &Update, emitter_type: u8) -> Vec<u8> {
+        self.adsb_vehicle_flagged(u, emitter_type, 0)
+    }
+
+    /// [`Encoder::adsb_vehicle`] with `extra_flags` (ADSB_FLAGS, e.g. SIMULATED = 0x40) set too.
+    pub fn adsb_vehicle_flagged(
+        &mut self,
+        u: &Update,
+        emitter_type: u8,
+        extra_flags: u16,
+    ) -> Vec<u8> {
         let mut p = [0u8; 38];
-        let mut fl = 0u16;
+        let mut fl = extra_flags;
         p[0..4].copy_from_slice(&u.icao.to_le_bytes());
         if let Some((lat, lon)) = u.lat_lon_deg {
             fl |= flags::VALID_COORDS;

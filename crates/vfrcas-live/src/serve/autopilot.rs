@@ -15,7 +15,8 @@
 //! | ArduPilot | Copter, Rover, boat | other | DO_REPOSITION with the change-mode flag first |
 //! | PX4 | any | OFFBOARD | SET_POSITION_TARGET_GLOBAL_INT (position and velocity; velocity only for a hovering multicopter) |
 //! | PX4 | any | other | DO_REPOSITION with param2 = 1 (newer PX4 refuses it otherwise) |
-//! | unknown (no HEARTBEAT heard) | | | SET_POSITION_TARGET_GLOBAL_INT, position and velocity (as before) |
+//! | ArduPilot, PX4 | any | a pilot's (MANUAL, STABILIZE, FBWA, ALT_HOLD, POSCTL, ...) | nothing: the advisories are the pilot's ([`Vehicle::flies_itself`]) |
+//! | another autopilot, or none heard | | | SET_POSITION_TARGET_GLOBAL_INT, position and velocity |
 //!
 //! ArduPlane's SET_POSITION_TARGET_GLOBAL_INT uses only the altitude, so it is never sent to
 //! a Plane for lateral guidance; DO_REPOSITION goes as COMMAND_INT because ArduPilot answers it
@@ -149,11 +150,37 @@ impl Vehicle {
         }
     }
 
+    /// It flies itself in its present mode (a mission, a loiter, a return, its guided mode),
+    /// rather than a pilot's sticks: only then is it taken into its guided mode. ArduPlane:
+    /// CIRCLE, AUTO, RTL, LOITER, AVOID_ADSB, GUIDED (1, 10, 11, 12, 14, 15); ArduCopter:
+    /// AUTO, GUIDED, LOITER, RTL, CIRCLE, BRAKE, AVOID_ADSB, SMART_RTL (3, 4, 5, 6, 7, 17, 19,
+    /// 21); ArduRover: HOLD, LOITER, AUTO, RTL, SMART_RTL, GUIDED (4, 5, 10, 11, 12, 15); PX4:
+    /// AUTO (but its take-off and landing, sub modes 2 and 6) and OFFBOARD. Other autopilots:
+    /// taken as flying themselves.
+    pub fn flies_itself(&self) -> bool {
+        let m = self.custom_mode;
+        match (self.autopilot, self.airframe) {
+            (Autopilot::ArduPilot, Airframe::Rotorcraft) => {
+                matches!(m, 3 | 4 | 5 | 6 | 7 | 17 | 19 | 21)
+            }
+            (Autopilot::ArduPilot, Airframe::Surface) => matches!(m, 4 | 5 | 10 | 11 | 12 | 15),
+            (Autopilot::ArduPilot, _) => matches!(m, 1 | 10 | 11 | 12 | 14 | 15),
+            (Autopilot::Px4, _) => {
+                let (main, sub) = ((m >> 16) & 0xff, (m >> 24) & 0xff);
+                main == 6 || (main == 4 && !matches!(sub, 2 | 6))
+            }
+            (Autopilot::Other(_), _) => true,
+        }
+    }
+
     /// How it is guided now (see the module's table).
     pub fn route(vehicle: Option<&Vehicle>) -> Route {
         let Some(v) = vehicle else {
             return Route::PositionTarget;
         };
+        if !v.flies_itself() {
+            return Route::PilotFlying;
+        }
         match (v.autopilot, v.airframe, v.in_guided()) {
             (Autopilot::ArduPilot, Airframe::FixedWing | Airframe::Vtol, true) => {
                 Route::ChangeHeading
@@ -174,6 +201,9 @@ pub enum Route {
     ChangeHeading,
     /// COMMAND_INT MAV_CMD_DO_REPOSITION with the change-mode flag.
     Reposition,
+    /// Nothing: a pilot flies it (a manual or stabilised mode); the advisories are for the
+    /// pilot, and vfrcas does not take the aircraft from them.
+    PilotFlying,
 }
 
 impl Route {
@@ -192,6 +222,7 @@ impl Route {
             Route::PositionTarget => "SET_POSITION_TARGET_GLOBAL_INT",
             Route::ChangeHeading => "COMMAND_INT MAV_CMD_GUIDED_CHANGE_HEADING",
             Route::Reposition => "COMMAND_INT MAV_CMD_DO_REPOSITION",
+            Route::PilotFlying => "nothing: a pilot flies it (advisories only)",
         }
     }
 }
@@ -340,11 +371,24 @@ mod tests {
     fn the_route_follows_the_heartbeat() {
         let plane = |mode| Vehicle::from_heartbeat(1, 3, mode);
         assert_eq!(Vehicle::route(plane(15).as_ref()), Route::ChangeHeading);
+        // MANUAL, FBWA: a pilot flies it
+        assert_eq!(Vehicle::route(plane(0).as_ref()), Route::PilotFlying);
+        assert_eq!(Vehicle::route(plane(5).as_ref()), Route::PilotFlying);
+        // PX4 position control and a PX4 landing
+        assert_eq!(
+            Vehicle::route(Vehicle::from_heartbeat(2, 12, 3 << 16).as_ref()),
+            Route::PilotFlying
+        );
+        assert_eq!(
+            Vehicle::route(Vehicle::from_heartbeat(2, 12, 0x0604_0000).as_ref()),
+            Route::PilotFlying
+        );
         // AUTO (10): taken into GUIDED by a reposition first
         assert_eq!(Vehicle::route(plane(10).as_ref()), Route::Reposition);
         let copter = |mode| Vehicle::from_heartbeat(2, 3, mode);
         assert_eq!(Vehicle::route(copter(4).as_ref()), Route::PositionTarget);
         assert_eq!(Vehicle::route(copter(3).as_ref()), Route::Reposition);
+        assert_eq!(Vehicle::route(copter(2).as_ref()), Route::PilotFlying);
         assert!(copter(4).unwrap().airframe.can_hover());
         let rover = Vehicle::from_heartbeat(10, 3, 15);
         assert_eq!(Vehicle::route(rover.as_ref()), Route::PositionTarget);

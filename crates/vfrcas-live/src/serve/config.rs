@@ -52,6 +52,9 @@ pub struct ServeConfig {
     /// The QNH, hPa: with an autopilot's GNSS altitude and no transponder of the ownship's
     /// to calibrate against, it puts the traffic's pressure altitudes on MSL.
     pub qnh_hpa: Option<f64>,
+    /// ADSB_VEHICLE reports flagged ADSB_FLAGS_SIMULATED are traffic too (a simulator, SITL);
+    /// by default they are counted and ignored.
+    pub accept_simulated_traffic: bool,
 }
 
 impl Default for ServeConfig {
@@ -73,6 +76,7 @@ impl Default for ServeConfig {
             target_system: 1,
             target_component: 1,
             qnh_hpa: None,
+            accept_simulated_traffic: false,
         }
     }
 }

@@ -115,12 +115,14 @@ fn spawn_mavlink(
     idx: usize,
     tx: SyncSender<Event>,
     halt: Arc<AtomicBool>,
+    accept_simulated: bool,
 ) -> JoinHandle<()> {
     std::thread::spawn(move || {
         let _ = sock.set_read_timeout(Some(Duration::from_millis(50)));
         let mut parser = mavlink::Parser::new();
         let mut buf = [0u8; 2048];
         let mut last_counters = Instant::now();
+        let mut simulated_ignored = 0u64;
         while !halt.load(Ordering::Relaxed) {
             let Ok((n, from)) = sock.recv_from(&mut buf) else {
                 continue;
@@ -137,6 +139,16 @@ fn spawn_mavlink(
                     Message::GlobalPosition(g) => {
                         if tx.send(Event::Own(g, from, f.system_id)).is_err() {
                             return;
+                        }
+                    }
+                    Message::AdsbVehicle(a) if a.simulated && !accept_simulated => {
+                        peer = true;
+                        simulated_ignored += 1;
+                        if simulated_ignored == 1 {
+                            let _ = tx.send(Event::Log(format!(
+                                "MAVLink: ADSB_VEHICLE {} is flagged SIMULATED: ignored (--simulated-traffic to take it as traffic)",
+                                vfrcas_formats::feed::icao_id(a.update.icao)
+                            )));
                         }
                     }
                     Message::AdsbVehicle(a) => {
@@ -157,8 +169,8 @@ fn spawn_mavlink(
                 last_counters = Instant::now();
                 let s = parser.stats;
                 let c = format!(
-                    "{} frames, {} bad checksum, {} bad payload, {} other messages, {} garbage bytes",
-                    s.frames, s.bad_checksum, s.bad_payload, s.other_messages, s.garbage_bytes
+                    "{} frames, {} bad checksum, {} bad payload, {} other messages, {} garbage bytes, {} simulated traffic reports ignored",
+                    s.frames, s.bad_checksum, s.bad_payload, s.other_messages, s.garbage_bytes, simulated_ignored
                 );
                 if tx.send(Event::Counters(idx, c)).is_err() {
                     return;
@@ -316,7 +328,13 @@ pub(super) fn start(
             feed_names.push(format!("MAVLink UDP {local}"));
             feed_counters.push(String::new());
             let idx = feed_names.len() - 1;
-            threads.push(spawn_mavlink(reader, idx, tx.clone(), halt.clone()));
+            threads.push(spawn_mavlink(
+                reader,
+                idx,
+                tx.clone(),
+                halt.clone(),
+                cfg.accept_simulated_traffic,
+            ));
             Some(sock)
         }
         None => None,

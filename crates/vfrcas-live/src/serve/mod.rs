@@ -799,6 +799,7 @@ impl Loop<'_> {
             })
         };
         let out = match route {
+            Route::PilotFlying => None,
             Route::PositionTarget => Some(Outgoing::PositionTarget(match advice.hover {
                 Some(m) => autopilot::velocity_target(
                     reference,
