@@ -2,7 +2,8 @@
 //! `cargo bench -p vfrcas-core --bench advise_cycle`
 //!
 //! Two traffic pictures: "spread", intruders anywhere within 20 km (a few alerted), and
-//! "alerted", every intruder inside AF1 and closing, so the multi-intruder turn check runs.
+//! "alerted", every intruder inside AF1 and closing, so the multi-intruder turn check runs;
+//! "hover", the alerted picture about a hovering multirotor, whose moves are searched.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig};
@@ -85,6 +86,29 @@ fn bench(c: &mut Criterion) {
                 })
             });
         }
+    }
+    // a hovering multirotor (dms/hover.rs): its moves are searched every cycle
+    let hovering = AircraftState::new([0.0, 0.0, 1000.0], [0.0, 0.0, 0.0]);
+    let mut cfg = DmsConfig::default();
+    cfg.hover.enabled = true;
+    for n in [1usize, 10, 100] {
+        let intruders = traffic(n, true, 7 + n as u64);
+        let mut out = CycleOutput::default();
+        group.bench_with_input(BenchmarkId::new("hover", n), &intruders, |b, intruders| {
+            let mut dms = Dms::new(cfg.clone()).expect("hover configuration");
+            let mut t = 0.0;
+            b.iter(|| {
+                t += 0.2;
+                dms.step_into(
+                    black_box(t),
+                    black_box(&hovering),
+                    black_box(intruders),
+                    &mut out,
+                )
+                .expect("valid input");
+                black_box(&out);
+            })
+        });
     }
     group.finish();
 }

@@ -251,6 +251,21 @@ impl Dms {
         protection: Volume,
         grow: f64,
     ) -> Flown {
+        self.hover_fly_until(own, v_cmd, intruders, protection, grow, None)
+            .expect("no cutoff")
+    }
+
+    /// [`Dms::hover_fly`], given up (`None`) as soon as it cannot beat `cutoff`: its protection
+    /// ratio falls below the first and its NMAC ratio below the second.
+    fn hover_fly_until(
+        &self,
+        own: &AircraftState,
+        v_cmd: Vec3,
+        intruders: &[Intruder],
+        protection: Volume,
+        grow: f64,
+        cutoff: Option<(f64, f64)>,
+    ) -> Option<Flown> {
         let res = &self.cfg.resolution;
         let nmac = Volume::nmac_with_margin(res.last_resort_margin_m);
         let mut f = Flown {
@@ -258,13 +273,21 @@ impl Dms {
             ratio_nmac: f64::INFINITY,
             min_horizontal_m: f64::INFINITY,
         };
-        let steps = (self.hover_horizon_s(own, v_cmd, intruders) / STEP_S).ceil() as usize;
-        for k in 0..=steps {
-            let t = k as f64 * STEP_S;
-            let p = self.hover_position(own, v_cmd, t);
-            let b = res.buffer_m(t);
-            for i in intruders {
-                let d = i.state.projected_m(t) - p;
+        // the ownship's path once, each intruder against it up to its own closest approach
+        let horizons: Vec<f64> = intruders
+            .iter()
+            .map(|i| self.hover_horizon_s(own, v_cmd, i))
+            .collect();
+        let last = horizons.iter().copied().fold(0.0, f64::max);
+        let path: Vec<Vec3> = (0..=(last / STEP_S).ceil() as usize)
+            .map(|k| self.hover_position(own, v_cmd, k as f64 * STEP_S))
+            .collect();
+        for (i, horizon) in intruders.iter().zip(&horizons) {
+            let steps = (horizon / STEP_S).ceil() as usize;
+            for (k, p) in path.iter().enumerate().take(steps + 1) {
+                let t = k as f64 * STEP_S;
+                let b = res.buffer_m(t);
+                let d = i.state.projected_m(t) - *p;
                 let (h, v) = (d.horizontal_norm(), d.z.abs());
                 f.min_horizontal_m = f.min_horizontal_m.min(h);
                 let ratio = |vol: Volume| {
@@ -274,32 +297,30 @@ impl Dms {
                 f.ratio_protection = f.ratio_protection.min(ratio(protection));
                 f.ratio_nmac = f.ratio_nmac.min(ratio(nmac));
             }
+            if cutoff.is_some_and(|(p, n)| f.ratio_protection < p && f.ratio_nmac < n) {
+                return None;
+            }
         }
-        f
+        Some(f)
     }
 
-    /// How far ahead a move is checked, s: the verification horizon, or longer, until every
-    /// intruder's closest approach to the moving ownship has passed (a move away from an
-    /// intruder only delays its arrival, which a fixed horizon would take for a resolution),
+    /// How far ahead a move is checked against `intr`, s: the verification horizon, or longer,
+    /// until the intruder's closest approach to the moving ownship has passed (a move away from
+    /// an intruder only delays its arrival, which a fixed horizon would take for a resolution),
     /// at most [`MAX_HORIZON_S`].
-    fn hover_horizon_s(&self, own: &AircraftState, v_cmd: Vec3, intruders: &[Intruder]) -> f64 {
+    fn hover_horizon_s(&self, own: &AircraftState, v_cmd: Vec3, intr: &Intruder) -> f64 {
         let settle = self.cfg.ownship.response_delay_s + 3.0 * self.cfg.hover.response_time_s;
         let p = self.hover_position(own, v_cmd, settle);
-        let last_cpa = intruders
-            .iter()
-            .map(|i| {
-                let dp = i.state.projected_m(settle) - p;
-                let dv = i.state.vel_m_s - v_cmd;
-                let (dp, dv) = (Vec3::new(dp.x, dp.y, 0.0), Vec3::new(dv.x, dv.y, 0.0));
-                let vv = dv.dot(dv);
-                if vv > 1e-9 {
-                    settle + (-dp.dot(dv) / vv).max(0.0)
-                } else {
-                    0.0
-                }
-            })
-            .fold(0.0, f64::max);
-        (last_cpa + 10.0).clamp(self.cfg.resolution.horizon_s, MAX_HORIZON_S)
+        let dp = intr.state.projected_m(settle) - p;
+        let dv = intr.state.vel_m_s - v_cmd;
+        let (dp, dv) = (Vec3::new(dp.x, dp.y, 0.0), Vec3::new(dv.x, dv.y, 0.0));
+        let vv = dv.dot(dv);
+        let cpa = if vv > 1e-9 {
+            settle + (-dp.dot(dv) / vv).max(0.0)
+        } else {
+            0.0
+        };
+        (cpa + 10.0).clamp(self.cfg.resolution.horizon_s, MAX_HORIZON_S)
     }
 
     /// The time at which holding `v_cmd` first loses the protection volume against `intr`
@@ -467,21 +488,21 @@ impl Dms {
             SideFrom::Threat
         };
         let mut best: Option<(Keeps, f64, f64, Vec3, Flown)> = None;
-        for dir in 0..24 {
-            let u = heading_unit(dir as f64 * std::f64::consts::PI / 12.0);
-            for frac in [0.25, 0.5, 0.75, 1.0] {
-                let horizontal = u * (h.max_speed_m_s * frac);
-                for (vz, vertical_cost) in [
-                    (0.0, 0.0),
-                    (-h.max_vertical_speed_m_s, 1.5 * h.max_vertical_speed_m_s),
-                    (h.max_vertical_speed_m_s, 1.5 * h.max_vertical_speed_m_s),
-                ] {
+        // level moves first: a climb or a descent is tried only when no level move keeps the
+        // protection volume (a level one would win within the same tier)
+        for (vz, vertical_cost) in [
+            (0.0, 0.0),
+            (-h.max_vertical_speed_m_s, 1.5 * h.max_vertical_speed_m_s),
+            (h.max_vertical_speed_m_s, 1.5 * h.max_vertical_speed_m_s),
+        ] {
+            if vz != 0.0 && best.as_ref().is_some_and(|b| b.0 == Keeps::WellClear) {
+                break;
+            }
+            for dir in 0..24 {
+                let u = heading_unit(dir as f64 * std::f64::consts::PI / 12.0);
+                for frac in [0.25, 0.5, 0.75, 1.0] {
+                    let horizontal = u * (h.max_speed_m_s * frac);
                     let v = Vec3::new(horizontal.x, horizontal.y, vz);
-                    let f = self.hover_fly(own, v, intruders, protection, 1.0);
-                    let penalty = threat_right
-                        .filter(|r| r.dot(horizontal) > 1e-9)
-                        .map_or(0.0, |_| 1.0);
-                    let cost = h.max_speed_m_s * frac + vertical_cost + penalty;
                     if let Some(floor) = h.floor_altitude_m {
                         // no descent below the floor within the horizon
                         let end = self.hover_position(own, v, self.cfg.resolution.horizon_s);
@@ -489,6 +510,21 @@ impl Dms {
                             continue;
                         }
                     }
+                    // what it must keep to beat the best so far: the best's tier, or in best
+                    // effort its separation
+                    let cutoff = best.as_ref().map(|b| match b.0 {
+                        Keeps::WellClear => (1.0, f64::INFINITY),
+                        Keeps::Nmac => (f64::INFINITY, 1.0),
+                        Keeps::BestEffort => (f64::INFINITY, b.4.ratio_nmac),
+                    });
+                    let Some(f) = self.hover_fly_until(own, v, intruders, protection, 1.0, cutoff)
+                    else {
+                        continue;
+                    };
+                    let penalty = threat_right
+                        .filter(|r| r.dot(horizontal) > 1e-9)
+                        .map_or(0.0, |_| 1.0);
+                    let cost = h.max_speed_m_s * frac + vertical_cost + penalty;
                     // the best tier; within it a level move before a vertical one, then the
                     // least effort, then the largest separation (best effort: only that)
                     let key = (f.keeps(), vz == 0.0);
