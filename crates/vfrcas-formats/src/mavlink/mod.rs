@@ -462,11 +462,8 @@ pub struct MavlinkStats {
     pub replayed: u64,
 }
 
-/// Why a frame that framed correctly is not passed on.
-enum Refused {
-    /// Drop the whole frame (its framing is sound).
-    Frame,
-}
+/// A well-framed frame that [`Parser::admit`] refused (it has counted and recorded why).
+struct Dropped;
 
 /// An incremental MAVLink parser: bytes in (any split), frames out. Its buffer never holds more
 /// than one maximum-length frame.
@@ -551,7 +548,7 @@ impl Parser {
     /// The checks after the checksum, on the whole frame `f` (a well-framed one): incompat
     /// flags, then the signature and its timestamp when a key is set. Counts and records
     /// what it refuses.
-    fn admit(&mut self, f: &[u8], v2: bool, msg_id: u32) -> Result<Option<Signature>, Refused> {
+    fn admit(&mut self, f: &[u8], v2: bool, msg_id: u32) -> Result<Option<Signature>, Dropped> {
         let (incompat, sys, comp) = if v2 {
             (f[2], f[5], f[6])
         } else {
@@ -563,7 +560,7 @@ impl Parser {
                 "message {msg_id} from {sys}/{comp}: incompat flags {incompat:#04x}, of which \
                  only {IFLAG_SIGNED:#04x} (signed) is supported"
             ));
-            return Err(Refused::Frame);
+            return Err(Dropped);
         }
         let signed = incompat & IFLAG_SIGNED != 0;
         let block = signed.then(|| {
@@ -589,7 +586,7 @@ impl Parser {
                 "message {msg_id} from {sys}/{comp}: unsigned {v} frame refused (a signing key \
                  is set)"
             ));
-            return Err(Refused::Frame);
+            return Err(Dropped);
         };
         let n = f.len();
         if sign::signature_of(key, &f[..n - 6]) != f[n - 6..] {
@@ -597,7 +594,7 @@ impl Parser {
             self.last_error = Some(format!(
                 "message {msg_id} from {sys}/{comp} link {link_id}: bad signature"
             ));
-            return Err(Refused::Frame);
+            return Err(Dropped);
         }
         let stream = (sys, comp, link_id);
         if let Some(&last) = self.streams.get(&stream) {
@@ -607,7 +604,7 @@ impl Parser {
                     "message {msg_id} from {sys}/{comp} link {link_id}: signing timestamp {ts} \
                      is not after the last accepted one, {last}"
                 ));
-                return Err(Refused::Frame);
+                return Err(Dropped);
             }
         }
         self.streams.insert(stream, ts);
@@ -801,16 +798,26 @@ fn lat_lon(lat_e7: i32, lon_e7: i32) -> Result<(f64, f64), String> {
 }
 
 /// ADSB_FLAGS bits.
-mod flags {
+pub mod flags {
+    /// Latitude and longitude are valid.
     pub const VALID_COORDS: u16 = 1;
+    /// The altitude is valid.
     pub const VALID_ALTITUDE: u16 = 2;
+    /// The heading (track) is valid.
     pub const VALID_HEADING: u16 = 4;
+    /// The horizontal velocity is valid.
     pub const VALID_VELOCITY: u16 = 8;
+    /// The callsign is valid.
     pub const VALID_CALLSIGN: u16 = 16;
+    /// The squawk is valid.
     pub const VALID_SQUAWK: u16 = 32;
+    /// The report is of a simulated aircraft.
     pub const SIMULATED: u16 = 64;
+    /// The vertical velocity is valid.
     pub const VERTICAL_VELOCITY_VALID: u16 = 128;
+    /// The barometric altitude is valid.
     pub const BARO_VALID: u16 = 256;
+    /// Heard on UAT (978 MHz).
     pub const SOURCE_UAT: u16 = 32768;
 }
 
@@ -1171,8 +1178,18 @@ impl Encoder {
 
     /// ADSB_VEHICLE with every field of `u` that is present marked valid.
     pub fn adsb_vehicle(&mut self, u: &Update, emitter_type: u8) -> Vec<u8> {
+        self.adsb_vehicle_flagged(u, emitter_type, 0)
+    }
+
+    /// [`Encoder::adsb_vehicle`] with `extra_flags` (ADSB_FLAGS, e.g. SIMULATED = 0x40) set too.
+    pub fn adsb_vehicle_flagged(
+        &mut self,
+        u: &Update,
+        emitter_type: u8,
+        extra_flags: u16,
+    ) -> Vec<u8> {
         let mut p = [0u8; 38];
-        let mut fl = 0u16;
+        let mut fl = extra_flags;
         p[0..4].copy_from_slice(&u.icao.to_le_bytes());
         if let Some((lat, lon)) = u.lat_lon_deg {
             fl |= flags::VALID_COORDS;

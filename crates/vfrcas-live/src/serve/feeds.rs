@@ -373,6 +373,7 @@ pub(super) fn start(
         tx: tx.clone(),
         halt: halt.clone(),
         key: cfg.mavlink_key.clone(),
+        accept_simulated: cfg.accept_simulated_traffic,
     };
     let links = link::open(
         &cfg.mavlink,

@@ -34,7 +34,7 @@ use std::fmt;
 use std::fs::File;
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs, UdpSocket};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::SyncSender;
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -57,6 +57,9 @@ pub(crate) enum Event {
     Traffic(Vec<(Update, f64)>),
     /// A MAVLink peer was heard (a frame other than GLOBAL_POSITION_INT).
     Peer(Peer),
+    /// A frame of the autopilot's state (HEARTBEAT, GPS_RAW_INT, ATTITUDE, VFR_HUD,
+    /// COMMAND_ACK, and GLOBAL_POSITION_INT for its heading), from whichever system sent it.
+    Autopilot(Box<Frame>),
     Log(String),
     Counters(usize, String),
 }
@@ -253,6 +256,8 @@ pub(super) struct Ctx {
     pub(super) halt: Arc<AtomicBool>,
     /// Verify incoming signatures and refuse unsigned frames.
     pub(super) key: Option<SigningKey>,
+    /// Take ADSB_VEHICLE flagged SIMULATED as traffic.
+    pub(super) accept_simulated: bool,
 }
 
 fn parser(key: &Option<SigningKey>) -> Parser {
@@ -263,16 +268,42 @@ fn parser(key: &Option<SigningKey>) -> Parser {
 }
 
 /// Sends the events of the frames a peer sent; false when the service has stopped listening.
-fn deliver(frames: Vec<Frame>, peer: &Peer, tx: &SyncSender<Event>) -> bool {
+/// The messages that say what state the autopilot is in (see [`Event::Autopilot`]).
+pub(crate) fn is_autopilot_state(m: &Message) -> bool {
+    matches!(
+        m,
+        Message::Heartbeat { .. }
+            | Message::GpsRaw(_)
+            | Message::Attitude(_)
+            | Message::VfrHud(_)
+            | Message::CommandAck(_)
+            | Message::GlobalPosition(_)
+    )
+}
+
+fn deliver(frames: Vec<Frame>, peer: &Peer, tx: &SyncSender<Event>, tally: &Tally) -> bool {
     let mut traffic = Vec::new();
     let mut heard = false;
     let mut peer = peer.clone();
     for f in frames {
         peer.version = f.version;
+        if is_autopilot_state(&f.message) && tx.send(Event::Autopilot(Box::new(f.clone()))).is_err()
+        {
+            return false;
+        }
         match f.message {
             Message::GlobalPosition(g) => {
                 if tx.send(Event::Own(g, peer.clone(), f.system_id)).is_err() {
                     return false;
+                }
+            }
+            Message::AdsbVehicle(a) if a.simulated && !tally.accept_simulated => {
+                heard = true;
+                if tally.simulated.fetch_add(1, Ordering::Relaxed) == 0 {
+                    let _ = tx.send(Event::Log(format!(
+                        "MAVLink: ADSB_VEHICLE {} is flagged SIMULATED: ignored (--simulated-traffic to take it as traffic)",
+                        vfrcas_formats::feed::icao_id(a.update.icao)
+                    )));
                 }
             }
             Message::AdsbVehicle(a) => {
@@ -297,12 +328,17 @@ struct Tally {
     told: Option<Instant>,
     /// Signing counters are told (a key is set).
     signing: bool,
+    /// ADSB_VEHICLE flagged SIMULATED is traffic (`--simulated-traffic`).
+    accept_simulated: bool,
+    /// ADSB_VEHICLE reports ignored as SIMULATED.
+    simulated: Arc<AtomicU64>,
 }
 
 impl Tally {
-    fn new(signing: bool) -> Tally {
+    fn new(signing: bool, accept_simulated: bool) -> Tally {
         Tally {
             signing,
+            accept_simulated,
             ..Tally::default()
         }
     }
@@ -342,6 +378,10 @@ impl Tally {
             "{}{} frames, {} bad checksum, {} bad payload, {} other messages, {} garbage bytes",
             extra, t.frames, t.bad_checksum, t.bad_payload, t.other_messages, t.garbage_bytes
         );
+        line += &format!(
+            ", {} simulated traffic reports ignored",
+            self.simulated.load(Ordering::Relaxed)
+        );
         if t.unsupported_incompat > 0 {
             line += &format!(", {} unsupported incompat flags", t.unsupported_incompat);
         }
@@ -368,6 +408,8 @@ impl Tally {
             last: MavlinkStats::default(),
             told: None,
             signing: self.signing,
+            accept_simulated: self.accept_simulated,
+            simulated: self.simulated.clone(),
         }
     }
 }
@@ -518,10 +560,11 @@ fn spawn_udp(
     ctx: &Ctx,
 ) -> JoinHandle<()> {
     let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
+    let accept_simulated = ctx.accept_simulated;
     std::thread::spawn(move || {
         let _ = sock.set_read_timeout(Some(Duration::from_millis(50)));
         let mut parser = parser(&key);
-        let mut tally = Tally::new(key.is_some());
+        let mut tally = Tally::new(key.is_some(), accept_simulated);
         let mut buf = [0u8; 2048];
         while !halt.load(Ordering::Relaxed) {
             if let Ok((n, from)) = sock.recv_from(&mut buf) {
@@ -531,7 +574,7 @@ fn spawn_udp(
                     name: name.clone(),
                     version: Version::V2,
                 };
-                if !deliver(parser.push_datagram(&buf[..n]), &peer, &tx) {
+                if !deliver(parser.push_datagram(&buf[..n]), &peer, &tx, &tally) {
                     return;
                 }
             }
@@ -562,7 +605,7 @@ fn read_stream(
         match r.read(&mut buf) {
             Ok(0) => return Some("closed by the peer".into()),
             Ok(n) => {
-                if !deliver(parser.push(&buf[..n]), peer, tx) {
+                if !deliver(parser.push(&buf[..n]), peer, tx, tally) {
                     return None;
                 }
             }
@@ -604,10 +647,11 @@ fn spawn_tcp_client(
     ctx: &Ctx,
 ) -> JoinHandle<()> {
     let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
+    let accept_simulated = ctx.accept_simulated;
     std::thread::spawn(move || {
         let mut backoff = Duration::from_millis(250);
         let mut last_error: Option<String> = None;
-        let mut tally = Tally::new(key.is_some());
+        let mut tally = Tally::new(key.is_some(), accept_simulated);
         while !halt.load(Ordering::Relaxed) {
             let stream = hp
                 .to_socket_addrs()
@@ -673,8 +717,9 @@ fn spawn_tcp_server(
     ctx: &Ctx,
 ) -> JoinHandle<()> {
     let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
+    let accept_simulated = ctx.accept_simulated;
     std::thread::spawn(move || {
-        let tally = Tally::new(key.is_some());
+        let tally = Tally::new(key.is_some(), accept_simulated);
         let mut clients: Vec<JoinHandle<()>> = Vec::new();
         while !halt.load(Ordering::Relaxed) {
             clients.retain(|c| !c.is_finished());
@@ -760,6 +805,7 @@ fn spawn_serial(
     ctx: &Ctx,
 ) -> JoinHandle<()> {
     let (tx, halt, key) = (ctx.tx.clone(), ctx.halt.clone(), ctx.key.clone());
+    let accept_simulated = ctx.accept_simulated;
     std::thread::spawn(move || {
         let peer = Peer {
             link,
@@ -767,7 +813,7 @@ fn spawn_serial(
             name: name.clone(),
             version: Version::V2,
         };
-        let mut tally = Tally::new(key.is_some());
+        let mut tally = Tally::new(key.is_some(), accept_simulated);
         let mut file = file;
         loop {
             let mut r = SerialReader(file);
