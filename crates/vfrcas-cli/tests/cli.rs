@@ -768,3 +768,51 @@ fn an_sbs_log_and_a_beast_capture_replay() {
     assert!(stdout.starts_with("48520A: 6 cycles"), "{stdout}");
     assert!(stderr.contains("(Beast): 239 rows, 13 used"), "{stderr}");
 }
+
+/// One time base (issue 12): the real Beast capture dated with `--beast-start`, and the same
+/// capture as rs1090 decoded it into jet1090's JSON Lines (timestamps in seconds, dated the
+/// same), give cycles at the same Unix times; an OpenSky state-vector CSV replays in its own
+/// Unix seconds; and without `--ownship` the replay stops before reading the file.
+#[test]
+fn replays_share_one_time_base() {
+    let dir = tmp("timebase");
+    let first_t = |args: &[&str]| -> (f64, f64) {
+        let out = dir.path().join(args[1].replace(['/', '.'], "_"));
+        let mut a: Vec<&str> = args.to_vec();
+        a.extend(["--out", out.to_str().unwrap()]);
+        run_ok(&a);
+        let text = std::fs::read_to_string(out.join("advisories.jsonl")).unwrap();
+        let ts: Vec<f64> = text
+            .lines()
+            .map(|l| {
+                serde_json::from_str::<serde_json::Value>(l).unwrap()["t_s"]
+                    .as_f64()
+                    .unwrap()
+            })
+            .collect();
+        (ts[0], *ts.last().unwrap())
+    };
+    let beast = data("adsb/sample_dump1090.bin");
+    let jet = data("adsb/sample_dump1090.rs1090.jsonl");
+    let (b0, b1) = first_t(&[
+        "replay",
+        &beast,
+        "--ownship",
+        "48520a",
+        "--beast-start",
+        "2020-02-12T10:07:00Z",
+    ]);
+    let (j0, j1) = first_t(&["replay", &jet, "--ownship", "48520a"]);
+    assert!((b0 - j0).abs() < 1e-3, "{b0} {j0}");
+    assert!((1_581_501_600.0..1_581_505_200.0).contains(&b0), "{b0}");
+    // seconds, not milliseconds: the 7 s of positions stay 7 s long
+    assert!((j1 - j0) > 5.0 && (j1 - j0) < 20.0, "{j0} {j1}");
+    assert!((b1 - b0) > 5.0, "{b0} {b1}");
+    let csv = data("adsb/quickstart_opensky_states.csv");
+    let (c0, _) = first_t(&["replay", &csv, "--ownship", "4401d1"]);
+    assert_eq!(c0, 1_633_608_470.0);
+    // no --ownship: refused at once, naming the flag
+    let out = vfrcas(&["replay", &csv], "");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--ownship"));
+}
