@@ -26,7 +26,6 @@ use serde_json::{Map, Value};
 use vfrcas_core::geometry::{FT_M, KT_M_S};
 
 use crate::feed::{parse_icao, Update, MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
-use crate::recording::RecordingError;
 
 const FT_MIN_M_S: f64 = FT_M / 60.0;
 
@@ -375,6 +374,18 @@ impl Fresh {
     }
 }
 
+/// A log of aircraft.json documents that cannot be read. (Its own type, not
+/// [`crate::recording::RecordingError`], so that `recording` can call this module without an
+/// import circle: `RecordingError { path: e.path, reason: e.reason }`.)
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{path}: {reason}")]
+pub struct SnapshotLogError {
+    /// The file.
+    pub path: String,
+    /// What is wrong, and where.
+    pub reason: String,
+}
+
 /// What [`read_snapshots_counted`] read.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SnapshotStats {
@@ -394,7 +405,7 @@ pub struct SnapshotStats {
 /// after the other: what `while true; do cat aircraft.json; echo; sleep 1; done > log`
 /// records; gzipped or not) as time-stamped updates, each position once, at its time
 /// (`now - seen_pos`, s since the epoch), in time order.
-pub fn read_snapshots(bytes: &[u8], path: &str) -> Result<Vec<(f64, Update)>, RecordingError> {
+pub fn read_snapshots(bytes: &[u8], path: &str) -> Result<Vec<(f64, Update)>, SnapshotLogError> {
     read_snapshots_counted(bytes, path).map(|r| r.0)
 }
 
@@ -402,8 +413,8 @@ pub fn read_snapshots(bytes: &[u8], path: &str) -> Result<Vec<(f64, Update)>, Re
 pub fn read_snapshots_counted(
     bytes: &[u8],
     path: &str,
-) -> Result<(Vec<(f64, Update)>, SnapshotStats), RecordingError> {
-    let fail = |reason: String| RecordingError {
+) -> Result<(Vec<(f64, Update)>, SnapshotStats), SnapshotLogError> {
+    let fail = |reason: String| SnapshotLogError {
         path: path.into(),
         reason,
     };
