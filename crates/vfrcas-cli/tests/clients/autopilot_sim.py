@@ -96,6 +96,9 @@ p.add_argument("--roll-limit-deg", type=float, default=None,
 p.add_argument("--stream-hz", type=float, default=None,
                help="the stream rate before any SET_MESSAGE_INTERVAL (SRn_POSITION etc. set); "
                "default: ArduCopter 0, ArduPlane 1, PX4 5")
+p.add_argument("--no-fix-after", type=float, default=0.0,
+               help="--zero-position and --gps-fix apply from this time on (a fix lost)")
+p.add_argument("--no-gps-raw", action="store_true", help="no GPS_RAW_INT stream")
 p.add_argument("--own-silent-after", type=float, default=None,
                help="the autopilot stops sending (but keeps listening) after this many seconds")
 args = p.parse_args()
@@ -193,9 +196,14 @@ def on_mode_entry(m):
 
 
 def ack(msg, command, result):
-    conn.mav.command_ack_send(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+    if not silent_now():
+        conn.mav.command_ack_send(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
     log["acks"].append({"t": round(now(), 2), "command": command, "result": result})
     return result
+
+
+def silent_now():
+    return args.own_silent_after is not None and now() > args.own_silent_after
 
 
 def alt_from_frame(frame, z):
@@ -224,7 +232,7 @@ if args.stream_hz is not None:
     default_rate = args.stream_hz
 rates = {
     MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: default_rate,
-    MAV.MAVLINK_MSG_ID_GPS_RAW_INT: min(default_rate, 1.0),
+    MAV.MAVLINK_MSG_ID_GPS_RAW_INT: 0.0 if args.no_gps_raw else min(default_rate, 1.0),
     MAV.MAVLINK_MSG_ID_ATTITUDE: default_rate,
 }
 next_send = {k: 0.0 for k in rates}
@@ -250,7 +258,7 @@ def command_result(msg, is_int, c, params):
     if c == CMD_SET_MESSAGE_INTERVAL:
         mid, us = int(params[0]), params[1]
         log["intervals"].append([mid, us])
-        if mid in rates:
+        if mid in rates and not (args.no_gps_raw and mid == MAV.MAVLINK_MSG_ID_GPS_RAW_INT):
             rates[mid] = 0.0 if us < 0 else (default_rate if us == 0 else 1e6 / us)
         return ACCEPTED
     if c == CMD_DO_SET_MODE:
@@ -523,8 +531,10 @@ def base_mode():
 
 def send_own(t, kind):
     ms = int(t * 1000) + 1
+    lost = t >= args.no_fix_after
     if kind == MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
-        lat, lon = (0.0, 0.0) if args.zero_position else to_lat_lon(st["n"], st["e"])
+        zero = args.zero_position and lost
+        lat, lon = (0.0, 0.0) if zero else to_lat_lon(st["n"], st["e"])
         hdg = int(round(math.degrees(st["psi"]) * 100)) % 36000
         conn.mav.global_position_int_send(
             ms, int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(st["alt"] * 1000)),
@@ -533,20 +543,22 @@ def send_own(t, kind):
             int(round(-st["v"][2] * 100)), hdg)
     elif kind == MAV.MAVLINK_MSG_ID_GPS_RAW_INT:
         lat, lon = to_lat_lon(st["n"], st["e"])
-        if args.gps_fix < 2:
-            lat, lon = (0.0, 0.0) if args.zero_position else (lat, lon)
+        fix = args.gps_fix if lost else 3
+        if fix < 2 and args.zero_position:
+            lat, lon = 0.0, 0.0
         gs = math.hypot(st["v"][0], st["v"][1])
         cog = int(round(math.degrees(math.atan2(st["v"][1], st["v"][0])) * 100)) % 36000
         conn.mav.gps_raw_int_send(
-            ms * 1000, args.gps_fix, int(round(lat * 1e7)), int(round(lon * 1e7)),
+            ms * 1000, fix, int(round(lat * 1e7)), int(round(lon * 1e7)),
             int(round(st["alt"] * 1000)), 80, 120, int(round(gs * 100)),
-            cog if gs > 0.5 else 65535, 14 if args.gps_fix >= 3 else 3)
+            cog if gs > 0.5 else 65535, 14 if fix >= 3 else 3)
     elif kind == MAV.MAVLINK_MSG_ID_ATTITUDE:
         yaw = wrap_pi(st["psi"])
         conn.mav.attitude_send(ms, st["bank"], 0.0, yaw, 0.0, 0.0, 0.0)
 
 
 def send_intruder():
+    log["own_last_sent_t"] = log.get("own_last_sent_t")
     lat, lon = to_lat_lon(intruder["n"], intruder["e"])
     flags = (MAV.ADSB_FLAGS_VALID_COORDS | MAV.ADSB_FLAGS_VALID_HEADING
              | MAV.ADSB_FLAGS_VALID_VELOCITY | MAV.ADSB_FLAGS_VERTICAL_VELOCITY_VALID
@@ -586,6 +598,8 @@ while True:
             if rate > 0 and t >= next_send[kind]:
                 next_send[kind] = max(next_send[kind] + 1.0 / rate, t)
                 send_own(t, kind)
+                if kind == MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+                    log["own_last_sent_t"] = round(t, 2)
     if t >= next_adsb:
         next_adsb += 0.2
         send_intruder()
@@ -616,7 +630,7 @@ while True:
             # already guided at the start: nothing to give back; stop when guidance stopped
             last = max([c["t"] for c in log["commands"]] + [0.0] + [
                 log["messages"].get("SET_POSITION_TARGET_GLOBAL_INT", {}).get("last_t", 0.0)])
-            back = t > last + 3.0
+            back = t > last + 8.0  # the 3 s timeout and the braking seen
         if back and t > passed_at + 4.0:
             break
     step += 1
