@@ -152,7 +152,10 @@ fn run(name: &str, serve_s: f64, extra: &[&str], kind: &str, sim_args: &[&str]) 
         let _ = err.read_to_string(&mut rest);
         rest
     });
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/clients/autopilot_sim.py");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/clients/autopilot_sim.py"
+    );
     let client = Command::new("python3")
         .arg(script)
         .args([kind, &port.to_string()])
@@ -255,7 +258,10 @@ fn arduplane_in_auto_is_repositioned_into_guided_steered_by_heading_and_given_ba
     assert_eq!(first["msg"], "COMMAND_INT", "{story}");
     assert_eq!(first["params"][1], 1.0, "{first}");
     assert_eq!(first["frame"], 5, "{first}");
-    assert!((first["z"].as_f64().unwrap() - 1000.0).abs() < 5.0, "{first}");
+    assert!(
+        (first["z"].as_f64().unwrap() - 1000.0).abs() < 5.0,
+        "{first}"
+    );
     assert_eq!(first["mode"], 10, "{first}");
     assert!(
         repositions
@@ -293,7 +299,9 @@ fn arduplane_in_auto_is_repositioned_into_guided_steered_by_heading_and_given_ba
     assert_eq!(modes[1].1, 15, "{story}");
     let back = r.command(176);
     assert!(!back.is_empty(), "{story}");
-    assert!(back.iter().all(|c| c["params"][0] == 1.0 && c["params"][1] == 10.0));
+    assert!(back
+        .iter()
+        .all(|c| c["params"][0] == 1.0 && c["params"][1] == 10.0));
     assert_eq!(r.sim["final"]["mode"], 10, "given back AUTO\n{story}");
     // right of the intruder, around it: the DMS keeps the small-UAS well clear (2000 ft,
     // 609.6 m). The simulated Plane banks at most 45 degrees (ROLL_LIMIT_DEG) where the DMS
@@ -302,7 +310,10 @@ fn arduplane_in_auto_is_repositioned_into_guided_steered_by_heading_and_given_ba
     assert!(west > -20.0 && east > 300.0, "turned right\n{story}");
     assert!(r.f("min_horizontal_m") > 509.0, "{story}");
     assert_no_nmac(&r);
-    assert!(r.texts()[0].starts_with("VFRCAS RA RIGHT RIGHT 4840D6"), "{story}");
+    assert!(
+        r.texts()[0].starts_with("VFRCAS RA RIGHT RIGHT 4840D6"),
+        "{story}"
+    );
 }
 
 /// The same encounter: the manoeuvre must be flown to its end (escape, return, capture) and
@@ -403,15 +414,30 @@ fn a_stock_arducopter_gets_its_streams_requested() {
         12.0,
         &[],
         "arducopter",
-        &["--seconds", "10", "--range-m", "2400", "--intruder-speed", "60"],
+        &[
+            "--seconds",
+            "10",
+            "--range-m",
+            "2400",
+            "--intruder-speed",
+            "60",
+        ],
     );
     let asked: Vec<u64> = r
         .command(511)
         .iter()
         .map(|c| c["params"][0].as_f64().unwrap() as u64)
         .collect();
-    assert!(asked.contains(&33), "GLOBAL_POSITION_INT asked for: {asked:?}\n{}", r.story());
-    assert!(r.count("SET_POSITION_TARGET_GLOBAL_INT") > 0, "{}", r.story());
+    assert!(
+        asked.contains(&33),
+        "GLOBAL_POSITION_INT asked for: {asked:?}\n{}",
+        r.story()
+    );
+    assert!(
+        r.count("SET_POSITION_TARGET_GLOBAL_INT") > 0,
+        "{}",
+        r.story()
+    );
 }
 
 /// ArduCopter in LOITER: setpoints alone would be ignored. vfrcas must first send
@@ -458,7 +484,8 @@ fn arducopter_in_loiter_is_repositioned_into_guided_then_moved_and_given_back_lo
     assert!(ignored <= 2, "{ignored} setpoints outside GUIDED\n{story}");
     let back = r.command(176);
     assert!(
-        back.iter().any(|c| c["params"][1] == 5.0 && c["result"] == 0),
+        back.iter()
+            .any(|c| c["params"][1] == 5.0 && c["result"] == 0),
         "{story}"
     );
     assert_eq!(r.sim["final"]["mode"], 5, "given back LOITER\n{story}");
@@ -482,7 +509,13 @@ fn px4_fixed_wing_in_mission_is_repositioned_around_the_intruder_and_given_back_
         150.0,
         &[],
         "px4-plane",
-        &["--seconds", "120", "--intruder-speed", "50", "--end-when-back"],
+        &[
+            "--seconds",
+            "120",
+            "--intruder-speed",
+            "50",
+            "--end-when-back",
+        ],
     );
     let story = r.story();
     assert_eq!(r.count("SET_POSITION_TARGET_GLOBAL_INT"), 0, "{story}");
@@ -504,7 +537,10 @@ fn px4_fixed_wing_in_mission_is_repositioned_around_the_intruder_and_given_back_
             .any(|c| c["params"][1] == 4.0 && c["params"][2] == 4.0 && c["result"] == 0),
         "{story}"
     );
-    assert_eq!(r.sim["final"]["mode"], 0x0404_0000, "Mission again\n{story}");
+    assert_eq!(
+        r.sim["final"]["mode"], 0x0404_0000,
+        "Mission again\n{story}"
+    );
     let (west, east) = east_extent(&r);
     assert!(west > -20.0 && east > 300.0, "turned right\n{story}");
     // the 609.6 m well clear, less 100 m for a bank limit of 50 degrees (FW_R_LIM) against the
@@ -525,7 +561,14 @@ fn an_autopilot_at_zero_zero_from_the_start_is_no_ownship_and_no_advisory() {
         6.0,
         &[],
         "arduplane",
-        &["--seconds", "5.5", "--zero-position", "--no-gps-raw", "--stream-hz", "5"],
+        &[
+            "--seconds",
+            "5.5",
+            "--zero-position",
+            "--no-gps-raw",
+            "--stream-hz",
+            "5",
+        ],
     );
     no_fix_checks(&r, "GLOBAL_POSITION_INT at latitude 0, longitude 0", 0.0);
 }
@@ -618,10 +661,8 @@ fn no_fix_checks(r: &Run, why: &str, lost_s: f64) {
     let t_lost = lost["t"].as_f64().unwrap();
     assert!(t_lost >= lost_s && t_lost < lost_s + 1.5, "{lost}");
     assert!(
-        !texts
-            .iter()
-            .any(|s| s["t"].as_f64().unwrap() >= t_lost
-                && s["text"].as_str().unwrap().starts_with("VFRCAS RA")),
+        !texts.iter().any(|s| s["t"].as_f64().unwrap() >= t_lost
+            && s["text"].as_str().unwrap().starts_with("VFRCAS RA")),
         "{texts:?}"
     );
     // no guidance after the loss
@@ -673,7 +714,10 @@ fn traffic_without_altitude_gets_traffic_information_and_no_resolution() {
             .any(|t| t.starts_with("VFRCAS TRAFFIC 4840D6 ALT UNKNOWN")),
         "{texts:?}"
     );
-    assert!(!texts.iter().any(|t| t.starts_with("VFRCAS RA")), "{texts:?}");
+    assert!(
+        !texts.iter().any(|t| t.starts_with("VFRCAS RA")),
+        "{texts:?}"
+    );
     let c = &r.sim["collisions"].as_array().unwrap();
     assert!(
         c.iter()
