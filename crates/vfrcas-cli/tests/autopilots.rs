@@ -319,7 +319,6 @@ fn arduplane_in_auto_is_repositioned_into_guided_steered_by_heading_and_given_ba
 /// The same encounter: the manoeuvre must be flown to its end (escape, return, capture) and
 /// the mode given back once, at the end.
 #[test]
-#[ignore = "bug: a Plane flying GUIDED_CHANGE_HEADING is judged not to fly the plan (manoeuvre_not_flown after 15 s), guidance ends mid-encounter and restarts"]
 fn arduplane_flies_the_whole_manoeuvre_without_it_being_dropped() {
     if !pymavlink_available() {
         return;
@@ -394,17 +393,16 @@ fn arducopter_hovering_in_guided_moves_sideways_on_velocity_setpoints() {
     // intruder; the DMS predicts about 380 m and the move is flown as predicted.
     assert!(r.f("min_horizontal_m") > 300.0, "{story}");
     assert_no_nmac(&r);
-    // no command needed but the stream requests (nothing else is sent to a guided copter);
-    // it stops on its own 3 s after the last velocity setpoint
+    // no command needed but the stream requests (nothing else is sent to a guided copter)
     assert!(r.commands().iter().all(|c| c["command"] == 511), "{story}");
-    assert!(r.sim["guided_timeouts"].as_u64().unwrap() <= 1, "{story}");
+    // stopped by a zero-velocity setpoint when the move ends, not by its GUID_TIMEOUT
+    assert_eq!(r.sim["guided_timeouts"].as_u64().unwrap(), 0, "{story}");
     assert_eq!(r.sim["final"]["mode"], 4);
 }
 
 /// A stock ArduCopter streams nothing until asked (every SRn_ rate 0): vfrcas must ask for
 /// GLOBAL_POSITION_INT on its first HEARTBEAT, or it never has an ownship.
 #[test]
-#[ignore = "bug: serve sends MAV_CMD_SET_MESSAGE_INTERVAL on the first HEARTBEAT before that peer is known (Loop::autopilot_frame runs before Event::Peer), to nobody, and never again"]
 fn a_stock_arducopter_gets_its_streams_requested() {
     if !pymavlink_available() {
         return;
@@ -504,14 +502,18 @@ fn px4_fixed_wing_in_mission_is_repositioned_around_the_intruder_and_given_back_
     if !pymavlink_available() {
         return;
     }
+    // the whole manoeuvre is flown (the escape, the wait until turning back is clear, the
+    // return and the capture) before Mission is given back: about two minutes at 30 m/s
     let r = run(
         "px4-plane",
-        150.0,
+        190.0,
         &[],
         "px4-plane",
         &[
             "--seconds",
-            "120",
+            "175",
+            "--own-speed",
+            "30",
             "--intruder-speed",
             "50",
             "--end-when-back",
@@ -551,7 +553,6 @@ fn px4_fixed_wing_in_mission_is_repositioned_around_the_intruder_and_given_back_
 
 /// No fix from the start: GLOBAL_POSITION_INT at 0, 0 (and no GPS_RAW_INT).
 #[test]
-#[ignore = "bug: an ownship that never had a fix is never told: Loop::cycle reports the loss only when ownship_fresh changes, and it was already false (\"missing\") before the autopilot was heard"]
 fn an_autopilot_at_zero_zero_from_the_start_is_no_ownship_and_no_advisory() {
     if !pymavlink_available() {
         return;
@@ -575,7 +576,6 @@ fn an_autopilot_at_zero_zero_from_the_start_is_no_ownship_and_no_advisory() {
 
 /// No fix from the start: GPS_RAW_INT fix type 1 with a real-looking position.
 #[test]
-#[ignore = "bug: an ownship that never had a fix is never told: Loop::cycle reports the loss only when ownship_fresh changes, and it was already false (\"missing\") before the autopilot was heard"]
 fn an_autopilot_without_a_3d_fix_from_the_start_is_no_ownship_and_no_advisory() {
     if !pymavlink_available() {
         return;

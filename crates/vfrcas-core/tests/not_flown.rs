@@ -43,6 +43,13 @@ fn a_plan_that_is_not_flown_is_dropped_and_the_encounter_judged_afresh() {
         if out.command.is_some() {
             last_command_s = Some(t);
         }
+        if std::env::var_os("NF_DEBUG").is_some() && k % 10 == 0 {
+            eprintln!(
+                "{t:.0} {:?} {:?}",
+                out.command.map(|c| (c.heading_rad, c.guidance)),
+                dms.phase()
+            );
+        }
         if let Some(n) = out.not_flown {
             assert!(n.for_s >= 15.0 - 1e-9, "{n:?}");
             assert!(n.heading_error_rad.abs() > 0.6, "{n:?}");
@@ -57,8 +64,10 @@ fn a_plan_that_is_not_flown_is_dropped_and_the_encounter_judged_afresh() {
     }
     let started = started.expect("a manoeuvre is commanded for the head-on traffic");
     let first = *dropped.first().expect("the unflown plan is dropped");
-    // the heading goes off the plan's within the turn's first seconds: dropped 15 s later
-    assert!(first - started < 25.0, "started {started}, dropped {first}");
+    // the verification revises the plan from the present heading (a 20 degree escape, then
+    // 30, ...): the heading is off by the tolerance (0.6 rad) once the revised plans together
+    // ask for more than that, about 14 s after the first command; dropped 15 s later
+    assert!(first - started < 32.0, "started {started}, dropped {first}");
     // nothing is held past the encounter: no command once the intruder is long gone
     let last = last_command_s.unwrap();
     assert!(
@@ -132,5 +141,48 @@ fn a_delayed_follower_of_the_published_rate_keeps_its_plan() {
         }
         assert!(commanded, "delay {delay_s}: a manoeuvre");
         assert_eq!(dropped, None, "delay {delay_s}: dropped");
+    }
+}
+
+/// An autopilot that steers to the commanded heading with its own, lower bank limit (ArduPlane
+/// on MAV_CMD_GUIDED_CHANGE_HEADING with a 45 degree roll limit, where the DMS plans 60): it
+/// lags the plan but flies it, and is never taken for one that does not. Integrating the
+/// published rates alone used to run the model past the commanded heading by the feedback meant
+/// to bring the slow aircraft round, and dropped such plans after 15 s (issue 12).
+#[test]
+fn a_slower_heading_follower_keeps_its_plan() {
+    for bank_deg in [45.0f64, 30.0] {
+        let mut dms = Dms::new(DmsConfig::default()).unwrap();
+        let (mut pos, mut psi, v) = (Vec3::new(0.0, 0.0, 1000.0), 0.0f64, 50.0);
+        let max_rate = 9.81 * bank_deg.to_radians().tan() / v;
+        let (mut commanded, mut dropped) = (false, None);
+        for k in 0..(400.0 / DT_S) as usize {
+            let t = k as f64 * DT_S;
+            let own = AircraftState {
+                pos_m: pos,
+                vel_m_s: vfrcas_core::geometry::heading_unit(psi) * v,
+            };
+            let out = dms.step(t, &own, &head_on(t)).unwrap();
+            commanded |= out.command.is_some();
+            if out.not_flown.is_some() {
+                dropped.get_or_insert(t);
+            }
+            if std::env::var_os("NF_DEBUG").is_some() && k % 5 == 0 {
+                eprintln!(
+                    "{t:.0} psi {psi:.2} {:?} {:?} {:?}",
+                    out.command
+                        .map(|c| (c.heading_rad, c.guidance_rate_rad_s, c.guidance)),
+                    dms.phase(),
+                    out.not_flown
+                );
+            }
+            if let Some(c) = out.command {
+                let e = vfrcas_core::geometry::wrap_pi(c.heading_rad - psi);
+                psi += (e / 3.0).clamp(-max_rate, max_rate) * DT_S;
+            }
+            pos = pos + vfrcas_core::geometry::heading_unit(psi) * (v * DT_S);
+        }
+        assert!(commanded, "bank {bank_deg}: a manoeuvre");
+        assert_eq!(dropped, None, "bank {bank_deg}: dropped");
     }
 }

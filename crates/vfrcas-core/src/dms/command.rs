@@ -193,7 +193,9 @@ impl Dms {
         }
         self.published.push_command(
             t_s,
-            out.command.map_or(0.0, |c| c.guidance_rate_rad_s),
+            out.command.map_or((0.0, 0.0), |c| {
+                (c.guidance_rate_rad_s, c.heading_rate_rad_s)
+            }),
             out.command.map(|c| c.heading_rad),
             self.cfg.ownship.response_delay_s,
         );

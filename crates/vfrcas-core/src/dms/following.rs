@@ -2,9 +2,15 @@
 //! follow an advisory: a plan that nobody flies must not be held for hours, its frame fixed,
 //! waiting for a return that never comes. The check keeps the heading a follower of the
 //! published commands would have: from the ownship's heading when the commands begin, each
-//! cycle it adds the guidance rate published `response_delay_s` earlier. A rate follower flies
-//! exactly that; one that steers to the commanded heading comes close, since the rate carries
-//! the heading feedback. The model runs across plan revisions, so that a chain of plans each
+//! cycle it turns at the guidance rate published `response_delay_s` earlier, corrected for its
+//! own heading: that rate carries the feedback `K (commanded - flown)` on the heading the
+//! aircraft flew, so the model turns at it plus `K (flown - model)`, which is the rate a
+//! follower on the model's heading would have been given (`K` the guidance gain). A rate
+//! follower flies the model; one that steers to the commanded heading, more slowly than the
+//! plan (an autopilot's own bank limit, ArduPlane's GUIDED_CHANGE_HEADING), lags it only by
+//! its lag, and is not taken for one that does not fly: integrating the published rates alone
+//! ran the model past the commanded heading by the feedback meant to bring the slow aircraft
+//! round. The model runs across plan revisions, so that a chain of plans each
 //! started afresh from an aircraft that flies none of them is still seen. When the ownship's
 //! heading is off the model by more than `manoeuvre.not_flown_heading_rad` for
 //! `manoeuvre.not_flown_time_s` without a break, the plan is dropped and the traffic is judged
@@ -33,34 +39,55 @@ pub struct NotFlown {
 pub(super) struct FollowCheck {
     /// The model follower's heading, rad, and the time and rate it was last advanced with.
     model: Option<(f64, f64, f64)>,
+    /// Since the commands began: the heading change flown and the change the plans' own rates
+    /// ask for (their feed-forward, summed across revisions), unwrapped, rad; the last heading
+    /// flown and the last plan rate.
+    turned: Option<(f64, f64, f64, f64)>,
     off_since_s: Option<f64>,
 }
 
 impl FollowCheck {
     /// Takes this cycle in: the ownship's heading, and the command a follower flies now (its
-    /// rate, published `response_delay_s` ago; `None` when none is in force). Returns the
-    /// heading error and how long it has been beyond `tolerance_rad` without a break.
+    /// guidance rate and its plan's own rate, published `response_delay_s` ago; `None` when
+    /// none is in force). Returns the heading error and how long it has been off without a
+    /// break: off the model follower by more than `tolerance_rad`, or (an aircraft that flies
+    /// none of a chain of revised plans, each started afresh from its present heading, so that
+    /// the model is brought back to it each time) off the sum of the plans' own rates by more
+    /// than that while it has turned less than half of what they asked for.
     pub(super) fn update(
         &mut self,
         t_s: f64,
         heading_rad: f64,
-        flown_rate_rad_s: Option<f64>,
-        tolerance_rad: f64,
+        flown_rates_rad_s: Option<(f64, f64)>,
+        (gain_1_s, tolerance_rad): (f64, f64),
     ) -> Option<(f64, f64)> {
-        let Some(rate) = flown_rate_rad_s else {
+        let Some((rate, plan_rate)) = flown_rates_rad_s else {
             self.reset();
             return None;
         };
         let (prev, prev_t, prev_rate) = *self.model.get_or_insert((heading_rad, t_s, rate));
-        let model = prev + prev_rate * (t_s - prev_t);
-        self.model = Some((model, t_s, rate));
+        let dt = t_s - prev_t;
+        let model = prev + prev_rate * dt;
+        // the rate the model itself would have been given
+        let model_rate = rate + gain_1_s * wrap_pi(heading_rad - model);
+        self.model = Some((model, t_s, model_rate));
+        let (flown, asked, last, last_rate) =
+            self.turned.unwrap_or((0.0, 0.0, heading_rad, plan_rate));
+        let (flown, asked) = (flown + wrap_pi(heading_rad - last), asked + last_rate * dt);
+        self.turned = Some((flown, asked, heading_rad, plan_rate));
         let e = wrap_pi(heading_rad - model);
-        if e.abs() <= tolerance_rad {
+        let none_flown = (flown - asked).abs() > tolerance_rad && flown.abs() < 0.5 * asked.abs();
+        if e.abs() <= tolerance_rad && !none_flown {
             self.off_since_s = None;
             return None;
         }
         let since = *self.off_since_s.get_or_insert(t_s);
-        Some((e, t_s - since))
+        let error = if e.abs() > tolerance_rad {
+            e
+        } else {
+            flown - asked
+        };
+        Some((error, t_s - since))
     }
 
     /// Starts afresh (no command in force, or a plan dropped).
@@ -86,10 +113,15 @@ impl Dms {
         };
         let delay = self.cfg.ownship.response_delay_s;
         let flown = self.published.flown(t_s, delay).map(|(rate, _)| rate);
+        let plan_rate = self.published.plan_rate_flown(t_s, delay).unwrap_or(0.0);
         let m = &self.cfg.manoeuvre;
-        let (error, off_s) =
-            self.follow
-                .update(t_s, own.heading_rad(), flown, m.not_flown_heading_rad)?;
+        let gain = super::guidance::heading_gain_1_s(m.heading_gain_1_s, delay);
+        let (error, off_s) = self.follow.update(
+            t_s,
+            own.heading_rad(),
+            flown.map(|r| (r, plan_rate)),
+            (gain, m.not_flown_heading_rad),
+        )?;
         if off_s < m.not_flown_time_s {
             return None;
         }
@@ -117,21 +149,25 @@ mod tests {
         // a follower that turns at the published 0.1 rad/s: no error
         for k in 0..100 {
             let t = k as f64 * 0.2;
-            assert_eq!(c.update(t, 0.1 * t, Some(0.1), 0.6), None, "{t}");
+            assert_eq!(
+                c.update(t, 0.1 * t, Some((0.1, 0.1)), (0.5, 0.6)),
+                None,
+                "{t}"
+            );
         }
         // one that stays on 0 while 0.1 rad/s is published: off from 6 s on
         let mut c = FollowCheck::default();
         let mut first_off = None;
         for k in 0..100 {
             let t = k as f64 * 0.2;
-            if let Some((e, for_s)) = c.update(t, 0.0, Some(0.1), 0.6) {
+            if let Some((e, for_s)) = c.update(t, 0.0, Some((0.1, 0.1)), (0.0, 0.6)) {
                 let t0 = *first_off.get_or_insert(t);
                 assert!(e < -0.6 && (for_s - (t - t0)).abs() < 1e-9);
             }
         }
         assert!((first_off.unwrap() - 6.2).abs() < 1e-9, "{first_off:?}");
         // no command: the model starts again from the heading flown
-        assert_eq!(c.update(30.0, 2.0, None, 0.6), None);
-        assert_eq!(c.update(30.2, 2.0, Some(0.0), 0.6), None);
+        assert_eq!(c.update(30.0, 2.0, None, (0.5, 0.6)), None);
+        assert_eq!(c.update(30.2, 2.0, Some((0.0, 0.0)), (0.5, 0.6)), None);
     }
 }

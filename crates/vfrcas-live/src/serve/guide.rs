@@ -1,0 +1,378 @@
+//! The served autopilot: what its messages say about it (its HEARTBEAT, its fix, its
+//! heading, its home), what the DMS is told of it, and the guidance sent to it in the message
+//! it flies ([`super::autopilot`]); and the traffic information on traffic without altitude.
+
+use std::collections::BTreeSet;
+use std::io::Write;
+
+use vfrcas_core::traffic::AircraftState;
+use vfrcas_formats::mavlink::Message;
+
+use super::autopilot::{self, Outgoing, Route, Vehicle};
+use super::{collision_end, guidance_target, mavlink_out, Loop};
+use crate::cycle::{Advice, Engine, HorizontalTraffic};
+use crate::frame::{Centred, Frame, Local};
+use crate::geodesy::Geodetic;
+
+/// What the served autopilot says about itself, and what guidance has done with it.
+#[derive(Debug, Default)]
+pub(super) struct AutopilotState {
+    /// Its HEARTBEAT, and when it was heard.
+    vehicle: Option<(Vehicle, f64)>,
+    /// GPS_RAW_INT's fix type, and when.
+    gps_fix: Option<(u8, f64)>,
+    /// The heading (rad) by source, in order of preference: ATTITUDE, GLOBAL_POSITION_INT's
+    /// `hdg`, VFR_HUD; each with when it was heard.
+    headings: [Option<(f64, f64)>; 3],
+    /// The home altitude, from GLOBAL_POSITION_INT's altitude less its `relative_alt`, m.
+    home_alt_m: Option<f64>,
+    /// The message streams were asked for.
+    /// When the message streams were last asked for, s.
+    streams_requested_s: Option<f64>,
+    /// Guidance: the route last told to the operator.
+    route_told: Option<Route>,
+    /// Guidance: its mode before vfrcas took it into its guided mode.
+    mode_before: Option<u32>,
+    /// Guidance is being sent.
+    guiding: bool,
+    /// The last command (COMMAND_INT) sent: when, and the heading it carried.
+    last_command: Option<(f64, f64)>,
+    /// Hover protection as told to the DMS.
+    hover_told: Option<bool>,
+    /// A hovering ownship's move is being sent as velocity targets.
+    moving: bool,
+}
+
+/// A heading older than this is not used, s.
+const HEADING_FRESH_S: f64 = 2.0;
+/// Commands (COMMAND_INT) are sent again this often while guidance lasts, s.
+const COMMAND_EVERY_S: f64 = 1.0;
+/// The hover floor is this far above the home altitude, m.
+const HOVER_FLOOR_ABOVE_HOME_M: f64 = 10.0;
+
+impl Loop<'_> {
+    /// The served autopilot's state messages (feeds' [`Event::Autopilot`]); those of other
+    /// systems are ignored.
+    pub(super) fn autopilot_frame(
+        &mut self,
+        t: f64,
+        f: &vfrcas_formats::mavlink::Frame,
+        log: &mut dyn Write,
+    ) {
+        if f.system_id != self.cfg.target_system {
+            return;
+        }
+        let since = t - self.clock0_s;
+        let a = &mut self.autopilot;
+        match &f.message {
+            Message::Heartbeat {
+                mav_type,
+                autopilot,
+                custom_mode,
+                ..
+            } => {
+                let Some(v) = Vehicle::from_heartbeat(*mav_type, *autopilot, *custom_mode) else {
+                    return;
+                };
+                let before = a.vehicle.map(|(b, _)| b);
+                if before.map(|b| (b.autopilot, b.airframe)) != Some((v.autopilot, v.airframe)) {
+                    let _ = writeln!(
+                        log,
+                        "vfrcas serve: {since:.1} s: autopilot {:?}, {:?} (MAV_TYPE {mav_type}), mode {custom_mode}; guidance by {}",
+                        v.autopilot,
+                        v.airframe,
+                        Route::of_vehicle_in_guided(&v).name()
+                    );
+                } else if before.map(|b| b.custom_mode) != Some(v.custom_mode) {
+                    let _ = writeln!(
+                        log,
+                        "vfrcas serve: {since:.1} s: autopilot mode {} -> {custom_mode}{}",
+                        before.map_or(0, |b| b.custom_mode),
+                        if v.in_guided() { " (guided)" } else { "" }
+                    );
+                }
+                a.vehicle = Some((v, t));
+                // ArduCopter streams nothing until asked: ask while its positions do not come
+                // (every 5 s; the first HEARTBEAT of a datagram may come before its sender is a
+                // peer to send to)
+                let positions = self.own.as_ref().is_some_and(|o| t - o.heard_s <= 3.0);
+                let asked = a.streams_requested_s.is_some_and(|r| t - r < 5.0);
+                if !positions && !asked && !self.peers.is_empty() {
+                    a.streams_requested_s = Some(t);
+                    // ArduCopter streams nothing until asked: the position and the GNSS fix
+                    // at 5 and 1 Hz, the attitude at 5 Hz
+                    let target = (self.cfg.target_system, self.cfg.target_component);
+                    for (id, every) in [
+                        (vfrcas_formats::mavlink::GLOBAL_POSITION_INT, 0.2),
+                        (vfrcas_formats::mavlink::GPS_RAW_INT, 1.0),
+                        (vfrcas_formats::mavlink::ATTITUDE, 0.2),
+                    ] {
+                        let c = autopilot::message_interval(id, every, target);
+                        let frame = self.encoder.command_long(&c);
+                        self.send(&frame);
+                    }
+                }
+            }
+            Message::GpsRaw(g) => a.gps_fix = Some((g.fix_type, t)),
+            Message::Attitude(x) => {
+                a.headings[0] = Some((f64::from(x.yaw_rad).rem_euclid(std::f64::consts::TAU), t))
+            }
+            Message::GlobalPosition(g) => {
+                if let Some(x) = f.global_position_extra() {
+                    a.headings[1] = x.heading_deg.map(|h| (h.to_radians(), t));
+                    a.home_alt_m = Some(g.alt_msl_m - x.relative_alt_m);
+                }
+            }
+            Message::VfrHud(h) => {
+                a.headings[2] = Some((
+                    f64::from(h.heading_deg)
+                        .to_radians()
+                        .rem_euclid(std::f64::consts::TAU),
+                    t,
+                ))
+            }
+            Message::CommandAck(ack) if ack.result != 0 => {
+                let _ = writeln!(
+                    log,
+                    "vfrcas serve: {since:.1} s: autopilot refused command {}: MAV_RESULT {}",
+                    ack.command, ack.result
+                );
+            }
+            _ => {}
+        }
+    }
+
+    /// The ownship's heading at `t` (rad), from the freshest source in order of preference.
+    pub(super) fn heading_rad(&self, t: f64) -> Option<f64> {
+        self.autopilot
+            .headings
+            .iter()
+            .flatten()
+            .find(|(_, heard)| t - heard <= HEADING_FRESH_S)
+            .map(|(h, _)| *h)
+    }
+
+    /// Why the autopilot's position cannot be used, when it cannot: no GNSS fix (GPS_RAW_INT),
+    /// or the 0, 0 that an autopilot without a fix reports.
+    pub(super) fn no_fix(&self, t: f64) -> Option<String> {
+        let stale = self.cfg.tracks.stale_after_s;
+        if let Some((fix, _)) = self.autopilot.gps_fix.filter(|(_, h)| t - h <= stale) {
+            if fix < 3 {
+                return Some(format!("no 3D GNSS fix (GPS_RAW_INT fix type {fix})"));
+            }
+        }
+        let o = self.own.as_ref()?;
+        (o.pos.lat_deg == 0.0 && o.pos.lon_deg == 0.0)
+            .then(|| "GLOBAL_POSITION_INT at latitude 0, longitude 0 (no fix)".to_string())
+    }
+
+    /// Tells the DMS what the vehicle's HEARTBEAT says: a multirotor or a helicopter can hover
+    /// (its resolutions are then moves), and it must not descend to within 10 m of its home.
+    pub(super) fn tell_dms_about_the_vehicle(&mut self, engine: &mut Engine, log: &mut dyn Write) {
+        let heard = self.autopilot.vehicle.map(|(v, _)| v.airframe.can_hover());
+        let hover = self.cfg.dms.hover.enabled || heard == Some(true);
+        if self.autopilot.hover_told != Some(hover) {
+            self.autopilot.hover_told = Some(hover);
+            engine.dms_mut().set_can_hover(hover);
+            if hover {
+                let _ = writeln!(
+                    log,
+                    "vfrcas serve: hover protection on: below {} m/s the resolutions are moves",
+                    self.cfg.dms.hover.below_speed_m_s
+                );
+            }
+        }
+        if let Some(home) = self.autopilot.home_alt_m {
+            if self.cfg.dms.hover.floor_altitude_m.is_none() {
+                engine
+                    .dms_mut()
+                    .set_hover_floor_altitude_m(Some(home + HOVER_FLOOR_ABOVE_HOME_M));
+            }
+        }
+    }
+
+    /// Traffic information on traffic without altitude: a STATUSTEXT at its onset and a
+    /// COLLISION report (threat low, action report) every second while it lasts; threat none
+    /// when it ends.
+    pub(super) fn publish_horizontal(
+        &mut self,
+        t: f64,
+        traffic: &[HorizontalTraffic],
+        log: &mut dyn Write,
+    ) {
+        let since = t - self.clock0_s;
+        let now: BTreeSet<String> = traffic
+            .iter()
+            .filter(|h| h.alert)
+            .map(|h| h.id.clone())
+            .collect();
+        for h in traffic.iter().filter(|h| h.alert) {
+            let onset = !self.horizontal_alerts.contains(&h.id);
+            if onset {
+                let text = mavlink_out::horizontal_text(h);
+                let _ = writeln!(log, "vfrcas serve: {since:.1} s: traffic: {text}");
+                let frame = self.encoder.status_text(4, &text);
+                self.send(&frame);
+            }
+            if onset || t >= self.next_horizontal_collision_s {
+                self.next_horizontal_collision_s = t + 1.0;
+                let frame = self
+                    .encoder
+                    .collision(&mavlink_out::horizontal_collision(h));
+                self.send(&frame);
+            }
+        }
+        for gone in self
+            .horizontal_alerts
+            .difference(&now)
+            .cloned()
+            .collect::<Vec<_>>()
+        {
+            let frame = self.encoder.collision(&collision_end(&gone));
+            self.send(&frame);
+        }
+        self.horizontal_alerts = now;
+    }
+
+    /// Guidance mode: the cycle's command or move, in the message that the served autopilot
+    /// flies ([`autopilot`]), and its mode given back when the manoeuvre is over.
+    pub(super) fn guide(
+        &mut self,
+        t: f64,
+        advice: &Advice,
+        here: Geodetic,
+        own: &AircraftState,
+        log: &mut dyn Write,
+    ) {
+        let since = t - self.clock0_s;
+        let vehicle = self.autopilot.vehicle.map(|(v, _)| v);
+        let route = Vehicle::route(vehicle.as_ref());
+        let target = (self.cfg.target_system, self.cfg.target_component);
+        let boot_ms = ((t - self.clock0_s) * 1000.0) as u32;
+        if advice.command.is_none() && advice.hover.is_none() {
+            if std::mem::take(&mut self.autopilot.guiding) {
+                self.autopilot.last_command = None;
+                if std::mem::take(&mut self.autopilot.moving) && route == Route::PositionTarget {
+                    // a hovering ownship's move is over: stop it now, not at the autopilot's
+                    // setpoint timeout (ArduCopter GUID_TIMEOUT, 3 s)
+                    let stop = autopilot::velocity_target(here, [0.0; 3], boot_ms, target);
+                    self.send_outgoing(&Outgoing::PositionTarget(stop));
+                }
+                let back = match (self.autopilot.mode_before.take(), vehicle) {
+                    (Some(mode), Some(v)) => {
+                        let _ = writeln!(
+                            log,
+                            "vfrcas serve: {since:.1} s: guidance over: autopilot back to mode {mode}"
+                        );
+                        Some(Outgoing::CommandLong(autopilot::set_mode(&v, mode, target)))
+                    }
+                    // a Plane left in GUIDED on a heading: back to its guided point
+                    _ if route == Route::ChangeHeading => {
+                        let mut c = autopilot::change_heading(0.0, 0.0, target);
+                        c.params[0] = 2.0;
+                        Some(Outgoing::CommandInt(c))
+                    }
+                    _ => None,
+                };
+                if let Some(m) = back {
+                    self.send_outgoing(&m);
+                }
+            }
+            return;
+        }
+        if self.autopilot.route_told != Some(route) {
+            self.autopilot.route_told = Some(route);
+            let _ = writeln!(
+                log,
+                "vfrcas serve: {since:.1} s: guidance by {}",
+                route.name()
+            );
+        }
+        self.autopilot.guiding = true;
+        let reference = here;
+        let heading = advice.command.map(|c| c.heading_rad);
+        let due = |last: Option<(f64, f64)>, h: Option<f64>| {
+            last.is_none_or(|(when, sent)| {
+                t - when >= COMMAND_EVERY_S
+                    || h.is_some_and(|h| {
+                        vfrcas_core::geometry::wrap_pi(h - sent).abs() > 1f64.to_radians()
+                    })
+            })
+        };
+        let out = match route {
+            Route::PilotFlying => None,
+            Route::PositionTarget => Some(Outgoing::PositionTarget(match advice.hover {
+                Some(m) => {
+                    self.autopilot.moving = true;
+                    autopilot::velocity_target(
+                        reference,
+                        m.velocity_m_s.to_array(),
+                        boot_ms,
+                        target,
+                    )
+                }
+                None => {
+                    let c = advice.command.expect("a command or a move is flown");
+                    guidance_target(
+                        reference,
+                        own,
+                        c.heading_rad,
+                        c.guidance_rate_rad_s,
+                        self.cfg.guidance_lead_s,
+                        boot_ms,
+                        target,
+                    )
+                }
+            })),
+            Route::ChangeHeading => match (heading, due(self.autopilot.last_command, heading)) {
+                (Some(h), true) => {
+                    self.autopilot.last_command = Some((t, h));
+                    let bank = self.cfg.dms.ownship.limits.max_bank_rad;
+                    let accel = vfrcas_core::geometry::G_M_S2 * bank.tan();
+                    Some(Outgoing::CommandInt(autopilot::change_heading(
+                        h, accel, target,
+                    )))
+                }
+                _ => None,
+            },
+            Route::Reposition => {
+                if let Some(v) = vehicle.filter(|v| !v.in_guided()) {
+                    self.autopilot.mode_before.get_or_insert(v.custom_mode);
+                }
+                match due(self.autopilot.last_command, None) {
+                    true => {
+                        let point = match (advice.hover, heading) {
+                            (Some(m), _) => {
+                                let v = m.velocity_m_s;
+                                Frame::<Centred>::at(reference).to_geodetic(Local::new([
+                                    v.x * self.cfg.guidance_lead_s,
+                                    v.y * self.cfg.guidance_lead_s,
+                                    reference.alt_m + v.z * self.cfg.guidance_lead_s,
+                                ]))
+                            }
+                            (None, Some(h)) => autopilot::reposition_point(reference, own, h),
+                            (None, None) => return,
+                        };
+                        self.autopilot.last_command = Some((t, heading.unwrap_or(0.0)));
+                        Some(Outgoing::CommandInt(autopilot::reposition(
+                            point, -1.0, target,
+                        )))
+                    }
+                    false => None,
+                }
+            }
+        };
+        if let Some(m) = out {
+            self.send_outgoing(&m);
+        }
+    }
+
+    pub(super) fn send_outgoing(&mut self, m: &Outgoing) {
+        let frame = match m {
+            Outgoing::PositionTarget(p) => self.encoder.position_target(p),
+            Outgoing::CommandInt(c) => self.encoder.command_int(c),
+            Outgoing::CommandLong(c) => self.encoder.command_long(c),
+        };
+        self.send(&frame);
+    }
+}
