@@ -816,3 +816,57 @@ fn replays_share_one_time_base() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--ownship"));
 }
+
+/// A log of readsb / tar1090 `aircraft.json` documents (what `while true; do cat
+/// aircraft.json; echo; sleep 1; done > log` records) replays like any recording: the head-on
+/// intruder draws the right turn, each position taken once with its `now - seen_pos` time.
+#[test]
+fn an_aircraft_json_log_replays() {
+    let dir = tmp("aircraft-json");
+    let log = dir.path().join("aircraft.jsonl");
+    let mut text = String::new();
+    // 3C6444 flies north at 100 kt from 48.0 N; 4840D6 south at 100 kt from 3 km ahead, both at
+    // 3000 ft; one document a second, the positions 0.3 s old
+    for k in 0..40 {
+        let now = 1_700_000_000.0 + f64::from(k);
+        let d = 51.4 * (f64::from(k) - 0.3);
+        let lat = |north_m: f64| 48.0 + north_m / 111_200.0;
+        text += &format!(
+            concat!(
+                r#"{{"now": {now:.1}, "messages": {k}, "aircraft": ["#,
+                r#"{{"hex": "3c6444", "flight": "DLH1    ", "lat": {a:.6}, "lon": 2.0, "alt_baro": 3000, "gs": 100.0, "track": 0.0, "baro_rate": 0, "seen": 0.1, "seen_pos": 0.3, "type": "adsb_icao"}},"#,
+                r#"{{"hex": "4840d6", "lat": {b:.6}, "lon": 2.0, "alt_baro": 3000, "gs": 100.0, "track": 180.0, "baro_rate": 0, "seen": 0.1, "seen_pos": 0.3, "category": "A1", "type": "adsb_icao"}},"#,
+                r#"{{"hex": "~a00001", "lat": 49.0, "lon": 2.0, "alt_baro": "ground", "seen_pos": 0.3, "type": "tisb_trackfile"}}"#,
+                "]}}\n"
+            ),
+            now = now,
+            k = k,
+            a = lat(d),
+            b = lat(3000.0 - d),
+        );
+    }
+    std::fs::write(&log, text).unwrap();
+    let out = dir.path().join("out");
+    let (stdout, stderr) = run_ok(&[
+        "replay",
+        log.to_str().unwrap(),
+        "--ownship",
+        "3c6444",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(stderr.contains("(AircraftJson)"), "{stderr}");
+    assert!(stdout.contains("right_right  4840D6   head_on"), "{stdout}");
+    let first: serde_json::Value = serde_json::from_str(
+        std::fs::read_to_string(out.join("advisories.jsonl"))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap(),
+    )
+    .unwrap();
+    assert!(
+        (first["t_s"].as_f64().unwrap() - 1_699_999_999.7).abs() < 1e-3,
+        "{first}"
+    );
+}

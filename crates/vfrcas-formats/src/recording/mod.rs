@@ -548,6 +548,9 @@ pub enum Format {
     /// CSV rows with a header line: OpenSky state vectors (`time`, `icao24`, `lat`, ...) or the
     /// JSON rows' names.
     Csv,
+    /// A log of readsb / tar1090 / dump1090-fa `aircraft.json` documents (one document, or one
+    /// after the other: `while true; do cat aircraft.json; echo; sleep 1; done > log`).
+    AircraftJson,
 }
 
 /// Tells the format of a recording from its first bytes: gzip or `[` / `{` is JSON, `0x1a` is
@@ -594,6 +597,9 @@ pub fn read_any_with(
     path: &str,
     options: &ReadOptions,
 ) -> Result<(Format, Recording), RecordingError> {
+    if let Some(rec) = read_aircraft_json(bytes, path)? {
+        return Ok((Format::AircraftJson, rec));
+    }
     match sniff(bytes) {
         Some(f @ (Format::AdsbJson | Format::Csv)) => Ok((f, read(bytes, path)?)),
         Some(Format::Sbs) => Ok((Format::Sbs, read_sbs(bytes, path)?)),
@@ -601,12 +607,54 @@ pub fn read_any_with(
             Format::Beast,
             read_beast_from(bytes, path, options.beast_start_s)?,
         )),
-        None => Err(RecordingError {
+        // (`sniff` never says aircraft.json: that is read above)
+        Some(Format::AircraftJson) | None => Err(RecordingError {
             path: path.into(),
-            reason: "not ADS-B JSON, CSV rows with a header, an SBS-1 log or a Beast capture"
+            reason: "not ADS-B JSON, an aircraft.json log, CSV rows with a header, an SBS-1 log or a Beast capture"
                 .into(),
         }),
     }
+}
+
+/// A log of aircraft.json documents (gzipped or not), when `bytes` is one: each aircraft's
+/// position timed `now - seen_pos` and taken once (`crate::aircraft_json::read_snapshots`);
+/// `None` when it is not such a log.
+fn read_aircraft_json(bytes: &[u8], path: &str) -> Result<Option<Recording>, RecordingError> {
+    let inflated;
+    let text: &[u8] = if bytes.starts_with(&[0x1f, 0x8b]) {
+        let mut out = Vec::new();
+        // a gzip file that does not inflate is left to the JSON rows' reader, which says so
+        if flate2::read::MultiGzDecoder::new(bytes)
+            .read_to_end(&mut out)
+            .is_err()
+        {
+            return Ok(None);
+        }
+        inflated = out;
+        &inflated
+    } else {
+        bytes
+    };
+    if !crate::aircraft_json::sniff(text) {
+        return Ok(None);
+    }
+    let (rows, stats) =
+        crate::aircraft_json::read_snapshots_counted(text, path).map_err(|e| RecordingError {
+            path: e.path,
+            reason: e.reason,
+        })?;
+    let mut rec = Recording {
+        rows: rows
+            .into_iter()
+            .map(|(t_s, update)| Row { t_s, update })
+            .collect(),
+        ..Recording::default()
+    };
+    rec.stats.rows = stats.aircraft;
+    rec.stats.used = rec.rows.len() as u64;
+    rec.stats.no_position = stats.repeated_or_no_position;
+    rec.stats.impossible = stats.bad;
+    finish(rec, path).map(Some)
 }
 
 /// Days from 1970-01-01 to a proleptic Gregorian date (Howard Hinnant's `days_from_civil`).
