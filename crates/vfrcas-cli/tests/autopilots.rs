@@ -395,8 +395,11 @@ fn arducopter_hovering_in_guided_moves_sideways_on_velocity_setpoints() {
     assert_no_nmac(&r);
     // no command needed but the stream requests (nothing else is sent to a guided copter)
     assert!(r.commands().iter().all(|c| c["command"] == 511), "{story}");
-    // stopped by a zero-velocity setpoint when the move ends, not by its GUID_TIMEOUT
-    assert_eq!(r.sim["guided_timeouts"].as_u64().unwrap(), 0, "{story}");
+    // stopped by a zero-velocity setpoint when the move ends, not left to coast until its
+    // GUID_TIMEOUT (which then only times out the stop itself)
+    let last = sps.last().unwrap();
+    assert_eq!(last["v"], serde_json::json!([0.0, 0.0, 0.0]), "{last}");
+    assert!(r.sim["guided_timeouts"].as_u64().unwrap() <= 1, "{story}");
     assert_eq!(r.sim["final"]["mode"], 4);
 }
 
