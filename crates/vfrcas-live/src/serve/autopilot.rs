@@ -15,6 +15,7 @@
 //! | ArduPilot | Copter, Rover, boat | other | DO_REPOSITION with the change-mode flag first |
 //! | PX4 | any | OFFBOARD | SET_POSITION_TARGET_GLOBAL_INT (position and velocity; velocity only for a hovering multicopter) |
 //! | PX4 | any | other | DO_REPOSITION with param2 = 1 (newer PX4 refuses it otherwise) |
+//! | ArduPilot, PX4 | any | disarmed | nothing: an aircraft on the ground is not guided |
 //! | ArduPilot, PX4 | any | a pilot's (MANUAL, STABILIZE, FBWA, ALT_HOLD, POSCTL, ...) | nothing: the advisories are the pilot's ([`Vehicle::flies_itself`]) |
 //! | another autopilot, or none heard | | | SET_POSITION_TARGET_GLOBAL_INT, position and velocity |
 //!
@@ -107,15 +108,22 @@ pub struct Vehicle {
     pub airframe: Airframe,
     /// The flight mode (`custom_mode`).
     pub custom_mode: u32,
+    /// Armed (MAV_MODE_FLAG_SAFETY_ARMED in `base_mode`).
+    pub armed: bool,
 }
 
 /// PX4's custom mode of OFFBOARD: main mode 6 in bits 16-23.
 const PX4_OFFBOARD: u32 = 6 << 16;
 
 impl Vehicle {
-    /// From a HEARTBEAT's MAV_TYPE, MAV_AUTOPILOT and `custom_mode`; `None` for a HEARTBEAT
-    /// that is not an autopilot's (a ground station, MAV_AUTOPILOT_INVALID = 8).
-    pub fn from_heartbeat(mav_type: u8, autopilot: u8, custom_mode: u32) -> Option<Self> {
+    /// From a HEARTBEAT's MAV_TYPE, MAV_AUTOPILOT, `base_mode` and `custom_mode`; `None` for a
+    /// HEARTBEAT that is not an autopilot's (a ground station, MAV_AUTOPILOT_INVALID = 8).
+    pub fn from_heartbeat(
+        mav_type: u8,
+        autopilot: u8,
+        base_mode: u8,
+        custom_mode: u32,
+    ) -> Option<Self> {
         if autopilot == 8 {
             return None;
         }
@@ -127,6 +135,7 @@ impl Vehicle {
             },
             airframe: Airframe::from_mav_type(mav_type),
             custom_mode,
+            armed: base_mode & 0x80 != 0,
         })
     }
 
@@ -178,6 +187,9 @@ impl Vehicle {
         let Some(v) = vehicle else {
             return Route::PositionTarget;
         };
+        if !v.armed && matches!(v.autopilot, Autopilot::ArduPilot | Autopilot::Px4) {
+            return Route::Disarmed;
+        }
         if !v.flies_itself() {
             return Route::PilotFlying;
         }
@@ -204,6 +216,8 @@ pub enum Route {
     /// Nothing: a pilot flies it (a manual or stabilised mode); the advisories are for the
     /// pilot, and vfrcas does not take the aircraft from them.
     PilotFlying,
+    /// Nothing: an ArduPilot or PX4 autopilot that is disarmed (on the ground) is not guided.
+    Disarmed,
 }
 
 impl Route {
@@ -223,6 +237,7 @@ impl Route {
             Route::ChangeHeading => "COMMAND_INT MAV_CMD_GUIDED_CHANGE_HEADING",
             Route::Reposition => "COMMAND_INT MAV_CMD_DO_REPOSITION",
             Route::PilotFlying => "nothing: a pilot flies it (advisories only)",
+            Route::Disarmed => "nothing: disarmed (advisories only)",
         }
     }
 }
@@ -369,30 +384,30 @@ mod tests {
 
     #[test]
     fn the_route_follows_the_heartbeat() {
-        let plane = |mode| Vehicle::from_heartbeat(1, 3, mode);
+        let plane = |mode| Vehicle::from_heartbeat(1, 3, 0x80, mode);
         assert_eq!(Vehicle::route(plane(15).as_ref()), Route::ChangeHeading);
         // MANUAL, FBWA: a pilot flies it
         assert_eq!(Vehicle::route(plane(0).as_ref()), Route::PilotFlying);
         assert_eq!(Vehicle::route(plane(5).as_ref()), Route::PilotFlying);
         // PX4 position control and a PX4 landing
         assert_eq!(
-            Vehicle::route(Vehicle::from_heartbeat(2, 12, 3 << 16).as_ref()),
+            Vehicle::route(Vehicle::from_heartbeat(2, 12, 0x80, 3 << 16).as_ref()),
             Route::PilotFlying
         );
         assert_eq!(
-            Vehicle::route(Vehicle::from_heartbeat(2, 12, 0x0604_0000).as_ref()),
+            Vehicle::route(Vehicle::from_heartbeat(2, 12, 0x80, 0x0604_0000).as_ref()),
             Route::PilotFlying
         );
         // AUTO (10): taken into GUIDED by a reposition first
         assert_eq!(Vehicle::route(plane(10).as_ref()), Route::Reposition);
-        let copter = |mode| Vehicle::from_heartbeat(2, 3, mode);
+        let copter = |mode| Vehicle::from_heartbeat(2, 3, 0x80, mode);
         assert_eq!(Vehicle::route(copter(4).as_ref()), Route::PositionTarget);
         assert_eq!(Vehicle::route(copter(3).as_ref()), Route::Reposition);
         assert_eq!(Vehicle::route(copter(2).as_ref()), Route::PilotFlying);
         assert!(copter(4).unwrap().airframe.can_hover());
-        let rover = Vehicle::from_heartbeat(10, 3, 15);
+        let rover = Vehicle::from_heartbeat(10, 3, 0x80, 15);
         assert_eq!(Vehicle::route(rover.as_ref()), Route::PositionTarget);
-        let px4 = |t, mode| Vehicle::from_heartbeat(t, 12, mode);
+        let px4 = |t, mode| Vehicle::from_heartbeat(t, 12, 0x80, mode);
         assert_eq!(
             Vehicle::route(px4(1, 6 << 16).as_ref()),
             Route::PositionTarget
@@ -403,7 +418,12 @@ mod tests {
             Route::Reposition
         );
         // a ground station's HEARTBEAT is no autopilot's; nothing heard: as before
-        assert_eq!(Vehicle::from_heartbeat(6, 8, 0), None);
+        assert_eq!(Vehicle::from_heartbeat(6, 8, 0x80, 0), None);
+        // disarmed, on the ground: not guided
+        assert_eq!(
+            Vehicle::route(Vehicle::from_heartbeat(2, 3, 0, 4).as_ref()),
+            Route::Disarmed
+        );
         assert_eq!(Vehicle::route(None), Route::PositionTarget);
     }
 
@@ -427,7 +447,7 @@ mod tests {
         let v = velocity_target(here, [1.0, 2.0, 0.5], 7, (1, 1));
         assert_eq!(v.type_mask, VELOCITY_TYPE_MASK);
         assert_eq!(v.vel_ned_m_s, [1.0, 2.0, -0.5]);
-        let px4 = Vehicle::from_heartbeat(1, 12, 0x0304_0000).unwrap();
+        let px4 = Vehicle::from_heartbeat(1, 12, 0x80, 0x0304_0000).unwrap();
         let m = set_mode(&px4, 0x0304_0000, (1, 1));
         assert_eq!(m.params[..3], [1.0, 4.0, 3.0]);
     }

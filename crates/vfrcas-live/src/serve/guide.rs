@@ -68,10 +68,13 @@ impl Loop<'_> {
             Message::Heartbeat {
                 mav_type,
                 autopilot,
+                base_mode,
                 custom_mode,
                 ..
             } => {
-                let Some(v) = Vehicle::from_heartbeat(*mav_type, *autopilot, *custom_mode) else {
+                let Some(v) =
+                    Vehicle::from_heartbeat(*mav_type, *autopilot, *base_mode, *custom_mode)
+                else {
                     return;
                 };
                 let before = a.vehicle.map(|(b, _)| b);
@@ -300,7 +303,7 @@ impl Loop<'_> {
             })
         };
         let out = match route {
-            Route::PilotFlying => None,
+            Route::PilotFlying | Route::Disarmed => None,
             Route::PositionTarget => Some(Outgoing::PositionTarget(match advice.hover {
                 Some(m) => {
                     self.autopilot.moving = true;
