@@ -193,9 +193,8 @@ impl Dms {
         }
         self.published.push_command(
             t_s,
-            out.command.map_or((0.0, 0.0), |c| {
-                (c.guidance_rate_rad_s, c.heading_rate_rad_s)
-            }),
+            out.command
+                .map_or((0.0, false), |c| (c.guidance_rate_rad_s, c.started)),
             out.command.map(|c| c.heading_rad),
             self.cfg.ownship.response_delay_s,
         );

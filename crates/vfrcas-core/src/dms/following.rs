@@ -39,29 +39,30 @@ pub struct NotFlown {
 pub(super) struct FollowCheck {
     /// The model follower's heading, rad, and the time and rate it was last advanced with.
     model: Option<(f64, f64, f64)>,
-    /// Since the commands began: the heading change flown and the change the plans' own rates
-    /// ask for (their feed-forward, summed across revisions), unwrapped, rad; the last heading
-    /// flown and the last plan rate.
+    /// Since the commands began: the heading change flown and the change the commanded
+    /// headings ask for (summed across revisions, a new plan's start not counted), unwrapped,
+    /// rad; the last heading flown and the last commanded.
     turned: Option<(f64, f64, f64, f64)>,
     off_since_s: Option<f64>,
 }
 
 impl FollowCheck {
     /// Takes this cycle in: the ownship's heading, and the command a follower flies now (its
-    /// guidance rate and its plan's own rate, published `response_delay_s` ago; `None` when
-    /// none is in force). Returns the heading error and how long it has been off without a
-    /// break: off the model follower by more than `tolerance_rad`, or (an aircraft that flies
-    /// none of a chain of revised plans, each started afresh from its present heading, so that
-    /// the model is brought back to it each time) off the sum of the plans' own rates by more
-    /// than that while it has turned less than half of what they asked for.
+    /// guidance rate, its commanded heading and whether a new plan started with it, published
+    /// `response_delay_s` ago; `None` when none is in force). Returns the heading error and how
+    /// long it has been off without a break: off the model follower by more than
+    /// `tolerance_rad`, or (an aircraft that flies none of a chain of revised plans, each
+    /// started afresh from its present heading, so that the model is brought back to it each
+    /// time) off the commanded headings' summed changes by more than that while it has turned
+    /// less than half of what they asked for.
     pub(super) fn update(
         &mut self,
         t_s: f64,
         heading_rad: f64,
-        flown_rates_rad_s: Option<(f64, f64)>,
+        flown_command: Option<(f64, f64, bool)>,
         (gain_1_s, tolerance_rad): (f64, f64),
     ) -> Option<(f64, f64)> {
-        let Some((rate, plan_rate)) = flown_rates_rad_s else {
+        let Some((rate, commanded_rad, started)) = flown_command else {
             self.reset();
             return None;
         };
@@ -71,10 +72,17 @@ impl FollowCheck {
         // the rate the model itself would have been given
         let model_rate = rate + gain_1_s * wrap_pi(heading_rad - model);
         self.model = Some((model, t_s, model_rate));
-        let (flown, asked, last, last_rate) =
-            self.turned.unwrap_or((0.0, 0.0, heading_rad, plan_rate));
-        let (flown, asked) = (flown + wrap_pi(heading_rad - last), asked + last_rate * dt);
-        self.turned = Some((flown, asked, heading_rad, plan_rate));
+        let (flown, asked, last, last_commanded) =
+            self.turned
+                .unwrap_or((0.0, 0.0, heading_rad, commanded_rad));
+        // the commanded heading's changes, but for its jump to a new plan's start (a plan
+        // revised from the aircraft's present heading starts there)
+        let asked = match started {
+            true => asked,
+            false => asked + wrap_pi(commanded_rad - last_commanded),
+        };
+        let flown = flown + wrap_pi(heading_rad - last);
+        self.turned = Some((flown, asked, heading_rad, commanded_rad));
         let e = wrap_pi(heading_rad - model);
         let none_flown = (flown - asked).abs() > tolerance_rad && flown.abs() < 0.5 * asked.abs();
         if e.abs() <= tolerance_rad && !none_flown {
@@ -112,14 +120,15 @@ impl Dms {
             }
         };
         let delay = self.cfg.ownship.response_delay_s;
-        let flown = self.published.flown(t_s, delay).map(|(rate, _)| rate);
-        let plan_rate = self.published.plan_rate_flown(t_s, delay).unwrap_or(0.0);
+        let started = self.published.started_flown(t_s, delay).unwrap_or(false);
+        let flown =
+            (self.published.flown(t_s, delay)).map(|(rate, heading)| (rate, heading, started));
         let m = &self.cfg.manoeuvre;
         let gain = super::guidance::heading_gain_1_s(m.heading_gain_1_s, delay);
         let (error, off_s) = self.follow.update(
             t_s,
             own.heading_rad(),
-            flown.map(|r| (r, plan_rate)),
+            flown,
             (gain, m.not_flown_heading_rad),
         )?;
         if off_s < m.not_flown_time_s {
@@ -150,7 +159,7 @@ mod tests {
         for k in 0..100 {
             let t = k as f64 * 0.2;
             assert_eq!(
-                c.update(t, 0.1 * t, Some((0.1, 0.1)), (0.5, 0.6)),
+                c.update(t, 0.1 * t, Some((0.1, 0.1 * t, k == 0)), (0.5, 0.6)),
                 None,
                 "{t}"
             );
@@ -160,14 +169,20 @@ mod tests {
         let mut first_off = None;
         for k in 0..100 {
             let t = k as f64 * 0.2;
-            if let Some((e, for_s)) = c.update(t, 0.0, Some((0.1, 0.1)), (0.0, 0.6)) {
+            if let Some((e, for_s)) = c.update(t, 0.0, Some((0.1, 0.1 * t, k == 0)), (0.0, 0.6)) {
                 let t0 = *first_off.get_or_insert(t);
                 assert!(e < -0.6 && (for_s - (t - t0)).abs() < 1e-9);
             }
         }
-        assert!((first_off.unwrap() - 6.2).abs() < 1e-9, "{first_off:?}");
+        // off once the heading asked for is 0.6 rad away: 6 s (the commanded headings), 6.2 s
+        // (the model, a cycle behind)
+        let first = first_off.unwrap();
+        assert!((6.0 - 1e-9..=6.2 + 1e-9).contains(&first), "{first}");
         // no command: the model starts again from the heading flown
         assert_eq!(c.update(30.0, 2.0, None, (0.5, 0.6)), None);
-        assert_eq!(c.update(30.2, 2.0, Some((0.0, 0.0)), (0.5, 0.6)), None);
+        assert_eq!(
+            c.update(30.2, 2.0, Some((0.0, 2.0, true)), (0.5, 0.6)),
+            None
+        );
     }
 }

@@ -69,8 +69,8 @@ struct Published {
     rate_rad_s: f64,
     /// The commanded heading (`None`: no command), rad.
     heading_rad: Option<f64>,
-    /// The plan's own heading rate, its feed-forward without the heading feedback, rad/s.
-    plan_rate_rad_s: f64,
+    /// A new plan started with this command (its heading starts afresh from the aircraft's).
+    started: bool,
 }
 
 impl PublishedRates {
@@ -79,7 +79,7 @@ impl PublishedRates {
     pub(super) fn push_command(
         &mut self,
         t_s: f64,
-        (rate_rad_s, plan_rate_rad_s): (f64, f64),
+        (rate_rad_s, started): (f64, bool),
         heading_rad: Option<f64>,
         delay_s: f64,
     ) {
@@ -87,7 +87,7 @@ impl PublishedRates {
             t_s,
             rate_rad_s,
             heading_rad,
-            plan_rate_rad_s,
+            started,
         });
         // the oldest entry still in the window starts at or before `t_s - delay_s`
         while self.rates.len() > 1 && self.rates[1].t_s <= t_s - delay_s {
@@ -104,12 +104,12 @@ impl PublishedRates {
         p.heading_rad.map(|h| (p.rate_rad_s, h))
     }
 
-    /// The plan's own rate (no feedback) of the command a follower `delay_s` behind flies at
-    /// `t_s`, rad/s; `None` when none is in force.
-    pub(super) fn plan_rate_flown(&self, t_s: f64, delay_s: f64) -> Option<f64> {
+    /// Whether the command a follower `delay_s` behind flies at `t_s` started a new plan;
+    /// `None` when none is in force.
+    pub(super) fn started_flown(&self, t_s: f64, delay_s: f64) -> Option<bool> {
         let from = t_s - delay_s.max(0.0);
         let p = self.rates.iter().rev().find(|p| p.t_s <= from)?;
-        p.heading_rad.map(|_| p.plan_rate_rad_s)
+        p.heading_rad.map(|_| p.started)
     }
 
     /// The heading change a follower `delay_s` behind has still to fly at `t_s` (before this
@@ -170,18 +170,18 @@ mod tests {
                     "step {k}: {pending} vs {ahead}"
                 );
             }
-            p.push_command(t, (rate_at(k), 0.0), Some(0.0), tau);
+            p.push_command(t, (rate_at(k), false), Some(0.0), tau);
         }
         assert!(p.rates.len() <= lag + 2, "kept {}", p.rates.len());
         assert_eq!(p.pending_rad(10.0, 0.0), 0.0);
         // a rate held over a long cycle counts for the part of it inside the window
         let mut q = PublishedRates::default();
-        q.push_command(0.0, (0.2, 0.1), Some(1.0), 5.0);
-        q.push_command(4.0, (0.0, 0.0), None, 5.0);
+        q.push_command(0.0, (0.2, true), Some(1.0), 5.0);
+        q.push_command(4.0, (0.0, false), None, 5.0);
         assert!((q.pending_rad(6.0, 5.0) - 0.2 * 3.0).abs() < 1e-12);
         // the heading flown 5 s behind at 6 s is the one published at 1 s, in force from 0 s
         assert_eq!(q.flown(6.0, 5.0), Some((0.2, 1.0)));
-        assert_eq!(q.plan_rate_flown(6.0, 5.0), Some(0.1));
+        assert_eq!(q.started_flown(6.0, 5.0), Some(true));
         assert_eq!(q.flown(9.5, 5.0), None);
     }
 
