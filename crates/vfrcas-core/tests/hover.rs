@@ -5,7 +5,7 @@
 
 use vfrcas_core::dms::advise::{Ra, Rule};
 use vfrcas_core::dms::hover::{Keeps, SideFrom, Vertical};
-use vfrcas_core::dms::{AlertLevel, Dms, DmsConfig, Side};
+use vfrcas_core::dms::{AlertLevel, Dms, DmsConfig};
 use vfrcas_core::geometry::Vec3;
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 
@@ -109,7 +109,12 @@ fn fly(start: [f64; 3], vel: [f64; 3], heading: Option<f64>, duration: f64) -> F
             f.first_move
                 .get_or_insert((t, out.advisory.ra, m.velocity_m_s, m.keeps, m.vertical));
             assert!(m.velocity_m_s.horizontal_norm() <= 10.0 + 1e-9);
-            assert!(matches!(m.side_from, SideFrom::Heading | SideFrom::Threat));
+            let want = if heading.is_some() {
+                SideFrom::Heading
+            } else {
+                SideFrom::Threat
+            };
+            assert_eq!(m.side_from, want);
         } else if f.first_move.is_some() && f.ended_at.is_none() {
             f.ended_at = Some(t);
         }
@@ -125,7 +130,7 @@ fn fly(start: [f64; 3], vel: [f64; 3], heading: Option<f64>, duration: f64) -> F
 }
 
 #[test]
-fn a_hovering_multirotor_moves_out_of_a_head_on_intruders_way_to_its_left() {
+fn a_hovering_multirotor_moves_to_the_head_on_intruders_left() {
     // 40 m/s from 4 km north, straight at the hovering copter, co-altitude
     let f = fly([4000.0, 0.0, 100.0], [-40.0, 0.0, 0.0], Some(0.0), 140.0);
     let (t, ra, v, keeps, _) = f.first_move.expect("a move is asked for");
@@ -233,7 +238,6 @@ fn bad_hover_settings_are_refused_with_their_name() {
         .unwrap_err()
         .to_string()
         .contains("hover.response_time_s"));
-    let _ = Side::Right;
 }
 
 #[test]
@@ -289,19 +293,30 @@ fn two_intruders_and_a_five_second_delay_are_avoided_by_one_move() {
 
 #[test]
 fn no_descent_below_the_floor() {
-    // a descent would be the cheapest escape from traffic that comes from above and behind
-    // fast, but the floor is 20 m below
-    let mut cfg = hovering_config();
-    cfg.hover.floor_altitude_m = Some(80.0);
-    cfg.hover.max_speed_m_s = 2.0;
-    let mut dms = Dms::new(cfg).unwrap();
-    let own = AircraftState::new([0.0, 0.0, 100.0], [0.0, 0.0, 0.0]);
-    for k in 0..60 {
-        let t = k as f64;
-        let traffic = [intruder("T", [2500.0, 0.0, 100.0], [-40.0, 0.0, 0.0], t)];
-        let out = dms.step(t, &own, &traffic).unwrap();
-        if let Some(m) = out.hover {
-            assert_ne!(m.vertical, Vertical::Descend, "at {t}: {m:?}");
+    // a slow copter (1 m/s sideways) cannot clear a co-altitude intruder sideways: its best
+    // effort is to get out of the intruder's altitude, down (tried first) or up; with the
+    // floor 20 m below, never down
+    let first_vertical = |floor: Option<f64>| {
+        let mut cfg = hovering_config();
+        cfg.hover.floor_altitude_m = floor;
+        cfg.hover.max_speed_m_s = 1.0;
+        let mut dms = Dms::new(cfg).unwrap();
+        let own = AircraftState::new([0.0, 0.0, 100.0], [0.0, 0.0, 0.0]);
+        let mut seen = Vec::new();
+        for k in 0..60 {
+            let t = k as f64;
+            let traffic = [intruder("T", [2500.0, 0.0, 100.0], [-40.0, 0.0, 0.0], t)];
+            let out = dms.step(t, &own, &traffic).unwrap();
+            if let Some(m) = out.hover {
+                seen.push(m.vertical);
+            }
         }
-    }
+        seen
+    };
+    let free = first_vertical(None);
+    assert!(free.contains(&Vertical::Descend), "{free:?}");
+    let floored = first_vertical(Some(80.0));
+    assert!(!floored.is_empty());
+    assert!(!floored.contains(&Vertical::Descend), "{floored:?}");
+    assert!(floored.contains(&Vertical::Climb), "{floored:?}");
 }

@@ -95,10 +95,11 @@ pub struct HorizontalTraffic {
 }
 
 /// The horizontal traffic information on `traffic` (id, position and velocity north and east)
-/// for an ownship at `own`, with the protection radius `radius_m` and the alerting time
-/// `alerting_s`.
+/// for an ownship at `own` (its nose `heading_rad` when known, else its track, for the relative
+/// bearing), with the protection radius `radius_m` and the alerting time `alerting_s`.
 pub fn horizontal_traffic(
     own: &AircraftState,
+    heading_rad: Option<f64>,
     traffic: &[(String, [f64; 2], [f64; 2])],
     radius_m: f64,
     alerting_s: f64,
@@ -122,7 +123,8 @@ pub fn horizontal_traffic(
                 0.0
             };
             let bearing = dp[1].atan2(dp[0]);
-            let track = own.vel_m_s.y.atan2(own.vel_m_s.x);
+            // from the nose when it is known (a hovering ownship's track is noise)
+            let track = heading_rad.unwrap_or(own.vel_m_s.y.atan2(own.vel_m_s.x));
             HorizontalTraffic {
                 id: id.clone(),
                 range_m: range,

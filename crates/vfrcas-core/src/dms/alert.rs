@@ -57,9 +57,10 @@ impl CycleOutput {
         let flying = self.command.is_some_and(|c| c.guidance == Guidance::Plan);
         if let Some(m) = self.hover {
             // a hovering ownship's move keeps a volume, or is the best there is
+            // (the NMAC tier keeps the protection volume no more: the best there is)
             return match m.keeps {
-                Keeps::BestEffort => AlertLevel::LastResort,
-                Keeps::Nmac | Keeps::WellClear => AlertLevel::Resolution,
+                Keeps::BestEffort | Keeps::Nmac => AlertLevel::LastResort,
+                Keeps::WellClear => AlertLevel::Resolution,
             };
         }
         if matches!(self.advisory.rule, Rule::LastResort | Rule::BestEffort)

@@ -28,7 +28,9 @@ pub struct NotFlown {
     pub guidance: Guidance,
     /// The manoeuvre dropped, when it was a plan.
     pub kind: Option<ManoeuvreKind>,
-    /// The heading error when it was dropped, rad (heading less commanded, in (-pi, pi]).
+    /// The heading error when it was dropped, rad: the heading less the model follower's, in
+    /// (-pi, pi], or for a chain of unflown plans the heading change flown less the change
+    /// asked for (unwrapped: it may exceed pi).
     pub heading_error_rad: f64,
     /// How long the heading had been off, s.
     pub for_s: f64,
@@ -44,6 +46,8 @@ pub(super) struct FollowCheck {
     /// rad; the last heading flown and the last commanded.
     turned: Option<(f64, f64, f64, f64)>,
     off_since_s: Option<f64>,
+    /// The time of the published command looked at last, s.
+    last_command_s: Option<f64>,
 }
 
 impl FollowCheck {
@@ -120,7 +124,13 @@ impl Dms {
             }
         };
         let delay = self.cfg.ownship.response_delay_s;
-        let started = self.published.started_flown(t_s, delay).unwrap_or(false);
+        let started = match (self.published).started_flown(self.follow.last_command_s, t_s, delay) {
+            Some((started, at)) => {
+                self.follow.last_command_s = Some(at);
+                started
+            }
+            None => false,
+        };
         let flown =
             (self.published.flown(t_s, delay)).map(|(rate, heading)| (rate, heading, started));
         let m = &self.cfg.manoeuvre;

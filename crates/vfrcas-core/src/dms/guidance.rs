@@ -104,12 +104,25 @@ impl PublishedRates {
         p.heading_rad.map(|h| (p.rate_rad_s, h))
     }
 
-    /// Whether the command a follower `delay_s` behind flies at `t_s` started a new plan;
-    /// `None` when none is in force.
-    pub(super) fn started_flown(&self, t_s: f64, delay_s: f64) -> Option<bool> {
-        let from = t_s - delay_s.max(0.0);
-        let p = self.rates.iter().rev().find(|p| p.t_s <= from)?;
-        p.heading_rad.map(|_| p.started)
+    /// Whether one of the commands published after `after_s` (the time of the command looked
+    /// at last), up to the one a follower `delay_s` behind flies at `t_s`, started a new plan
+    /// (cycles may be irregular: every command in between counts), and that command's time;
+    /// `None` when none is in force at `t_s`.
+    pub(super) fn started_flown(
+        &self,
+        after_s: Option<f64>,
+        t_s: f64,
+        delay_s: f64,
+    ) -> Option<(bool, f64)> {
+        let to = t_s - delay_s.max(0.0);
+        let p = self.rates.iter().rev().find(|p| p.t_s <= to)?;
+        p.heading_rad?;
+        let started = self
+            .rates
+            .iter()
+            .filter(|q| q.t_s <= p.t_s && after_s.is_none_or(|a| q.t_s > a))
+            .any(|q| q.started);
+        Some((started, p.t_s))
     }
 
     /// The heading change a follower `delay_s` behind has still to fly at `t_s` (before this
@@ -181,7 +194,8 @@ mod tests {
         assert!((q.pending_rad(6.0, 5.0) - 0.2 * 3.0).abs() < 1e-12);
         // the heading flown 5 s behind at 6 s is the one published at 1 s, in force from 0 s
         assert_eq!(q.flown(6.0, 5.0), Some((0.2, 1.0)));
-        assert_eq!(q.started_flown(6.0, 5.0), Some(true));
+        assert_eq!(q.started_flown(None, 6.0, 5.0), Some((true, 0.0)));
+        assert_eq!(q.started_flown(Some(0.0), 6.0, 5.0), Some((false, 0.0)));
         assert_eq!(q.flown(9.5, 5.0), None);
     }
 

@@ -6,15 +6,17 @@
 //! intruder, with the intruder's error buffer, over the verification horizon.
 //!
 //! - **When.** A resolution is due when holding the present velocity would lose the protection
-//!   volume within `hover.alerting_time_s` plus the response delay and the move's response
-//!   time.
+//!   volume within `hover.alerting_time_s` plus the response delay, the move's response time
+//!   and the protection volume's own alerting time (DO-365's 35 s), within at most
+//!   [`MAX_HORIZON_S`].
 //! - **Which.** Candidates are 24 directions (every 15 degrees) at a quarter, a half, three
 //!   quarters and all of `max_speed_m_s`, level or climbing or descending at
 //!   `max_vertical_speed_m_s` for at most `max_vertical_change_m`. Each is flown ahead: the present velocity for the response
 //!   delay, then a first-order lag of `response_time_s` to the commanded velocity. The tiers are
 //!   those of the stand-on last resort: the protection volume first, then the NMAC volume grown
 //!   by `resolution.last_resort_margin_m`, else the move with the largest predicted separation
-//!   (best effort). Within a tier a level move comes before one that climbs or descends (the
+//!   (best effort, chosen by that separation alone). Within the other tiers a level move comes
+//!   before one that climbs or descends (the
 //!   ground is near a hovering aircraft, and `hover.floor_altitude_m` is never descended
 //!   through), then the least effort wins: the horizontal speed plus 1.5 times the vertical
 //!   one, plus 1 m/s for a move to the right of the threat's track (the side a rules-abiding
@@ -62,8 +64,9 @@ pub struct HoverConfig {
     /// within this time plus the response delay and `response_time_s`, s. Longer than the
     /// turns' `resolution.alerting_time_s`: a move at a few m/s needs longer to clear.
     pub alerting_time_s: f64,
-    /// No descent is asked for that would go below this altitude within the horizon, m in
-    /// the frame's altitude (`serve` sets it from `--field-elevation-m`); none: no floor.
+    /// No descent is asked for that would go below this altitude within the horizon, its
+    /// overrun after levelling included, m in the frame's altitude (`serve` sets it 10 m above
+    /// the home a MAVLink autopilot reports); none: no floor.
     pub floor_altitude_m: Option<f64>,
     /// A move climbs or descends at most this far from where it began, m (about 200 ft).
     pub max_vertical_change_m: f64,
@@ -234,6 +237,19 @@ impl Dms {
         p
     }
 
+    /// A descent at `v_cmd` would go below `hover.floor_altitude_m` within the horizon, with
+    /// the distance it goes on for after it is levelled (the response delay and twice the
+    /// response time).
+    fn below_floor(&self, own: &AircraftState, v_cmd: Vec3) -> bool {
+        let h = &self.cfg.hover;
+        let Some(floor) = h.floor_altitude_m.filter(|_| v_cmd.z < 0.0) else {
+            return false;
+        };
+        let end = self.hover_position(own, v_cmd, self.cfg.resolution.horizon_s);
+        let overrun = v_cmd.z.abs() * (self.cfg.ownship.response_delay_s + 2.0 * h.response_time_s);
+        end.z - overrun < floor
+    }
+
     /// How much further the move may climb (`vz > 0`) or descend (`vz < 0`), m.
     fn vertical_room_m(&self, own: &AircraftState, vz: f64) -> f64 {
         let base = self.hover_base_altitude_m.unwrap_or(own.pos_m.z);
@@ -324,16 +340,16 @@ impl Dms {
     }
 
     /// The time at which holding `v_cmd` first loses the protection volume against `intr`
-    /// (buffer included), if it does within the horizon.
+    /// (buffer included), if it does within `horizon_s` (at most [`MAX_HORIZON_S`]).
     fn hover_first_loss_s(
         &self,
         own: &AircraftState,
         v_cmd: Vec3,
         intr: &Intruder,
-        protection: Volume,
+        (protection, horizon_s): (Volume, f64),
     ) -> Option<f64> {
         let res = &self.cfg.resolution;
-        let steps = (res.horizon_s / STEP_S).ceil() as usize;
+        let steps = (horizon_s.min(MAX_HORIZON_S) / STEP_S).ceil() as usize;
         (0..=steps).map(|k| k as f64 * STEP_S).find(|&t| {
             let d = intr.state.projected_m(t) - self.hover_position(own, v_cmd, t);
             let b = res.buffer_m(t);
@@ -347,9 +363,16 @@ impl Dms {
         &mut self,
         t_s: f64,
         own: &AircraftState,
-        intruders: &[Intruder],
+        input: &[Intruder],
         out: &mut CycleOutput,
     ) {
+        // the picture, as for the turns: the input, then the intruders missing from it,
+        // dead-reckoned for the coast time (one missed report does not end a move)
+        let mut picture = std::mem::take(&mut self.picture);
+        self.memory
+            .picture(t_s, input, &self.cfg.tracking, &mut picture);
+        let seen = input.len();
+        let intruders = &picture[..];
         // A hovering aircraft has no track to return to and flies no turn.
         self.state = State::Idle;
         self.track = None;
@@ -369,7 +392,10 @@ impl Dms {
         let mut losses: Vec<(usize, Option<f64>)> = intruders
             .iter()
             .enumerate()
-            .map(|(k, i)| (k, self.hover_first_loss_s(own, own.vel_m_s, i, protection)))
+            .map(|(k, i)| {
+                let loss = self.hover_first_loss_s(own, own.vel_m_s, i, (protection, alerting));
+                (k, loss)
+            })
             .collect();
         // the most urgent first: the earliest loss, then the nearest
         let rels: Vec<Relative> = intruders
@@ -409,7 +435,8 @@ impl Dms {
             (k, self.hover_choose(own, intruders, k, protection, keep))
         });
         out.intruders.clear();
-        for (rank, (k, _)) in losses.iter().enumerate() {
+        // the output reports the input's intruders only
+        for (rank, (k, _)) in losses.iter().filter(|l| l.0 < seen).enumerate() {
             let rel = rels[*k];
             let served = chosen.as_ref().is_some_and(|c| c.0 == *k);
             let rf = rel.closure_rate_m_s < 0.0
@@ -445,7 +472,7 @@ impl Dms {
         }
         out.advisory = match &chosen {
             Some((k, m)) => Advisory {
-                intruder: Some(*k),
+                intruder: (*k < seen).then_some(*k),
                 ra: side_ra(m.side),
                 rule: Rule::Hover,
                 encounter: Encounter::None,
@@ -453,16 +480,24 @@ impl Dms {
             None => Advisory::default(),
         };
         if let Some((k, mut m)) = chosen {
-            if m.velocity_m_s.z != 0.0 && self.vertical_room_m(own, m.velocity_m_s.z) < 0.5 {
+            let lead = m.velocity_m_s.z.abs()
+                * (self.cfg.ownship.response_delay_s + self.cfg.hover.response_time_s);
+            if m.velocity_m_s.z != 0.0
+                && self.vertical_room_m(own, m.velocity_m_s.z) < lead.max(0.5)
+            {
                 // the climb or descent has gone as far as it may: level from here on
                 m.velocity_m_s.z = 0.0;
                 m.vertical = Vertical::Level;
             }
             out.hover = Some(m);
+            if k >= seen {
+                out.coasting_target = Some(intruders[k].id.clone());
+            }
             self.hover_move = Some((intruders[k].id.clone(), m));
         }
         self.reports.clear();
         self.reports.extend_from_slice(&out.intruders);
+        self.picture = picture;
     }
 
     /// The move against all intruders, `threat` the most urgent: the least effort in the best
@@ -503,19 +538,17 @@ impl Dms {
                 for frac in [0.25, 0.5, 0.75, 1.0] {
                     let horizontal = u * (h.max_speed_m_s * frac);
                     let v = Vec3::new(horizontal.x, horizontal.y, vz);
-                    if let Some(floor) = h.floor_altitude_m {
-                        // no descent below the floor within the horizon
-                        let end = self.hover_position(own, v, self.cfg.resolution.horizon_s);
-                        if vz < 0.0 && end.z < floor {
-                            continue;
-                        }
+                    if self.below_floor(own, v) {
+                        continue;
                     }
                     // what it must keep to beat the best so far: the best's tier, or in best
                     // effort its separation
+                    // (the NMAC tier's volume is the taller one: a move can keep the protection
+                    // volume by height and not the NMAC tier's)
                     let cutoff = best.as_ref().map(|b| match b.0 {
                         Keeps::WellClear => (1.0, f64::INFINITY),
-                        Keeps::Nmac => (f64::INFINITY, 1.0),
-                        Keeps::BestEffort => (f64::INFINITY, b.4.ratio_nmac),
+                        Keeps::Nmac => (1.0, 1.0),
+                        Keeps::BestEffort => (1.0, b.4.ratio_nmac),
                     });
                     let Some(f) = self.hover_fly_until(own, v, intruders, protection, 1.0, cutoff)
                     else {
@@ -527,11 +560,11 @@ impl Dms {
                     let cost = h.max_speed_m_s * frac + vertical_cost + penalty;
                     // the best tier; within it a level move before a vertical one, then the
                     // least effort, then the largest separation (best effort: only that)
-                    let key = (f.keeps(), vz == 0.0);
+                    let key = (f.keeps(), vz == 0.0 && f.keeps() != Keeps::BestEffort);
                     let better = match &best {
                         None => true,
                         Some((k, c, _, bv, bf)) => {
-                            let best_key = (*k, bv.z == 0.0);
+                            let best_key = (*k, bv.z == 0.0 && *k != Keeps::BestEffort);
                             key > best_key
                                 || (key == best_key
                                     && if *k == Keeps::BestEffort {
@@ -550,7 +583,7 @@ impl Dms {
             }
         }
         let (tier, _, _, v, f) = best.expect("24 x 4 x 3 candidates were tried");
-        if let Some(m) = keep {
+        if let Some(m) = keep.filter(|m| !self.below_floor(own, m.velocity_m_s)) {
             let f = self.hover_fly(own, m.velocity_m_s, intruders, protection, 1.0);
             if f.keeps() >= tier {
                 return HoverMove {

@@ -71,7 +71,7 @@ pub enum Autopilot {
 pub enum Airframe {
     /// MAV_TYPE_FIXED_WING (1).
     FixedWing,
-    /// A multirotor or a helicopter (2, 3, 4, 13, 14, 15): it can hover.
+    /// A multirotor or a helicopter (2, 3, 4, 13, 14, 15, 29, 35): it can hover.
     Rotorcraft,
     /// A VTOL (19-25), flown as a fixed wing (ArduPilot's QuadPlane in its fixed-wing modes).
     Vtol,
@@ -86,7 +86,8 @@ impl Airframe {
     pub fn from_mav_type(mav_type: u8) -> Self {
         match mav_type {
             1 => Airframe::FixedWing,
-            2 | 3 | 4 | 13 | 14 | 15 => Airframe::Rotorcraft,
+            // quad, coaxial, helicopter, hexa, octo, tri, dodeca, deca
+            2 | 3 | 4 | 13 | 14 | 15 | 29 | 35 => Airframe::Rotorcraft,
             19..=25 => Airframe::Vtol,
             10 | 11 => Airframe::Surface,
             other => Airframe::Other(other),
@@ -160,23 +161,27 @@ impl Vehicle {
     }
 
     /// It flies itself in its present mode (a mission, a loiter, a return, its guided mode),
-    /// rather than a pilot's sticks: only then is it taken into its guided mode. ArduPlane:
-    /// CIRCLE, AUTO, RTL, LOITER, AVOID_ADSB, GUIDED (1, 10, 11, 12, 14, 15); ArduCopter:
-    /// AUTO, GUIDED, LOITER, RTL, CIRCLE, BRAKE, AVOID_ADSB, SMART_RTL (3, 4, 5, 6, 7, 17, 19,
-    /// 21); ArduRover: HOLD, LOITER, AUTO, RTL, SMART_RTL, GUIDED (4, 5, 10, 11, 12, 15); PX4:
-    /// AUTO (but its take-off and landing, sub modes 2 and 6) and OFFBOARD. Other autopilots:
-    /// taken as flying themselves.
+    /// rather than a pilot's sticks, and not its own avoidance: only then is it taken into its
+    /// guided mode. ArduPlane: CIRCLE, AUTO, RTL, LOITER, GUIDED (1, 10, 11, 12, 15);
+    /// ArduCopter: AUTO, GUIDED, LOITER (position held hands off), RTL, CIRCLE, BRAKE,
+    /// SMART_RTL (3, 4, 5, 6, 7, 17, 21); ArduRover: HOLD, LOITER, AUTO, RTL, SMART_RTL, GUIDED
+    /// (4, 5, 10, 11, 12, 15); PX4: AUTO but its ready, take-off, landing, precision landing and
+    /// VTOL take-off (sub modes 1, 2, 6, 9, 10), and OFFBOARD. AVOID_ADSB (ArduPlane 14,
+    /// ArduCopter 19) is the autopilot's own avoidance, not fought. An ArduPilot or PX4 vehicle
+    /// of a type not listed in [`Airframe`] flies nothing of vfrcas's (its mode numbers are not
+    /// known). Other autopilots: taken as flying themselves.
     pub fn flies_itself(&self) -> bool {
         let m = self.custom_mode;
         match (self.autopilot, self.airframe) {
+            (Autopilot::ArduPilot | Autopilot::Px4, Airframe::Other(_)) => false,
             (Autopilot::ArduPilot, Airframe::Rotorcraft) => {
-                matches!(m, 3 | 4 | 5 | 6 | 7 | 17 | 19 | 21)
+                matches!(m, 3 | 4 | 5 | 6 | 7 | 17 | 21)
             }
             (Autopilot::ArduPilot, Airframe::Surface) => matches!(m, 4 | 5 | 10 | 11 | 12 | 15),
-            (Autopilot::ArduPilot, _) => matches!(m, 1 | 10 | 11 | 12 | 14 | 15),
+            (Autopilot::ArduPilot, _) => matches!(m, 1 | 10 | 11 | 12 | 15),
             (Autopilot::Px4, _) => {
                 let (main, sub) = ((m >> 16) & 0xff, (m >> 24) & 0xff);
-                main == 6 || (main == 4 && !matches!(sub, 2 | 6))
+                main == 6 || (main == 4 && !matches!(sub, 1 | 2 | 6 | 9 | 10))
             }
             (Autopilot::Other(_), _) => true,
         }
@@ -218,6 +223,8 @@ pub enum Route {
     PilotFlying,
     /// Nothing: an ArduPilot or PX4 autopilot that is disarmed (on the ground) is not guided.
     Disarmed,
+    /// Nothing: the autopilot's HEARTBEAT, once heard, has not been heard for 3 s.
+    NotHeard,
 }
 
 impl Route {
@@ -238,6 +245,7 @@ impl Route {
             Route::Reposition => "COMMAND_INT MAV_CMD_DO_REPOSITION",
             Route::PilotFlying => "nothing: a pilot flies it (advisories only)",
             Route::Disarmed => "nothing: disarmed (advisories only)",
+            Route::NotHeard => "nothing: the autopilot's HEARTBEAT is not heard",
         }
     }
 }
@@ -276,7 +284,15 @@ pub fn change_heading(heading_rad: f64, lateral_accel_m_s2: f64, target: (u8, u8
         autocontinue: 0,
         params: [
             0.0,
-            heading_rad.to_degrees().rem_euclid(360.0) as f32,
+            {
+                // [0, 360): a value just below 360 must not round up to it in f32
+                let d = heading_rad.to_degrees().rem_euclid(360.0) as f32;
+                if d >= 360.0 {
+                    0.0
+                } else {
+                    d
+                }
+            },
             lateral_accel_m_s2 as f32,
             0.0,
         ],
@@ -287,9 +303,10 @@ pub fn change_heading(heading_rad: f64, lateral_accel_m_s2: f64, target: (u8, u8
 }
 
 /// MAV_CMD_DO_REPOSITION to `point` (MAV_FRAME_GLOBAL_INT, altitude above MSL), param1 the
-/// ground speed (-1: the default), param2 = 1 (MAV_DO_REPOSITION_FLAGS_CHANGE_MODE: into the
-/// guided mode), param3 0 (the default loiter radius), param4 0 (ArduPlane: clockwise; PX4 reads
-/// it as the yaw, 0 north; NaN would keep it, but ArduPlane reads NaN as clockwise too).
+/// ground speed (PX4 and ArduRover fly it; -1: the autopilot's default), param2 = 1
+/// (MAV_DO_REPOSITION_FLAGS_CHANGE_MODE: into the guided mode), param3 0 (the default loiter
+/// radius), param4 NaN (PX4: keep the yaw, so a multicopter's nose, from which its move's side
+/// is seen, is not turned north; ArduPlane reads NaN as clockwise).
 pub fn reposition(point: Geodetic, ground_speed_m_s: f64, target: (u8, u8)) -> CommandInt {
     CommandInt {
         target_system: target.0,
@@ -298,7 +315,7 @@ pub fn reposition(point: Geodetic, ground_speed_m_s: f64, target: (u8, u8)) -> C
         command: MAV_CMD_DO_REPOSITION,
         current: 0,
         autocontinue: 0,
-        params: [ground_speed_m_s as f32, 1.0, 0.0, 0.0],
+        params: [ground_speed_m_s as f32, 1.0, 0.0, f32::NAN],
         x: (point.lat_deg * 1e7).round() as i32,
         y: (point.lon_deg * 1e7).round() as i32,
         z: point.alt_m as f32,
@@ -440,6 +457,10 @@ mod tests {
         assert!((p.lat_deg - 48.0 - 500.0 / 111_200.0).abs() < 2e-5, "{p:?}");
         let r = reposition(p, -1.0, (1, 1));
         assert_eq!((r.command, r.params[1], r.frame), (192, 1.0, 5));
+        assert!(r.params[3].is_nan(), "the yaw kept");
+        // just below 360 degrees is sent as 0, never as 360
+        let n = change_heading(std::f64::consts::TAU - 1e-9, 5.0, (1, 1));
+        assert!((0.0..360.0).contains(&n.params[1]), "{}", n.params[1]);
         assert_eq!(r.z, 1000.0);
         let slow = AircraftState::new([0.0, 0.0, 1000.0], [5.0, 0.0, 0.0]);
         let q = reposition_point(here, &slow, std::f64::consts::FRAC_PI_2);

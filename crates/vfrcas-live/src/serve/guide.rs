@@ -33,6 +33,15 @@ pub(super) struct AutopilotState {
     route_told: Option<Route>,
     /// Guidance: its mode before vfrcas took it into its guided mode.
     mode_before: Option<u32>,
+    /// Guidance: the mode the autopilot flew our guidance in (it went there from
+    /// `mode_before`).
+    mode_guided: Option<u32>,
+    /// Guidance: someone else (the pilot, the ground station) changed the autopilot's mode
+    /// while vfrcas guided it: nothing more is sent until this manoeuvre is over.
+    overridden: bool,
+    /// Guidance: a DO_REPOSITION was sent in this manoeuvre (the mode change it asks for is
+    /// ours).
+    repositioned: bool,
     /// Guidance is being sent.
     guiding: bool,
     /// The last command (COMMAND_INT) sent: when, and the heading it carried.
@@ -41,12 +50,16 @@ pub(super) struct AutopilotState {
     hover_told: Option<bool>,
     /// A hovering ownship's move is being sent as velocity targets.
     moving: bool,
+    /// The autopilot refused MAV_CMD_GUIDED_CHANGE_HEADING: it is steered by repositions.
+    heading_refused: bool,
 }
 
 /// A heading older than this is not used, s.
 const HEADING_FRESH_S: f64 = 2.0;
 /// Commands (COMMAND_INT) are sent again this often while guidance lasts, s.
 const COMMAND_EVERY_S: f64 = 1.0;
+/// A HEARTBEAT older than this says nothing of the autopilot any more, s.
+const HEARTBEAT_FRESH_S: f64 = 3.0;
 /// The hover floor is this far above the home altitude, m.
 const HOVER_FLOOR_ABOVE_HOME_M: f64 = 10.0;
 
@@ -59,7 +72,8 @@ impl Loop<'_> {
         f: &vfrcas_formats::mavlink::Frame,
         log: &mut dyn Write,
     ) {
-        if f.system_id != self.cfg.target_system {
+        // the autopilot itself: not a camera, a gimbal or a companion of the same system
+        if f.system_id != self.cfg.target_system || f.component_id != self.cfg.target_component {
             return;
         }
         let since = t - self.clock0_s;
@@ -140,6 +154,11 @@ impl Loop<'_> {
                     "vfrcas serve: {since:.1} s: autopilot refused command {}: MAV_RESULT {}",
                     ack.command, ack.result
                 );
+                // a Plane built without the guided slew commands (or refusing them): steer it by
+                // repositions instead
+                if ack.command == autopilot::MAV_CMD_GUIDED_CHANGE_HEADING && ack.result != 5 {
+                    a.heading_refused = true;
+                }
             }
             _ => {}
         }
@@ -217,8 +236,12 @@ impl Loop<'_> {
                 let frame = self.encoder.status_text(4, &text);
                 self.send(&frame);
             }
-            if onset || t >= self.next_horizontal_collision_s {
-                self.next_horizontal_collision_s = t + 1.0;
+            let due = self
+                .next_horizontal_collision_s
+                .get(&h.id)
+                .is_none_or(|&d| t >= d);
+            if onset || due {
+                (self.next_horizontal_collision_s).insert(h.id.clone(), t + 1.0);
                 let frame = self
                     .encoder
                     .collision(&mavlink_out::horizontal_collision(h));
@@ -234,6 +257,8 @@ impl Loop<'_> {
             let frame = self.encoder.collision(&collision_end(&gone));
             self.send(&frame);
         }
+        self.next_horizontal_collision_s
+            .retain(|id, _| now.contains(id));
         self.horizontal_alerts = now;
     }
 
@@ -248,39 +273,19 @@ impl Loop<'_> {
         log: &mut dyn Write,
     ) {
         let since = t - self.clock0_s;
-        let vehicle = self.autopilot.vehicle.map(|(v, _)| v);
-        let route = Vehicle::route(vehicle.as_ref());
+        // a HEARTBEAT not heard for 3 s: the link is gone, nothing is known of the autopilot
+        let vehicle = (self.autopilot.vehicle)
+            .filter(|(_, heard)| t - heard <= HEARTBEAT_FRESH_S)
+            .map(|(v, _)| v);
+        let route = match Vehicle::route(vehicle.as_ref()) {
+            _ if vehicle.is_none() && self.autopilot.vehicle.is_some() => Route::NotHeard,
+            Route::ChangeHeading if self.autopilot.heading_refused => Route::Reposition,
+            r => r,
+        };
         let target = (self.cfg.target_system, self.cfg.target_component);
         let boot_ms = ((t - self.clock0_s) * 1000.0) as u32;
         if advice.command.is_none() && advice.hover.is_none() {
-            if std::mem::take(&mut self.autopilot.guiding) {
-                self.autopilot.last_command = None;
-                if std::mem::take(&mut self.autopilot.moving) && route == Route::PositionTarget {
-                    // a hovering ownship's move is over: stop it now, not at the autopilot's
-                    // setpoint timeout (ArduCopter GUID_TIMEOUT, 3 s)
-                    let stop = autopilot::velocity_target(here, [0.0; 3], boot_ms, target);
-                    self.send_outgoing(&Outgoing::PositionTarget(stop));
-                }
-                let back = match (self.autopilot.mode_before.take(), vehicle) {
-                    (Some(mode), Some(v)) => {
-                        let _ = writeln!(
-                            log,
-                            "vfrcas serve: {since:.1} s: guidance over: autopilot back to mode {mode}"
-                        );
-                        Some(Outgoing::CommandLong(autopilot::set_mode(&v, mode, target)))
-                    }
-                    // a Plane left in GUIDED on a heading: back to its guided point
-                    _ if route == Route::ChangeHeading => {
-                        let mut c = autopilot::change_heading(0.0, 0.0, target);
-                        c.params[0] = 2.0;
-                        Some(Outgoing::CommandInt(c))
-                    }
-                    _ => None,
-                };
-                if let Some(m) = back {
-                    self.send_outgoing(&m);
-                }
-            }
+            self.end_guidance(t, Some(here), log);
             return;
         }
         if self.autopilot.route_told != Some(route) {
@@ -291,7 +296,34 @@ impl Loop<'_> {
                 route.name()
             );
         }
-        self.autopilot.guiding = true;
+        if !std::mem::replace(&mut self.autopilot.guiding, true) {
+            // the mode to give back, and to tell our mode changes from anyone else's by
+            self.autopilot.mode_before = vehicle.map(|v| v.custom_mode);
+        }
+        if let (Some(before), Some(v)) = (self.autopilot.mode_before, vehicle) {
+            if v.custom_mode != before {
+                match self.autopilot.mode_guided {
+                    // the change our DO_REPOSITION asked for
+                    None if self.autopilot.repositioned => {
+                        self.autopilot.mode_guided = Some(v.custom_mode)
+                    }
+                    Some(g) if g == v.custom_mode => {}
+                    _ if !self.autopilot.overridden => {
+                        self.autopilot.overridden = true;
+                        let _ = writeln!(
+                            log,
+                            "vfrcas serve: {since:.1} s: the autopilot's mode went from {} to {} by someone else: no more guidance until this manoeuvre is over",
+                            self.autopilot.mode_guided.unwrap_or(before),
+                            v.custom_mode
+                        );
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if self.autopilot.overridden {
+            return;
+        }
         let reference = here;
         let heading = advice.command.map(|c| c.heading_rad);
         let due = |last: Option<(f64, f64)>, h: Option<f64>| {
@@ -303,7 +335,14 @@ impl Loop<'_> {
             })
         };
         let out = match route {
-            Route::PilotFlying | Route::Disarmed => None,
+            Route::PilotFlying | Route::Disarmed | Route::NotHeard => None,
+            // a move is sent only to a vehicle that can fly it: not a fixed wing that the
+            // configuration said could hover
+            Route::PositionTarget
+                if advice.hover.is_some() && vehicle.is_some_and(|v| !v.airframe.can_hover()) =>
+            {
+                None
+            }
             Route::PositionTarget => Some(Outgoing::PositionTarget(match advice.hover {
                 Some(m) => {
                     self.autopilot.moving = true;
@@ -339,9 +378,6 @@ impl Loop<'_> {
                 _ => None,
             },
             Route::Reposition => {
-                if let Some(v) = vehicle.filter(|v| !v.in_guided()) {
-                    self.autopilot.mode_before.get_or_insert(v.custom_mode);
-                }
                 match due(self.autopilot.last_command, None) {
                     true => {
                         let point = match (advice.hover, heading) {
@@ -357,8 +393,13 @@ impl Loop<'_> {
                             (None, None) => return,
                         };
                         self.autopilot.last_command = Some((t, heading.unwrap_or(0.0)));
+                        self.autopilot.repositioned = true;
+                        // the speed to fly there (PX4, ArduRover): the move's, or the present
+                        let speed = advice
+                            .hover
+                            .map_or(own.ground_speed_m_s(), |m| m.velocity_m_s.horizontal_norm());
                         Some(Outgoing::CommandInt(autopilot::reposition(
-                            point, -1.0, target,
+                            point, speed, target,
                         )))
                     }
                     false => None,
@@ -366,6 +407,67 @@ impl Loop<'_> {
             }
         };
         if let Some(m) = out {
+            self.send_outgoing(&m);
+        }
+    }
+
+    /// The guidance is over (the manoeuvre has ended, or there is no usable cycle any more: no
+    /// ownship, a cycle error): a move is stopped, and the mode vfrcas took is given back.
+    pub(super) fn end_guidance(&mut self, t: f64, here: Option<Geodetic>, log: &mut dyn Write) {
+        if !std::mem::take(&mut self.autopilot.guiding) {
+            return;
+        }
+        let since = t - self.clock0_s;
+        let vehicle = (self.autopilot.vehicle)
+            .filter(|(_, heard)| t - heard <= HEARTBEAT_FRESH_S)
+            .map(|(v, _)| v);
+        let route = Vehicle::route(vehicle.as_ref());
+        let target = (self.cfg.target_system, self.cfg.target_component);
+        let boot_ms = ((t - self.clock0_s) * 1000.0) as u32;
+        // (a velocity-only target's position is ignored)
+        let here = here.unwrap_or(Geodetic {
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
+        });
+        self.autopilot.last_command = None;
+        if std::mem::take(&mut self.autopilot.moving) && route == Route::PositionTarget {
+            // a hovering ownship's move is over: stop it now, not at the autopilot's
+            // setpoint timeout (ArduCopter GUID_TIMEOUT, 3 s)
+            let stop = autopilot::velocity_target(here, [0.0; 3], boot_ms, target);
+            self.send_outgoing(&Outgoing::PositionTarget(stop));
+        }
+        let guided_in = self.autopilot.mode_guided.take();
+        let overridden = std::mem::take(&mut self.autopilot.overridden);
+        self.autopilot.repositioned = false;
+        let back = match (self.autopilot.mode_before.take(), vehicle) {
+            // someone else changed the mode meanwhile (the pilot took RTL): theirs stands
+            (Some(mode), Some(v))
+                if overridden || guided_in.is_some_and(|g| g != v.custom_mode) =>
+            {
+                let _ = writeln!(
+                    log,
+                    "vfrcas serve: {since:.1} s: guidance over: the autopilot left its guided mode for mode {} meanwhile; mode {mode} not given back",
+                    v.custom_mode
+                );
+                None
+            }
+            (Some(mode), Some(v)) if mode != v.custom_mode => {
+                let _ = writeln!(
+                    log,
+                    "vfrcas serve: {since:.1} s: guidance over: autopilot back to mode {mode}"
+                );
+                Some(Outgoing::CommandLong(autopilot::set_mode(&v, mode, target)))
+            }
+            // a Plane left in GUIDED on a heading: back to its guided point
+            _ if route == Route::ChangeHeading => {
+                let mut c = autopilot::change_heading(0.0, 0.0, target);
+                c.params[0] = 2.0;
+                Some(Outgoing::CommandInt(c))
+            }
+            _ => None,
+        };
+        if let Some(m) = back {
             self.send_outgoing(&m);
         }
     }

@@ -206,8 +206,8 @@ struct Loop<'a> {
     autopilot: AutopilotState,
     /// Traffic without altitude whose traffic information is given now.
     horizontal_alerts: BTreeSet<String>,
-    /// When their COLLISION reports are due again.
-    next_horizontal_collision_s: f64,
+    /// When each one's COLLISION report is due again.
+    next_horizontal_collision_s: std::collections::BTreeMap<String, f64>,
 }
 
 /// The most MAVLink peers answered at once; a peer not heard for [`PEER_TIMEOUT_S`] is
@@ -240,7 +240,7 @@ impl<'a> Loop<'a> {
             clock0_s: 0.0,
             autopilot: AutopilotState::default(),
             horizontal_alerts: BTreeSet::new(),
-            next_horizontal_collision_s: 0.0,
+            next_horizontal_collision_s: std::collections::BTreeMap::new(),
         }
     }
 }
@@ -423,11 +423,15 @@ impl Loop<'_> {
                 let frame = self.encoder.status_text(2, mavlink_out::NO_OWNSHIP_TEXT);
                 self.send(&frame);
                 self.last_advisory = None;
-                // and the ground station: the threat it was shown is no longer assessed
-                if let Some(old) = self.last_cleared.take() {
+                // and the ground station: the threats it was shown are no longer assessed
+                let ended: Vec<String> = (self.last_cleared.take().into_iter())
+                    .chain(std::mem::take(&mut self.horizontal_alerts))
+                    .collect();
+                for old in ended {
                     let frame = self.encoder.collision(&collision_end(&old));
                     self.send(&frame);
                 }
+                self.end_guidance(t, None, log);
                 let message = match why {
                     Some(why) => {
                         format!("ownship: no position: {why}; no advisory until there is one")
@@ -442,6 +446,7 @@ impl Loop<'_> {
         }
         let Some((here, vel)) = own else {
             self.summary.cycles_without_ownship += 1;
+            self.end_guidance(t, None, log);
             return None;
         };
         self.tell_dms_about_the_vehicle(engine, log);
@@ -470,6 +475,7 @@ impl Loop<'_> {
             .volume(engine.dms().config().manoeuvre.clearance_m);
         let horizontal = horizontal_traffic(
             &input.ownship,
+            heading,
             &unknown,
             volume.horizontal_m,
             engine.dms().config().resolution.alerting_time_s,
@@ -502,6 +508,7 @@ impl Loop<'_> {
                     let _ = writeln!(log, "vfrcas serve: {since:.1} s: cycle error: {e}");
                     self.last_cycle_error = Some(e);
                 }
+                self.end_guidance(t, Some(here), log);
                 return;
             }
         };
