@@ -481,3 +481,107 @@ impl Loop<'_> {
         self.send(&frame);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::serve::feeds::Event;
+    use crate::serve::link::Peer;
+    use crate::serve::{Mode, ServeConfig};
+    use vfrcas_formats::feed::Update;
+    use vfrcas_formats::mavlink::{Encoder, GlobalPosition, Parser};
+
+    /// An ArduPlane HEARTBEAT (armed) in `mode`, as the parser gives it.
+    fn heartbeat(mode: u32) -> vfrcas_formats::mavlink::Frame {
+        let bytes = Encoder::new(1, 1).heartbeat_of(1, 3, 0x81, mode);
+        Parser::new().push(&bytes).remove(0)
+    }
+
+    /// A Plane in AUTO taken into GUIDED by vfrcas for a head-on intruder, then switched to
+    /// RTL by someone else mid-manoeuvre: vfrcas stops guiding it, and does not give AUTO back
+    /// when the manoeuvre ends. Without the switch, AUTO is given back.
+    #[test]
+    fn a_mode_someone_else_chose_stands() {
+        for pilot_takes_rtl in [true, false] {
+            let cfg = ServeConfig {
+                mode: Mode::Guidance,
+                ..ServeConfig::default()
+            };
+            let mut l = Loop::new(&cfg, None);
+            let mut engine = Engine::new(cfg.dms.clone()).unwrap();
+            let r0 = Geodetic::new(48.0, 2.0, 1000.0).unwrap();
+            let from = Peer::udp("127.0.0.1:9".parse().unwrap());
+            let (mut own, mut heading, speed, dt) = ([0.0f64, 0.0], 0.0f64, 25.0, 0.2);
+            let mut mode = 10u32;
+            let mut log = Vec::new();
+            let mut overridden_at = None;
+            for k in 0..1500 {
+                let t = k as f64 * dt;
+                // the simulated Plane: into GUIDED once repositioned, to RTL at 20 s if asked
+                if l.autopilot.repositioned && mode == 10 {
+                    mode = 15;
+                }
+                if pilot_takes_rtl && t >= 20.0 && mode == 15 {
+                    mode = 11;
+                }
+                if k % 5 == 0 {
+                    l.event(
+                        t,
+                        Event::Autopilot(Box::new(heartbeat(mode))),
+                        &mut [],
+                        &mut log,
+                    );
+                }
+                let g = Geodetic::from_local([own[0], own[1], 1000.0], r0);
+                let pos = GlobalPosition {
+                    time_boot_ms: (t * 1000.0) as u32 + 1,
+                    lat_deg: g.lat_deg,
+                    lon_deg: g.lon_deg,
+                    alt_msl_m: 1000.0,
+                    vel_neu_m_s: [speed * heading.cos(), speed * heading.sin(), 0.0],
+                };
+                l.event(t, Event::Own(pos, from.clone(), 1), &mut [], &mut log);
+                let gi = Geodetic::from_local([2500.0 - 40.0 * t, 0.0, 1000.0], r0);
+                let traffic = Update {
+                    icao: 0x4840D6,
+                    lat_lon_deg: Some((gi.lat_deg, gi.lon_deg)),
+                    altitude_m: Some(1000.0),
+                    ground_speed_m_s: Some(40.0),
+                    track_rad: Some(std::f64::consts::PI),
+                    vertical_rate_m_s: Some(0.0),
+                    ..Update::default()
+                };
+                l.event(t, Event::Traffic(vec![(traffic, 0.0)]), &mut [], &mut log);
+                l.cycle(t, &mut engine, &mut log);
+                if l.autopilot.overridden {
+                    overridden_at.get_or_insert(t);
+                }
+                // it flies the DMS's heading in GUIDED, straight otherwise (AUTO, RTL)
+                if mode == 15 {
+                    if let Some(c) = engine.output().command {
+                        heading += c.guidance_rate_rad_s * dt;
+                    }
+                }
+                own[0] += speed * heading.cos() * dt;
+                own[1] += speed * heading.sin() * dt;
+            }
+            let log = String::from_utf8(log).unwrap();
+            assert!(
+                log.contains("guidance by COMMAND_INT MAV_CMD_DO_REPOSITION"),
+                "{log}"
+            );
+            if pilot_takes_rtl {
+                let at = overridden_at.expect("the override is seen");
+                assert!((20.0..22.0).contains(&at), "{at}");
+                assert!(log.contains("by someone else"), "{log}");
+                assert!(!log.contains("back to mode 10"), "{log}");
+            } else {
+                assert_eq!(overridden_at, None);
+                assert!(
+                    log.contains("guidance over: autopilot back to mode 10"),
+                    "{log}"
+                );
+            }
+        }
+    }
+}
