@@ -349,6 +349,52 @@ fn arduplane_flies_the_whole_manoeuvre_without_it_being_dropped() {
     assert!(kinds.iter().any(|k| k == "capture"), "{kinds:?}");
 }
 
+/// A PX4 quadrotor hovering in Hold, nose north; an intruder 2.4 km north at 60 m/s. PX4 takes
+/// no setpoint outside OFFBOARD: vfrcas must move it by COMMAND_INT DO_REPOSITION (param2 = 1,
+/// param4 NaN so that its yaw is kept, param1 the move's speed), to the right of the nose.
+#[test]
+fn px4_multicopter_hovering_in_hold_is_moved_by_repositions() {
+    if !pymavlink_available() {
+        return;
+    }
+    let r = run(
+        "px4-copter",
+        80.0,
+        &[],
+        "px4-copter",
+        &[
+            "--seconds",
+            "70",
+            "--range-m",
+            "2400",
+            "--intruder-speed",
+            "60",
+            "--end-when-back",
+        ],
+    );
+    let story = r.story();
+    assert_eq!(r.count("SET_POSITION_TARGET_GLOBAL_INT"), 0, "{story}");
+    let repositions = r.command(192);
+    assert!(repositions.len() > 5, "{story}");
+    for c in &repositions {
+        assert_eq!(c["msg"], "COMMAND_INT", "{c}");
+        assert_eq!(c["params"][1], 1.0, "{c}");
+        assert!(c["params"][3].is_null(), "param4 NaN, the yaw kept: {c}");
+        let speed = c["params"][0].as_f64().unwrap();
+        assert!(speed > 0.0 && speed <= 10.0 + 1e-6, "the move's speed: {c}");
+        assert_eq!(c["result"], 0, "{c}");
+    }
+    let (west, east) = east_extent(&r);
+    eprintln!(
+        "PX4 multicopter: {} repositions, {east:.0} m east at most, closest {:.0} m",
+        repositions.len(),
+        r.f("min_horizontal_m")
+    );
+    assert!(west > -5.0 && east > 250.0, "{story}");
+    assert!(r.f("min_horizontal_m") > 300.0, "{story}");
+    assert_no_nmac(&r);
+}
+
 /// ArduCopter hovering in GUIDED, nose north; an intruder 2.4 km north at 60 m/s. vfrcas must
 /// move it sideways with velocity-only SET_POSITION_TARGET_GLOBAL_INT (type_mask 0x05C7,
 /// frame 5) at the cycle rate (well inside GUID_TIMEOUT 3 s), to the right of the nose.

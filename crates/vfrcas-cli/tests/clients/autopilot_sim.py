@@ -12,7 +12,7 @@ what it answered.
 
 usage: autopilot_sim.py KIND PORT [--seconds S] [--range-m R] [--intruder-speed V] ...
 
-KIND: arduplane, arducopter, arducopter-loiter, px4-plane, arduplane-guided.
+KIND: arduplane, arducopter, arducopter-loiter, px4-plane, px4-copter, arduplane-guided.
 """
 
 import argparse
@@ -113,6 +113,10 @@ elif KIND in ("arducopter", "arducopter-loiter"):
     start_mode = COPTER_GUIDED if KIND == "arducopter" else COPTER_LOITER
 elif KIND == "px4-plane":
     mav_type, autopilot, start_mode, speed = 1, 12, PX4_MISSION, 22.0
+elif KIND == "px4-copter":
+    # a PX4 quadrotor hovering in Hold: DO_REPOSITION (param2 = 1) flies it to the point at
+    # param1 m/s (<= 0: its cruise speed) and holds there; param4 NaN keeps its yaw
+    mav_type, autopilot, start_mode, speed = 2, 12, PX4_HOLD, 0.0
 else:
     sys.exit(f"unknown kind {KIND}")
 if args.own_speed is not None:
@@ -311,6 +315,12 @@ def command_result(msg, is_int, c, params):
             nav["sp"] = {"kind": "pos", "pos": (n, e, alt), "t": now()}
             return ACCEPTED
         # PX4: a LOITER triplet at the point, in AUTO_LOITER (Hold)
+        if not FIXED_WING:
+            nav["sp"] = {"kind": "pos", "pos": (n, e, alt), "t": now(),
+                         "speed": params[0] if params[0] > 0 else COPTER_SPEED}
+            nav["yaw_kept"] = params[3] != params[3]
+            set_mode(PX4_HOLD, "DO_REPOSITION")
+            return ACCEPTED
         nav["point"] = (n, e, alt, LOITER_RADIUS, False)
         nav["target_alt"] = alt
         set_mode(PX4_HOLD, "DO_REPOSITION")
@@ -479,7 +489,14 @@ def fly_copter(dt):
     sp = nav["sp"]
     cmd = [0.0, 0.0, 0.0]
     pos = None
-    if st["mode"] == COPTER_LOITER:
+    if not ARDUPILOT:
+        # PX4 Hold: to the reposition point at its speed, then hold there
+        if sp is not None and sp["kind"] == "pos":
+            pos = sp["pos"]
+        elif nav["hold"] is None:
+            nav["hold"] = (st["n"], st["e"], st["alt"])
+        pos = pos or nav["hold"]
+    elif st["mode"] == COPTER_LOITER:
         if nav["hold"] is None and math.hypot(st["v"][0], st["v"][1]) < 0.2:
             nav["hold"] = (st["n"], st["e"], st["alt"])
         pos = nav["hold"]
@@ -504,9 +521,11 @@ def fly_copter(dt):
         for k, x in enumerate((st["n"], st["e"], st["alt"])):
             cmd[k] += kp * (pos[k] - x)
     h = math.hypot(cmd[0], cmd[1])
-    if h > COPTER_SPEED:
-        cmd[0] *= COPTER_SPEED / h
-        cmd[1] *= COPTER_SPEED / h
+    limit = sp.get("speed", COPTER_SPEED) if (sp is not None and not ARDUPILOT) else COPTER_SPEED
+    limit = min(limit, COPTER_SPEED)
+    if h > limit:
+        cmd[0] *= limit / h
+        cmd[1] *= limit / h
     cmd[2] = clamp(cmd[2], -COPTER_DOWN, COPTER_UP)
     dv = [cmd[0] - st["v"][0], cmd[1] - st["v"][1]]
     dvh = math.hypot(*dv)
