@@ -3,7 +3,7 @@
 //! service's loop as [`Event`]s.
 
 use std::io::{Read, Write};
-use std::net::{SocketAddr, TcpStream};
+use std::net::TcpStream;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::sync::Arc;
@@ -102,7 +102,7 @@ fn spawn_tcp(
         let mut backoff = Duration::from_millis(250);
         let mut last_error: Option<String> = None;
         while !halt.load(Ordering::Relaxed) {
-            let stream = resolve(&addr).and_then(|a| {
+            let stream = link::resolve_host(&addr).and_then(|a| {
                 TcpStream::connect_timeout(&a, Duration::from_secs(2))
                     .map_err(|e| format!("cannot connect: {e}"))
             });
@@ -113,7 +113,7 @@ fn spawn_tcp(
                         let _ = tx.send(Event::Log(format!("{kind} {addr}: {e}; retrying")));
                         last_error = Some(e);
                     }
-                    sleep_unless(&halt, backoff);
+                    link::sleep_unless(&halt, backoff);
                     backoff = (backoff * 2).min(Duration::from_secs(5));
                     continue;
                 }
@@ -174,24 +174,9 @@ fn spawn_tcp(
             };
             let _ = tx.send(Event::Counters(idx, decoder.counters()));
             let _ = tx.send(Event::Log(format!("{kind} {addr}: {why}; reconnecting")));
-            sleep_unless(&halt, backoff);
+            link::sleep_unless(&halt, backoff);
         }
     })
-}
-
-fn resolve(addr: &str) -> Result<SocketAddr, String> {
-    use std::net::ToSocketAddrs;
-    addr.to_socket_addrs()
-        .map_err(|e| format!("cannot resolve: {e}"))?
-        .next()
-        .ok_or_else(|| "cannot resolve: no address".to_string())
-}
-
-fn sleep_unless(halt: &AtomicBool, d: Duration) {
-    let end = Instant::now() + d;
-    while Instant::now() < end && !halt.load(Ordering::Relaxed) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 /// Where an aircraft.json poller reads.
@@ -330,7 +315,7 @@ fn spawn_aircraft_json(
                 JsonSource::File(_) => (every / 4).max(Duration::from_millis(50)),
                 JsonSource::Http(_) => every,
             };
-            sleep_unless(&halt, wait.saturating_sub(began.elapsed()));
+            link::sleep_unless(&halt, wait.saturating_sub(began.elapsed()));
         }
     })
 }

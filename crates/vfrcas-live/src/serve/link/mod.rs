@@ -27,6 +27,7 @@ mod readers;
 mod serial;
 mod spec;
 
+pub(super) use readers::{resolve_host, sleep_unless};
 use readers::{spawn_serial, spawn_tcp_client, spawn_tcp_server, spawn_udp};
 use serial::{open_serial, write_serial};
 

@@ -241,11 +241,20 @@ fn read_stream(
     }
 }
 
-fn sleep_unless(halt: &AtomicBool, d: Duration) {
+/// Sleeps for `d`, or until `halt` is set (checked every 20 ms): the feed threads' back-off.
+pub(in crate::serve) fn sleep_unless(halt: &AtomicBool, d: Duration) {
     let end = Instant::now() + d;
     while Instant::now() < end && !halt.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(20));
     }
+}
+
+/// The first address of `host:port`, or why there is none, for a feed thread's log.
+pub(in crate::serve) fn resolve_host(hp: &str) -> Result<std::net::SocketAddr, String> {
+    hp.to_socket_addrs()
+        .map_err(|e| format!("cannot resolve: {e}"))?
+        .next()
+        .ok_or_else(|| "cannot resolve: no address".to_string())
 }
 
 /// A stream peer's socket for writing: a write that cannot finish in this long drops the
@@ -272,15 +281,11 @@ pub(super) fn spawn_tcp_client(
         let mut last_error: Option<String> = None;
         let mut tally = Tally::new(key.is_some(), accept_simulated);
         while !halt.load(Ordering::Relaxed) {
-            let stream = hp
-                .to_socket_addrs()
-                .map_err(|e| format!("cannot resolve: {e}"))
-                .and_then(|mut a| a.next().ok_or_else(|| "cannot resolve: no address".into()))
-                .and_then(|a| {
-                    TcpStream::connect_timeout(&a, Duration::from_secs(2))
-                        .map_err(|e| format!("cannot connect: {e}"))
-                        .map(|s| (s, a))
-                });
+            let stream = resolve_host(&hp).and_then(|a| {
+                TcpStream::connect_timeout(&a, Duration::from_secs(2))
+                    .map_err(|e| format!("cannot connect: {e}"))
+                    .map(|s| (s, a))
+            });
             let (mut stream, addr) = match stream {
                 Ok(s) => s,
                 Err(e) => {
