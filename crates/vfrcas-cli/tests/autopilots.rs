@@ -14,6 +14,9 @@
 //! The encounters are shortened by their geometry (a faster intruder, a nearer start), not by
 //! the clock: serve runs in real time.
 
+mod common;
+
+use common::{pymavlink_available, vfrcas};
 use serde_json::Value;
 use std::io::{BufRead, BufReader, Read};
 use std::net::UdpSocket;
@@ -23,24 +26,6 @@ use std::time::Instant;
 /// The NMAC volume: 500 ft horizontally, 100 ft vertically, m.
 const NMAC_H_M: f64 = 152.4;
 const NMAC_V_M: f64 = 30.48;
-
-fn vfrcas() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_vfrcas"))
-}
-
-fn pymavlink_available() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import pymavlink"])
-        .status()
-        .is_ok_and(|s| s.success());
-    if !ok && std::env::var_os("VFRCAS_REQUIRE_CLIENTS").is_some() {
-        panic!("VFRCAS_REQUIRE_CLIENTS is set but python3 cannot import pymavlink");
-    }
-    if !ok {
-        eprintln!("skipped: python3 with pymavlink is not installed (.ci/run installs it)");
-    }
-    ok
-}
 
 /// What a run gave: the simulator's report, serve's output lines and its log.
 struct Run {

@@ -4,6 +4,9 @@
 //! server's `aircraft.json` (`tests/clients/aircraft_json_server.py`) and a readsb-like
 //! `--write-json` file; and the errors a user sees for addresses that cannot work.
 
+mod common;
+
+use common::{pymavlink_available, vfrcas};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::net::{TcpListener, UdpSocket};
@@ -12,21 +15,6 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 const CLIENTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/clients");
-
-fn vfrcas() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_vfrcas"))
-}
-
-fn pymavlink_available() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import pymavlink"])
-        .status()
-        .is_ok_and(|s| s.success());
-    if !ok && std::env::var_os("VFRCAS_REQUIRE_CLIENTS").is_some() {
-        panic!("VFRCAS_REQUIRE_CLIENTS is set but python3 cannot import pymavlink");
-    }
-    ok
-}
 
 fn python_available() -> bool {
     let ok = Command::new("python3")
@@ -163,7 +151,6 @@ fn head_on_signed(
     serve_key: Option<&str>,
 ) -> Option<(Value, String)> {
     if !pymavlink_available() {
-        eprintln!("skipped: python3 with pymavlink is not installed (.ci/run installs it)");
         return None;
     }
     let script = format!("{CLIENTS}/mavlink_link.py");

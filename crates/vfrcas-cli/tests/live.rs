@@ -2,6 +2,9 @@
 //! and an SBS-1 feed served over loopback TCP. Both play a head-on encounter and check the
 //! advisories against `advise` on the same encounter.
 
+mod common;
+
+use common::{pymavlink_available, vfrcas};
 use serde_json::Value;
 use std::io::{BufRead, BufReader, Write};
 use std::net::{TcpListener, TcpStream, UdpSocket};
@@ -11,10 +14,6 @@ use std::time::{Duration, Instant};
 use vfrcas_formats::feed::Update;
 use vfrcas_formats::sbs::format_line;
 use vfrcas_live::geodesy::Geodetic;
-
-fn vfrcas() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_vfrcas"))
-}
 
 fn lines(path: &std::path::Path) -> Vec<Value> {
     std::fs::read_to_string(path)
@@ -98,21 +97,9 @@ fn decision(v: &Value) -> Value {
     })
 }
 
-fn pymavlink_available() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import pymavlink"])
-        .status()
-        .is_ok_and(|s| s.success());
-    if !ok && std::env::var_os("VFRCAS_REQUIRE_CLIENTS").is_some() {
-        panic!("VFRCAS_REQUIRE_CLIENTS is set but python3 cannot import pymavlink");
-    }
-    ok
-}
-
 #[test]
 fn pymavlink_head_on_gets_statustext_and_guidance() {
     if !pymavlink_available() {
-        eprintln!("skipped: python3 with pymavlink is not installed (.ci/run installs it)");
         return;
     }
     let port = UdpSocket::bind("127.0.0.1:0")

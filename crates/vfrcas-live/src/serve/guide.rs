@@ -9,7 +9,7 @@ use vfrcas_core::traffic::AircraftState;
 use vfrcas_formats::mavlink::Message;
 
 use super::autopilot::{self, Outgoing, Route, Vehicle};
-use super::{collision_end, guidance_target, mavlink_out, Loop};
+use super::{collision_end, mavlink_out, Loop};
 use crate::cycle::{Advice, Engine, HorizontalTraffic};
 use crate::frame::{Centred, Frame, Local};
 use crate::geodesy::Geodetic;
@@ -273,17 +273,14 @@ impl Loop<'_> {
         log: &mut dyn Write,
     ) {
         let since = t - self.clock0_s;
-        // a HEARTBEAT not heard for 3 s: the link is gone, nothing is known of the autopilot
-        let vehicle = (self.autopilot.vehicle)
-            .filter(|(_, heard)| t - heard <= HEARTBEAT_FRESH_S)
-            .map(|(v, _)| v);
+        let vehicle = self.heard_vehicle(t);
         let route = match Vehicle::route(vehicle.as_ref()) {
             _ if vehicle.is_none() && self.autopilot.vehicle.is_some() => Route::NotHeard,
             Route::ChangeHeading if self.autopilot.heading_refused => Route::Reposition,
             r => r,
         };
         let target = (self.cfg.target_system, self.cfg.target_component);
-        let boot_ms = ((t - self.clock0_s) * 1000.0) as u32;
+        let boot_ms = self.boot_ms(t);
         if advice.command.is_none() && advice.hover.is_none() {
             self.end_guidance(t, Some(here), log);
             return;
@@ -343,29 +340,26 @@ impl Loop<'_> {
             {
                 None
             }
-            Route::PositionTarget => Some(Outgoing::PositionTarget(match advice.hover {
+            Route::PositionTarget => match advice.hover {
                 Some(m) => {
                     self.autopilot.moving = true;
-                    autopilot::velocity_target(
+                    Some(Outgoing::PositionTarget(autopilot::velocity_target(
                         reference,
                         m.velocity_m_s.to_array(),
                         boot_ms,
                         target,
-                    )
+                    )))
                 }
-                None => {
-                    let c = advice.command.expect("a command or a move is flown");
-                    guidance_target(
-                        reference,
-                        own,
-                        c.heading_rad,
-                        c.guidance_rate_rad_s,
-                        self.cfg.guidance_lead_s,
-                        boot_ms,
-                        target,
-                    )
-                }
-            })),
+                None => mavlink_out::guidance(
+                    advice,
+                    Frame::at(reference),
+                    own,
+                    self.cfg.guidance_lead_s,
+                    boot_ms,
+                    target,
+                )
+                .map(Outgoing::PositionTarget),
+            },
             Route::ChangeHeading => match (heading, due(self.autopilot.last_command, heading)) {
                 (Some(h), true) => {
                     self.autopilot.last_command = Some((t, h));
@@ -411,6 +405,19 @@ impl Loop<'_> {
         }
     }
 
+    /// The served autopilot as its HEARTBEAT says, if heard in the last 3 s (after that the
+    /// link is gone, and nothing is known of it).
+    fn heard_vehicle(&self, t: f64) -> Option<Vehicle> {
+        (self.autopilot.vehicle)
+            .filter(|(_, heard)| t - heard <= HEARTBEAT_FRESH_S)
+            .map(|(v, _)| v)
+    }
+
+    /// Our time since boot for the messages that carry one, ms.
+    fn boot_ms(&self, t: f64) -> u32 {
+        ((t - self.clock0_s) * 1000.0) as u32
+    }
+
     /// The guidance is over (the manoeuvre has ended, or there is no usable cycle any more: no
     /// ownship, a cycle error): a move is stopped, and the mode vfrcas took is given back.
     pub(super) fn end_guidance(&mut self, t: f64, here: Option<Geodetic>, log: &mut dyn Write) {
@@ -418,12 +425,10 @@ impl Loop<'_> {
             return;
         }
         let since = t - self.clock0_s;
-        let vehicle = (self.autopilot.vehicle)
-            .filter(|(_, heard)| t - heard <= HEARTBEAT_FRESH_S)
-            .map(|(v, _)| v);
+        let vehicle = self.heard_vehicle(t);
         let route = Vehicle::route(vehicle.as_ref());
         let target = (self.cfg.target_system, self.cfg.target_component);
-        let boot_ms = ((t - self.clock0_s) * 1000.0) as u32;
+        let boot_ms = self.boot_ms(t);
         // (a velocity-only target's position is ignored)
         let here = here.unwrap_or(Geodetic {
             lat_deg: 0.0,
