@@ -1,7 +1,9 @@
 //! Lists the encounters of a generated set that end in an NMAC under one configuration, with
-//! the geometry and the ownship's first advisory: a tool for finding out why.
+//! the geometry and the ownship's first advisory: a tool for finding out why. With `lowc` as
+//! a fourth argument, the losses of the small-UAS well clear instead, with a tally by the
+//! independent judge's encounter type and the first advisory's rule.
 //!
-//! `cargo run --release -p vfrcas-eval --example nmac_cases -- [CONFIG] [ENCOUNTERS] [SEED]`
+//! `cargo run --release -p vfrcas-eval --example nmac_cases -- [CONFIG] [ENCOUNTERS] [SEED] [lowc]`
 //! (CONFIG is a configuration name of the default evaluation, default `autonomous`).
 
 use vfrcas_core::separation::WellClear;
@@ -25,16 +27,39 @@ fn main() {
         well_clear: WellClear::default(),
         well_clear_small: cfg.small_uas_well_clear,
     };
+    let lowc = args.get(4).is_some_and(|a| a == "lowc");
     let (mut nmac, mut induced) = (0, 0);
+    let mut tally = std::collections::BTreeMap::<String, u32>::new();
     for i in 0..n {
         let e = generate(&cfg.model, seed, i);
         let o = fly(&e, conf, &cfg.dms, &th, seed, None);
-        if !o.nmac {
+        let hit = if lowc {
+            o.loss_of_well_clear_small
+        } else {
+            o.nmac
+        };
+        if !hit {
             continue;
         }
         nmac += 1;
         let u = fly(&e, reference, &cfg.dms, &th, seed, None);
-        induced += u32::from(!u.nmac);
+        let missed = if lowc {
+            !u.loss_of_well_clear_small
+        } else {
+            !u.nmac
+        };
+        induced += u32::from(missed);
+        let key = o.first.map_or("no advisory".to_string(), |f| {
+            let turning =
+                matches!(e.intruder.mission, Mission::Straight { t_s, .. } if t_s.is_finite());
+            format!(
+                "{:?} {:?}{}",
+                f.judged,
+                f.rule,
+                if turning { " (intruder turns)" } else { "" }
+            )
+        });
+        *tally.entry(key).or_default() += 1;
         let turn = match e.intruder.mission {
             Mission::Straight { t_s, turn_rad, .. } if t_s.is_finite() => {
                 format!("turns {:.0} deg at {t_s:.0} s", turn_rad.to_degrees())
@@ -55,8 +80,16 @@ fn main() {
             o.t_min_s,
             o.first_alert_s,
             o.manoeuvred,
-            if u.nmac { "" } else { " INDUCED" }
+            if missed { " INDUCED" } else { "" }
         );
     }
-    println!("{nmac} NMACs ({induced} induced) of {n}");
+    for (k, v) in &tally {
+        println!("{v:6} {k}");
+    }
+    let what = if lowc {
+        "small-UAS losses of well clear"
+    } else {
+        "NMACs"
+    };
+    println!("{nmac} {what} ({induced} induced) of {n}");
 }

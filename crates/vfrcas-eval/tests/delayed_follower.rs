@@ -159,8 +159,8 @@ fn sweep(tau: f64, n: u64) -> Vec<(u64, Flight)> {
 
 /// The manoeuvre and its return, flown by a follower 1, 5 and 12.5 s behind the published
 /// rate (and, for reference, with none): its heading never swings beyond the plan's heading
-/// change by more than a quarter of it plus 0.1 rad (`K tau <= 1/4`: the delayed feedback adds
-/// at most `K tau` of the heading change; 0.1 rad for the bank lag and the 5 Hz cycle), and in
+/// change by more than a quarter of it plus 0.1 rad (the Smith predictor leaves the bank lag's
+/// shortfall, corrected `tau` late: 0.26 rad at most in this sweep, on a 2.36 rad plan), and in
 /// the parallel hold after the manoeuvre the heading error dies out: the return, and then the
 /// capture, start only once it is within 0.035 rad (or the commands end).
 /// Before, with the gain at 0.5 1/s behind 5 s, the heading swung 0, 48, 150, 17, -106, 65,
@@ -242,4 +242,113 @@ fn print_sweep() {
             );
         }
     }
+}
+
+/// A published command: its guidance rate, commanded heading and plan rate (NaN off a plan).
+type Published = (f64, f64, f64);
+
+/// A collision course whose intruder turns by 30-90 degrees at 3 deg/s, 10-40 s in, so that
+/// the plan is revised while the follower `tau` behind still flies the previous one: the worst
+/// |heading - the heading commanded `tau` ago| once a steady leg of a plan has reached the
+/// follower (`tau` + 8 s after its turn: the feedback on a bank lag's shortfall reaches the
+/// follower `tau` after it is seen), rad, and the number of plans started.
+fn fly_against_a_turn(seed: u64, index: u64, tau: f64) -> (f64, usize) {
+    let mut rng = Rng::for_encounter(seed, index);
+    let v_own = 25.0 + 55.0 * rng.uniform();
+    let v_int = 15.0 + 65.0 * rng.uniform();
+    let crossing = 2.0 * PI * rng.uniform();
+    let t_c = 60.0 + 30.0 * rng.uniform();
+    let turn_at = 10.0 + 30.0 * rng.uniform();
+    let turn =
+        (30.0 + 60.0 * rng.uniform()).to_radians() * if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+    let psi0 = 0.0;
+    let own_pos = -heading_unit(psi0) * (v_own * t_c) + Vec3::new(0.0, 0.0, 1000.0);
+    let mut int_h = psi0 + crossing;
+    let mut int_pos = -heading_unit(int_h) * (v_int * t_c) + Vec3::new(0.0, 0.0, 1000.0);
+    let mut cfg = DmsConfig::default();
+    cfg.ownship.response_delay_s = tau;
+    let mut dms = Dms::new(cfg.clone()).unwrap();
+    let limits = cfg.ownship.limits.clone();
+    let mut ac = Aircraft::new(own_pos, psi0, v_own, 0.0);
+    let mut queue: VecDeque<(f64, Option<Published>)> = VecDeque::new();
+    let mut active: Option<Published> = None;
+    let (mut worst, mut plans) = (0.0f64, 0usize);
+    let mut steady_since: Option<f64> = None;
+    let mut turned = 0.0;
+    for k in 0..=((t_c + 60.0) / DT_S) as usize {
+        let t = k as f64 * DT_S;
+        let own = AircraftState {
+            pos_m: ac.pos,
+            vel_m_s: heading_unit(ac.psi) * ac.v,
+        };
+        let intr = Intruder {
+            id: "T".into(),
+            state: AircraftState {
+                pos_m: int_pos,
+                vel_m_s: heading_unit(int_h) * v_int,
+            },
+            category: Category::Powered,
+        };
+        let out = dms.step(t, &own, &[intr]).unwrap();
+        plans += usize::from(out.command.is_some_and(|c| c.started));
+        // (guidance rate, commanded heading, the plan's own rate or NaN off a plan)
+        let cmd = out.command.map(|c| {
+            let plan_rate = match c.guidance {
+                Guidance::Plan => c.heading_rate_rad_s,
+                _ => f64::NAN,
+            };
+            (c.guidance_rate_rad_s, c.heading_rad, plan_rate)
+        });
+        queue.push_back((t, cmd));
+        while queue.front().is_some_and(|(ti, _)| *ti <= t - tau + 1e-9) {
+            active = queue.pop_front().unwrap().1;
+        }
+        // what reaches the follower now: a plan's steady leg (its own rate 0) held 8 s
+        match active {
+            Some((_, h, 0.0)) => {
+                let since = *steady_since.get_or_insert(t);
+                if t >= since + tau + 8.0 {
+                    worst = worst.max(wrap_pi(h - ac.psi).abs());
+                }
+            }
+            _ => steady_since = None,
+        }
+        match active {
+            Some((rate, _, _)) => ac.step(&limits, ac.psi, rate, 0.0, DT_S),
+            None => ac.step(&limits, psi0, 0.0, 0.0, DT_S),
+        };
+        if t >= turn_at && turned != turn {
+            let step = (turn - turned).clamp(-3f64.to_radians() * DT_S, 3f64.to_radians() * DT_S);
+            turned += step;
+            int_h += step;
+        }
+        int_pos = int_pos + heading_unit(int_h) * (v_int * DT_S);
+    }
+    (worst, plans)
+}
+
+/// Plans revised while the follower still flies the previous one's published commands: each
+/// new plan starts from the heading those commands leave the follower on, and the feedback
+/// compares with that predicted heading at the nominal gain, so every steady leg is flown on
+/// its commanded heading, within 0.05 rad (0.021 at worst in this sweep). Before, a revision
+/// started from the heading the aircraft had at that moment, the commands already published
+/// were flown on top of it, and the capped gain (`1 / (4 tau)`) left the error for tens of
+/// seconds: 0.23 rad here, 2.7 rad in one flight of 105 plans; behind 12.5 s a follower held
+/// 83 deg where the plan said 22 deg (evaluation encounter 4137 of seed 2026, passing 74 m
+/// from the intruder it would have missed by 1640 m unequipped).
+#[test]
+fn a_plan_revised_behind_a_delay_is_flown_on_its_headings() {
+    let mut revised = 0;
+    for tau in [5.0, 12.5] {
+        for i in 0..40 {
+            let (worst, plans) = fly_against_a_turn(0x7a11, i, tau);
+            revised += usize::from(plans > 1);
+            assert!(
+                worst < 0.05,
+                "tau {tau} s, encounter {i}: a steady leg flown {worst:.3} rad off its heading ({plans} plans)"
+            );
+        }
+    }
+    // the sweep does revise plans behind the delay
+    assert!(revised >= 10, "only {revised} flights revised their plan");
 }

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::manoeuvre::{Event, ManoeuvreKind};
-use super::{guidance, verify, Advisory, CycleOutput, Dms, State};
+use super::{guidance, Advisory, CycleOutput, Dms, State};
 use super::{CAPTURE_HEADING_TOLERANCE_RAD, CAPTURE_LOOKAHEAD_S};
 use crate::geometry::{right_unit, wrap_pi};
 use crate::traffic::{AircraftState, Intruder};
@@ -90,12 +90,16 @@ impl Dms {
             let v = self.turn_speed_m_s(own);
             crate::aircraft::max_heading_rate_rad_s(v, self.cfg.ownship.limits.usable_bank_rad(v))
         };
-        let gain = guidance::heading_gain_1_s(
-            self.cfg.manoeuvre.heading_gain_1_s,
-            self.cfg.ownship.response_delay_s,
-        );
+        // The feedback compares the commanded heading with the heading the follower will have
+        // when this command reaches it: the heading now plus what it still has to fly of the
+        // commands published over the last response delay (a Smith predictor,
+        // dms/guidance.rs). The delay is then outside the loop, and the nominal gain holds
+        // behind any delay; without one, the heading now.
+        let gain = self.cfg.manoeuvre.heading_gain_1_s;
+        let ahead = own.heading_rad()
+            + (self.published).pending_rad(t_s, self.cfg.ownship.response_delay_s);
         let guidance = |rate: f64, heading: f64| {
-            (rate + gain * wrap_pi(heading - own.heading_rad())).clamp(-max_rate, max_rate)
+            (rate + gain * wrap_pi(heading - ahead)).clamp(-max_rate, max_rate)
         };
         if let Some(a) = self.state.active() {
             if a.plan.kind != ManoeuvreKind::Return {
@@ -123,19 +127,10 @@ impl Dms {
             } else {
                 a.segment_start_heading_rad + seg.heading_rate_rad_s * dt
             };
-            // Behind a known delay the feedback compares the heading with the plan's of that
-            // long ago, which is what the follower is flying now (a Smith predictor): the
-            // error the delay itself makes is not fed back, so it cannot overshoot.
-            let delay = self.cfg.ownship.response_delay_s;
-            let reference = if delay > 0.0 && !final_leg {
-                verify::followed(a, t_s, delay, own.ground_speed_m_s()).1
-            } else {
-                heading
-            };
             out.command = Some(Command {
                 segment: a.segment,
                 heading_rate_rad_s: seg.heading_rate_rad_s,
-                guidance_rate_rad_s: guidance(seg.heading_rate_rad_s, reference),
+                guidance_rate_rad_s: guidance(seg.heading_rate_rad_s, heading),
                 heading_rad: crate::geometry::wrap_two_pi(heading),
                 elapsed_s: t_s - a.start_t_s,
                 started,
@@ -147,20 +142,10 @@ impl Dms {
             (&self.state, self.track)
         {
             let e = (own.pos_m - origin).dot(right_unit(track_heading));
-            // behind a delay, the feedback on the heading the follower will have when this
-            // command reaches it, at the nominal gain (guidance::PublishedRates)
-            let delay = self.cfg.ownship.response_delay_s;
-            let rate = if delay > 0.0 {
-                let ahead = own.heading_rad() + self.published.pending_rad(t_s, delay);
-                (self.cfg.manoeuvre.heading_gain_1_s * wrap_pi(track_heading - ahead))
-                    .clamp(-max_rate, max_rate)
-            } else {
-                guidance(0.0, track_heading)
-            };
             out.command = Some(Command::steady(
                 Guidance::Parallel,
                 track_heading,
-                rate,
+                guidance(0.0, track_heading),
                 track_heading,
                 e,
             ));

@@ -1,9 +1,10 @@
-//! The feedback gain of the guidance rate `commanded_heading_rate_rad_s` for an ownship that
-//! flies the published commands after a known response delay.
+//! The guidance rate `commanded_heading_rate_rad_s` for an ownship that flies the published
+//! commands after a known response delay `tau` (a remote pilot, an autopilot behind a lagging
+//! link).
 //!
-//! The guidance rate is `r = psi_dot_plan + K wrap_pi(psi_plan - psi)`. A follower that flies
-//! `r` after a delay `tau` (a remote pilot, an autopilot behind a lagging link) closes the
-//! heading loop through that delay: the open loop from the heading error to the heading is
+//! Fed back on the heading now, `r = psi_dot_plan + K wrap_pi(psi_plan - psi)`, a follower
+//! that flies `r` after `tau` closes the heading loop through that delay: the open loop from
+//! the heading error to the heading is
 //!
 //! ```text
 //! L(s) = K e^(-tau s) / s
@@ -11,25 +12,39 @@
 //!
 //! Its gain crosses 1 at `omega_c = K`, where the phase is `-pi/2 - K tau`: the phase margin is
 //! `PM = pi/2 - K tau`, and the loop is unstable for `K tau > pi/2`. The default `K = 0.5 1/s`
-//! behind 5 s gives `K tau = 2.5 > pi/2`: the heading swings with a growing amplitude. So the
-//! gain is capped at
+//! behind 5 s gives `K tau = 2.5 > pi/2`: the heading swings with a growing amplitude.
+//!
+//! So the feedback is on the heading the follower will have when the command reaches it (a
+//! Smith predictor): the heading now plus what it has still to fly of the rates published over
+//! the last `tau` ([`PublishedRates::pending_rad`]),
 //!
 //! ```text
-//! K = min(K_0, 1 / (4 tau))
+//! r = psi_dot_plan + K_0 wrap_pi(psi_plan - (psi + integral of r over [t - tau, t]))
 //! ```
 //!
-//! (`K_0` = `manoeuvre.heading_gain_1_s`), which keeps `K tau <= 1/4`: a phase margin of at
-//! least `pi/2 - 1/4` = 75.7 deg and a gain margin of `(pi/2) / (1/4) = 2 pi` (16 dB). With
-//! no delay (`tau = 0`, the autonomous default) the gain is `K_0`. The plan's own rate and
-//! heading (`plan_heading_rate_rad_s`, `commanded_heading_rad`) are published unchanged, so a
-//! follower that steers to the heading itself is not affected.
+//! For a follower that flies the rates the prediction is exact, the delay is outside the loop
+//! (`L(s) = K_0 / s`), and the nominal gain `K_0` (`manoeuvre.heading_gain_1_s`) holds behind
+//! any delay. What the prediction misses (the bank lag's shortfall on a short turn) is seen in
+//! the heading and corrected `tau` later. A plan started behind a delay starts from the
+//! predicted heading, and the verification flies the pending rates
+//! ([`PublishedRates::pipeline`]) before any new plan. The plan's own rate and heading
+//! (`plan_heading_rate_rad_s`, `commanded_heading_rad`) are published unchanged, so a follower
+//! that steers to the heading itself is not affected.
+//!
+//! The not-flown check (dms/following.rs) models a follower whose own heading error is fed
+//! back through the delay; it corrects its model at the capped gain `min(K_0, 1 / (4 tau))`
+//! ([`heading_gain_1_s`]), which keeps `K tau <= 1/4`: a phase margin of at least
+//! `pi/2 - 1/4` = 75.7 deg.
+
+use super::manoeuvre::Segment;
 
 /// The track capture's look-ahead for a follower `response_delay_s` behind, s. The capture
 /// heading `track - atan(e / (V t_L))` closes a second loop through the cross-track error `e`,
-/// `L(s) = K e^(-tau s) (t_L s + 1) / (t_L s^2)`: at small `K` its phase margin is about
-/// `atan(omega t_L) - omega tau`, negative whenever `tau > t_L`, so the look-ahead grows with
-/// the delay: `t_L = max(t_L0, 8 tau)` (about 49 deg of margin with `K = 1 / (4 tau)`), the
-/// nominal `t_L0` (8 s) without a delay.
+/// which the predictor does not predict: `e` answers the heading flown, `tau` after the
+/// command, `L(s) = e^(-tau s) (t_L s + 1) / (t_L s^2)` times the heading loop. Its phase
+/// margin is about `atan(omega t_L) - omega tau`, negative whenever `tau > t_L`, so the
+/// look-ahead grows with the delay: `t_L = max(t_L0, 8 tau)`, the nominal `t_L0` (8 s) without
+/// a delay.
 pub(super) fn capture_lookahead_s(nominal_s: f64, response_delay_s: f64) -> f64 {
     nominal_s.max(8.0 * response_delay_s.max(0.0))
 }
@@ -37,8 +52,9 @@ pub(super) fn capture_lookahead_s(nominal_s: f64, response_delay_s: f64) -> f64 
 /// Largest `K tau`, the loop's phase lag at crossover, rad (phase margin `pi/2 - 1/4`).
 pub(super) const MAX_GAIN_DELAY_PRODUCT: f64 = 0.25;
 
-/// The feedback gain of the guidance rate for a follower `response_delay_s` behind, 1/s:
-/// `min(nominal_gain_1_s, 1 / (4 tau))`, the nominal gain without a delay.
+/// The gain of a heading loop closed through a delay `response_delay_s`, 1/s:
+/// `min(nominal_gain_1_s, 1 / (4 tau))`, the nominal gain without a delay (the not-flown
+/// check's model follower).
 pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> f64 {
     if response_delay_s > 0.0 {
         nominal_gain_1_s.min(MAX_GAIN_DELAY_PRODUCT / response_delay_s)
@@ -50,9 +66,9 @@ pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> 
 /// The guidance rates published over the last response delay: what a rate follower `tau`
 /// behind has still to fly. Its heading when the command published now takes effect is the
 /// heading now plus the integral of these rates over the last `tau` (each held until the next
-/// cycle's). The parallel leg's feedback compares the track heading with that predicted heading
-/// (a Smith predictor), so that it can use the nominal gain behind any delay: a large heading
-/// error left by a resolution is turned out at the usable rate, not at the capped gain's
+/// cycle's). Every phase's feedback compares its heading with that predicted heading (the
+/// Smith predictor of the module's doc), so that it can use the nominal gain behind any delay:
+/// a large heading error is turned out at the usable rate, not at the capped gain's
 /// `1 / (4 tau)` (a 50 s time constant behind 12.5 s).
 #[derive(Clone, Debug, Default)]
 pub(super) struct PublishedRates {
@@ -131,18 +147,62 @@ impl PublishedRates {
         if delay_s <= 0.0 {
             return 0.0;
         }
-        let from = t_s - delay_s;
+        self.integral_rad(t_s - delay_s, t_s, t_s)
+    }
+
+    /// The published rates integrated over `[from_s, to_s]`, each held until the next one's
+    /// time (the last until `t_s`), rad.
+    fn integral_rad(&self, from_s: f64, to_s: f64, t_s: f64) -> f64 {
         let mut sum = 0.0;
         for (k, p) in self.rates.iter().enumerate() {
-            let end = self.rates.get(k + 1).map_or(t_s, |e| e.t_s).min(t_s);
-            let start = p.t_s.max(from);
+            let end = self.rates.get(k + 1).map_or(t_s, |e| e.t_s).min(to_s);
+            let start = p.t_s.max(from_s);
             if end > start {
                 sum += p.rate_rad_s * (end - start);
             }
         }
         sum
     }
+
+    /// What a rate follower `delay_s` behind flies over the next `delay_s` from `t_s` (before
+    /// this cycle's command is recorded): the rates published from `t_s - delay_s` up to
+    /// `until_s` (at most `t_s`), in pieces of at most [`PIPELINE_PIECE_S`] at each piece's
+    /// mean rate (the heading at each piece's end is exact), neighbours of one rate merged,
+    /// straight where nothing was published yet. Written to `out` (cleared first); empty
+    /// without a delay.
+    pub(super) fn pipeline(&self, t_s: f64, delay_s: f64, until_s: f64, out: &mut Vec<Segment>) {
+        out.clear();
+        if delay_s <= 0.0 {
+            return;
+        }
+        let from = t_s - delay_s;
+        let to = until_s.min(t_s);
+        let mut a = from;
+        while a < to - 1e-9 {
+            let b = (a + PIPELINE_PIECE_S).min(to);
+            let mut turned = 0.0;
+            for (k, p) in self.rates.iter().enumerate() {
+                let end = self.rates.get(k + 1).map_or(t_s, |e| e.t_s).min(b);
+                let start = p.t_s.max(a);
+                if end > start {
+                    turned += p.rate_rad_s * (end - start);
+                }
+            }
+            let rate = turned / (b - a);
+            match out.last_mut() {
+                Some(s) if (s.heading_rate_rad_s - rate).abs() < 1e-9 => {
+                    s.duration_s += b - a;
+                    s.cap_s = s.duration_s;
+                }
+                _ => out.push(Segment::timed(rate, b - a)),
+            }
+            a = b;
+        }
+    }
 }
+
+/// The longest piece of [`PublishedRates::pipeline`], s.
+pub(super) const PIPELINE_PIECE_S: f64 = 1.0;
 
 #[cfg(test)]
 mod tests {
@@ -197,6 +257,55 @@ mod tests {
         assert_eq!(q.started_flown(None, 6.0, 5.0), Some((true, 0.0)));
         assert_eq!(q.started_flown(Some(0.0), 6.0, 5.0), Some((false, 0.0)));
         assert_eq!(q.flown(9.5, 5.0), None);
+    }
+
+    /// The pipeline is what the follower flies next: flown by a follower that turns at each
+    /// published rate `tau` later, its pieces put the heading where that follower's is at
+    /// every piece's end, straight where nothing was published, and it ends at a plan's start.
+    #[test]
+    fn the_pipeline_is_the_next_delay_of_the_follower() {
+        let (tau, dt): (f64, f64) = (5.0, 0.2);
+        let lag = (tau / dt).round() as usize;
+        let rate_at = |k: usize| match k {
+            0..=9 => 0.0,
+            10..=19 => 0.3,
+            _ => -0.05 * (k % 4) as f64,
+        };
+        let mut p = PublishedRates::default();
+        let mut out = Vec::new();
+        for k in 0..60 {
+            let t = k as f64 * dt;
+            p.pipeline(t, tau, t, &mut out);
+            let total: f64 = out.iter().map(|s| s.duration_s).sum();
+            assert!((total - tau).abs() < 1e-9, "step {k}: {total}");
+            // the follower from now: at step k + j it flies the rate of step k + j - lag
+            let mut psi = 0.0;
+            let mut elapsed = 0.0;
+            let mut j: usize = 0;
+            for s in &out {
+                elapsed += s.duration_s;
+                while (j as f64) * dt < elapsed - 1e-9 {
+                    psi += (k + j).checked_sub(lag).map_or(0.0, rate_at) * dt;
+                    j += 1;
+                }
+                let piece: f64 = out
+                    .iter()
+                    .take_while(|q| !std::ptr::eq(*q, s))
+                    .chain(std::iter::once(s))
+                    .map(|q| q.heading_rate_rad_s * q.duration_s)
+                    .sum();
+                assert!((piece - psi).abs() < 1e-9, "step {k}: {piece} vs {psi}");
+            }
+            assert!((p.pending_rad(t, tau) - psi).abs() < 1e-9);
+            p.push_command(t, (rate_at(k), false), Some(0.0), tau);
+        }
+        // cut at a plan's start: only what was published before it
+        p.pipeline(12.0, tau, 9.0, &mut out);
+        let total: f64 = out.iter().map(|s| s.duration_s).sum();
+        assert!((total - 2.0).abs() < 1e-9, "{total}");
+        // no delay, no pipeline
+        p.pipeline(12.0, 0.0, 12.0, &mut out);
+        assert!(out.is_empty());
     }
 
     /// The closed loop `e' = -K e(t - tau)` flown by Euler at a fine step from a unit heading

@@ -192,7 +192,8 @@ impl Segment {
         Self::timed(0.0, duration_s)
     }
 
-    fn timed(rate: f64, duration_s: f64) -> Self {
+    /// `rate` for `duration_s`.
+    pub(super) fn timed(rate: f64, duration_s: f64) -> Self {
         Self {
             heading_rate_rad_s: rate,
             duration_s,

@@ -15,6 +15,7 @@ mod guidance;
 pub mod hover;
 mod latch;
 pub mod manoeuvre;
+mod pipeline;
 mod planning;
 mod prediction;
 pub mod prioritise;
@@ -208,6 +209,8 @@ pub struct Dms {
     order: Vec<usize>,
     path_a: Vec<Vec3>,
     path_b: Vec<Vec3>,
+    /// The verification's pipeline of published commands (kept for its allocation).
+    pipeline: Vec<manoeuvre::Segment>,
     /// Intruders that count in the multi-intruder check, with their straight-ahead separation.
     near: Vec<(usize, f64)>,
     /// The intruders seen within the coast time.
@@ -271,6 +274,7 @@ impl Dms {
             order: Vec::new(),
             path_a: Vec::new(),
             path_b: Vec::new(),
+            pipeline: Vec::new(),
             near: Vec::new(),
             memory: Memory::default(),
             latches: Latches::default(),
@@ -520,7 +524,7 @@ impl Dms {
                 && reports
                     .iter()
                     .any(|r| r.assessment.rf && intruders[r.index].id == a.target_id)
-        }) && !self.turn_back_clear(own, intruders, reports);
+        }) && !self.turn_back_clear(t_s, own, intruders, reports);
         // Advance the manoeuvre in progress.
         if let Some(active) = self.state.active_mut() {
             let target = reports
@@ -612,6 +616,10 @@ impl Dms {
             }) => {
                 let psi = own.heading_rad();
                 self.track.get_or_insert((own.pos_m, psi));
+                // behind a delay the plan starts where the commands already published leave
+                // the follower's heading (it flies them first)
+                let psi =
+                    psi + (self.published).pending_rad(t_s, self.cfg.ownship.response_delay_s);
                 self.state = State::Avoiding(Active {
                     plan,
                     target_id: intruders[i].id.clone(),

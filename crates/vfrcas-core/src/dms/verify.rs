@@ -10,13 +10,13 @@
 //! decision slack) one of its own manoeuvres still keeps the NMAC volume plus a margin.
 
 use super::advise::{Ra, Rule};
-use super::arbitrate::remaining;
 use super::arbitrate::Choice;
 use super::assess::{Encounter, RightOfWay};
-use super::manoeuvre::{escape_plan, usable_heading_rate_rad_s, Plan, Segment, Style, TurnChoice};
+use super::manoeuvre::{escape_plan, usable_heading_rate_rad_s, Plan, Style, TurnChoice};
+use super::pipeline::{after_pipeline, followed};
 use super::prediction::own_path_every;
 use super::volume::{LastResortKeeps, ResolutionConfig, Volume};
-use super::{Active, Advisory, Dms, IntruderReport, Side, State};
+use super::{Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{horizontal_closest_s, wrap_pi, Vec3};
 use crate::traffic::{AircraftState, Intruder};
 
@@ -89,38 +89,6 @@ const KEEP_TOLERANCE: f64 = 0.03;
 /// A revision replaces the path flown only when it improves the worst margin by at least this
 /// fraction of the volume's radius (or keeps the volume).
 const REVISION_GAIN: f64 = 0.1;
-
-/// What the aircraft will fly of the plan in progress, and the heading it flies it from: the
-/// part its follower, `delay_s` behind the DMS, has not flown yet. A follower in the DMS's
-/// segment is where that segment says; one further behind is placed on the plan's schedule
-/// from its start (a wait first when it has not begun the plan).
-pub(super) fn followed(a: &Active, t_s: f64, delay_s: f64, v: f64) -> (Plan, f64) {
-    let tf = t_s - delay_s;
-    if tf >= a.segment_start_t_s {
-        let seg = a.plan.segments.get(a.segment);
-        let heading = a.segment_start_heading_rad
-            + seg.map_or(0.0, |s| s.heading_rate_rad_s) * (tf - a.segment_start_t_s);
-        return (remaining(a, tf, v), heading);
-    }
-    let mut p = a.plan.clone();
-    p.speed_m_s = v;
-    let elapsed = tf - a.start_t_s;
-    if elapsed < 0.0 {
-        p.segments.insert(0, Segment::wait(-elapsed));
-        return (p, a.start_heading_rad);
-    }
-    let heading = a.start_heading_rad + p.heading_change_at(elapsed);
-    let mut cut = elapsed;
-    p.segments.retain_mut(|s| {
-        let keep = cut < s.duration_s;
-        let used = cut.min(s.duration_s);
-        s.duration_s -= used;
-        s.cap_s = (s.cap_s - used).max(0.0);
-        cut -= used;
-        keep
-    });
-    (p, heading)
-}
 
 /// What one intruder must be kept from: the volume, the buffer and the distance now.
 #[derive(Clone, Copy, Debug)]
@@ -327,34 +295,45 @@ impl Dms {
         let volume = self.volume();
         let delay = self.cfg.ownship.response_delay_s;
         let due_s = res.alerting_time_s + delay + self.cfg.well_clear.alerting_time_s();
+        // Behind a delay the follower first flies what it still has of the commands published
+        // (the pipeline), and anything new starts from the heading that leaves it on.
+        let mut prefix = std::mem::take(&mut self.pipeline);
+        self.published.pipeline(t_s, delay, t_s, &mut prefix);
+        let ahead_psi = psi
+            + prefix
+                .iter()
+                .map(|s| s.heading_rate_rad_s * s.duration_s)
+                .sum::<f64>();
+        let after_prefix = |plan: Option<Plan>| after_pipeline(&prefix, plan, turn, v, horizon);
         // the path to be flown
         let planned = choice.and_then(|c| c.plan.as_ref());
         // a plan in progress is flown ahead from the heading it says the aircraft has now: the
         // guidance makes up the lag of the roll-in
         let mut from_psi = psi;
         let current: Option<Plan> = match (planned, &self.state) {
-            (Some(p), _) => Some(p.clone()),
+            (Some(p), _) => after_prefix(Some(p.clone())),
             (None, State::Avoiding(a) | State::Returning(a)) => {
-                let (plan, heading) = followed(a, t_s, delay, v);
+                let (plan, heading) = followed(a, (t_s, delay), (psi, v), &self.published);
                 from_psi = heading;
                 Some(plan)
             }
-            (None, State::AwaitingReturn | State::Capturing) => self
-                .track
-                .map(|(_, track)| turn_onto(track, psi, turn, v, 0.0, horizon)),
-            (None, State::Idle | State::Holding) => None,
+            (None, State::AwaitingReturn | State::Capturing) => after_prefix(
+                self.track
+                    .map(|(_, track)| turn_onto(track, ahead_psi, turn, v, 0.0, horizon)),
+            ),
+            (None, State::Idle | State::Holding) => after_prefix(None),
         };
         let mut path = std::mem::take(&mut self.path_a);
         // A rules plan starts only against a predicted loss of the volume: when the path flown
         // without it (straight, or the parallel leg) keeps the volume from every intruder, the
         // advisory stands as it is and no manoeuvre is flown.
         if let Some(c) = choice.filter(|c| c.plan.is_some()) {
-            let without = match &self.state {
+            let without = after_prefix(match &self.state {
                 State::AwaitingReturn | State::Capturing => self
                     .track
-                    .map(|(_, track)| turn_onto(track, psi, turn, v, 0.0, horizon)),
+                    .map(|(_, track)| turn_onto(track, ahead_psi, turn, v, 0.0, horizon)),
                 _ => None,
-            };
+            });
             own_path(without.as_ref(), (pos, psi, v, vz), horizon, &mut path);
             let kept = reports.iter().all(|r| {
                 let tr = self.track_of(intruders, r.index);
@@ -363,6 +342,7 @@ impl Dms {
             });
             if kept {
                 self.path_a = path;
+                self.pipeline = prefix;
                 return Some(Choice {
                     advisory: c.advisory,
                     plan: None,
@@ -428,6 +408,7 @@ impl Dms {
         self.path_b = scratch;
         let Some(threat) = threat else {
             self.path_a = path;
+            self.pipeline = prefix;
             return None;
         };
         let top = reports.iter().find(|r| r.index == threat.index)?;
@@ -446,6 +427,7 @@ impl Dms {
                 .last_resort_requirement(LastResortKeeps::Nmac, top.relative.horizontal_range_m);
             if keeps(&path, &tr, &lr) {
                 self.path_a = path;
+                self.pipeline = prefix;
                 return None;
             }
         }
@@ -466,12 +448,9 @@ impl Dms {
         // every candidate against every intruder that counts, with the buffer, the threat
         // first; the worst margin, or a value below `cutoff` as soon as it is known to be below
         // it (the candidate is then of no use: not kept and not the best)
-        let margin_of = |plan: &Plan, path: &mut Vec<Vec3>, wait: f64, cutoff: f64| {
-            let mut flown = plan.clone();
-            if wait > 0.0 {
-                flown.segments.insert(0, Segment::wait(wait));
-            }
-            own_path(Some(&flown), (pos, psi, v, vz), horizon, path);
+        let margin_of = |plan: &Plan, path: &mut Vec<Vec3>, cutoff: f64| {
+            let flown = after_prefix(Some(plan.clone()));
+            own_path(flown.as_ref(), (pos, psi, v, vz), horizon, path);
             let threat_first = reports
                 .iter()
                 .filter(|r| r.index == threat.index)
@@ -508,7 +487,7 @@ impl Dms {
                 &self.cfg,
                 self.turn_speed_m_s(own),
             ) {
-                let m = margin_of(&p, &mut path, delay, f64::NEG_INFINITY);
+                let m = margin_of(&p, &mut path, f64::NEG_INFINITY);
                 if m >= 0.0 {
                     self.path_a = path;
                     return Some(Choice {
@@ -537,12 +516,12 @@ impl Dms {
                     ESCAPE_HOLD_S,
                     self.cfg.manoeuvre.max_resolve_wait_s,
                 );
-                // judged as flown: straight on for the response delay first; of use only
+                // judged as flown: the pipeline of the response delay first; of use only
                 // when kept (0) or better than the best so far
                 let cutoff = best
                     .as_ref()
                     .map_or(f64::NEG_INFINITY, |b| b.margin_m.min(0.0));
-                let margin = margin_of(&plan, &mut path, delay, cutoff);
+                let margin = margin_of(&plan, &mut path, cutoff);
                 let c = Candidate {
                     plan,
                     side,
@@ -558,6 +537,7 @@ impl Dms {
             }
         }
         self.path_a = path;
+        self.pipeline = prefix;
         let [right, left] = first_ok;
         // where no rule applies, the right turn (the rules' habit: head-on and overtaking pass
         // right) unless the left one is smaller by more than RIGHT_PREFERENCE_RAD; otherwise
@@ -624,6 +604,7 @@ impl Dms {
     /// intruder: only then does a resolution sized by verification end on its target's RF.
     pub(super) fn turn_back_clear(
         &mut self,
+        t_s: f64,
         own: &AircraftState,
         intruders: &[Intruder],
         reports: &[IntruderReport],
@@ -637,14 +618,24 @@ impl Dms {
         };
         let horizon = self.cfg.resolution.horizon_s;
         let volume = self.volume();
-        let back = turn_onto(
-            track,
-            psi,
+        // behind a delay, turned back once the pipeline of published commands is flown
+        let mut prefix = std::mem::take(&mut self.pipeline);
+        let delay = self.cfg.ownship.response_delay_s;
+        self.published.pipeline(t_s, delay, t_s, &mut prefix);
+        let ahead_psi = psi
+            + prefix
+                .iter()
+                .map(|s| s.heading_rate_rad_s * s.duration_s)
+                .sum::<f64>();
+        let back = after_pipeline(
+            &prefix,
+            Some(turn_onto(track, ahead_psi, turn, v, 0.0, horizon)),
             turn,
             v,
-            self.cfg.ownship.response_delay_s,
             horizon,
         );
+        let on = after_pipeline(&prefix, None, turn, v, horizon);
+        self.pipeline = prefix;
         let mut path = std::mem::take(&mut self.path_b);
         let worst = |plan: Option<&Plan>, path: &mut Vec<Vec3>| {
             own_path(plan, (pos, psi, v, own.vel_m_s.z), horizon, path);
@@ -657,11 +648,11 @@ impl Dms {
                 })
                 .fold(f64::INFINITY, f64::min)
         };
-        let back_m = worst(Some(&back), &mut path);
+        let back_m = worst(back.as_ref(), &mut path);
         // clear when it keeps the volume, or does no worse than holding on (two aircraft on
         // parallel tracks inside the volume would otherwise hold on for ever)
-        let clear =
-            back_m >= -KEEP_TOLERANCE * volume.horizontal_m || back_m >= worst(None, &mut path);
+        let clear = back_m >= -KEEP_TOLERANCE * volume.horizontal_m
+            || back_m >= worst(on.as_ref(), &mut path);
         self.path_b = path;
         clear
     }
