@@ -202,7 +202,7 @@ impl PublishedRates {
 }
 
 /// The longest piece of [`PublishedRates::pipeline`], s.
-pub(super) const PIPELINE_PIECE_S: f64 = 1.0;
+pub(super) const PIPELINE_PIECE_S: f64 = 2.0;
 
 #[cfg(test)]
 mod tests {

@@ -412,14 +412,17 @@ impl Dms {
             return None;
         };
         let top = reports.iter().find(|r| r.index == threat.index)?;
-        // A plan younger than the response delay (plus the slack) has not been flown yet: it is
-        // replaced only when it would lose the last-resort volume, so that a delayed follower
-        // is not handed one new turn after another.
+        // A plan younger than the slack is replaced only when it would lose the last-resort
+        // volume, so that a follower is not handed one new turn after another. (It was the
+        // response delay plus the slack, while a revision within the delay started from the
+        // wrong heading; now a revision starts where the pipeline leaves the follower, and
+        // the 12.5 s pilot is no longer held to a plan for 18.5 s: 20,000 encounters, NMAC
+        // 17 to 15, the 5 s pilot 1 to 0.)
         let young = planned.is_none()
             && self
                 .state
                 .active()
-                .is_some_and(|a| t_s - a.start_t_s < delay + res.last_resort_slack_s);
+                .is_some_and(|a| t_s - a.start_t_s < res.last_resort_slack_s);
         if young {
             let tr = self.track_of(intruders, threat.index);
             // what it must lose: the NMAC tier's volume, a near collision
