@@ -408,3 +408,37 @@ fn first_advisories_are_judged_by_the_rules_not_by_the_dms() {
     let share = j["give_way_right_share"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&share));
 }
+
+/// A stand-on aircraft overtaken by faster traffic climbing towards it from 213 m below
+/// (encounter 800 of seed 2026: 71 and 106 m/s, passing 342 m abeam): the overtaker came within
+/// the volume's radius while still vertically apart, and the verification then asked the path
+/// only to open the horizontal distance at 3 m/s, as if the volume were lost already; the
+/// last-resort point was never reached and the small-UAS volume was lost with no manoeuvre.
+/// The relaxed requirement now holds only inside the volume in both planes, and the last
+/// resort is timed on keeping the volume itself.
+#[test]
+fn a_stand_on_aircraft_overtaken_from_below_acts_before_the_volume_is_lost() {
+    let cfg = EvalConfig::default();
+    let e = generate(&cfg.model, 2026, 800);
+    let unequipped = fly(
+        &e,
+        &cfg.configuration[0],
+        &cfg.dms,
+        &thresholds(),
+        2026,
+        None,
+    );
+    assert!(unequipped.loss_of_well_clear_small && !unequipped.nmac);
+    let autonomous = &cfg.configuration[1];
+    assert_eq!(autonomous.name, "autonomous");
+    let o = fly(&e, autonomous, &cfg.dms, &thresholds(), 2026, None);
+    let first = o.first.expect("an advisory");
+    assert_eq!(
+        first.judged,
+        vfrcas_eval::rules::Judged::Overtaken,
+        "{first:?}"
+    );
+    assert_eq!(first.ra, vfrcas_core::dms::advise::Ra::Hold, "{first:?}");
+    assert!(o.manoeuvred, "{o:?}");
+    assert!(!o.loss_of_well_clear_small, "{o:?}");
+}

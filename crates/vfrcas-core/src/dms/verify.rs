@@ -18,7 +18,7 @@ use super::prediction::own_path_every;
 use super::volume::{LastResortKeeps, ResolutionConfig, Volume};
 use super::{Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{horizontal_closest_s, wrap_pi, Vec3};
-use crate::traffic::{AircraftState, Intruder};
+use crate::traffic::{AircraftState, Intruder, Relative};
 
 /// The heading changes tried on each side, degrees, smallest first: the first that keeps the
 /// volume from every intruder is flown.
@@ -98,12 +98,31 @@ pub(super) struct Requirement {
     /// Buffer growth, m/s, and its cap, m.
     pub growth_m_s: f64,
     pub cap_m: f64,
-    /// The horizontal distance now, m: inside the volume the path must open it.
+    /// The horizontal distance now when the intruder is inside the volume now (both planes),
+    /// m: the path must then open it; infinity otherwise (the volume itself is needed).
     pub now_m: f64,
 }
 
+/// The horizontal and vertical distances to an intruder now, m.
+pub(super) type Now = (f64, f64);
+
+/// The distances now of `rel`.
+fn now_of(rel: &Relative) -> Now {
+    (rel.horizontal_range_m, rel.relative_altitude_m)
+}
+
 impl Requirement {
-    fn new(volume: Volume, res: Option<&ResolutionConfig>, now_m: f64) -> Self {
+    /// Inside the volume already (`now`, in both planes) a path must open the horizontal
+    /// distance at [`RECOVERY_RATE_M_S`]. Only inside it: an intruder within the horizontal
+    /// radius but vertically apart has not taken the volume yet, and a path that merely opens
+    /// the distance slowly would let it (a stand-on aircraft overtaken from below held on,
+    /// cycle after cycle, to a loss it could still have avoided).
+    fn new(volume: Volume, res: Option<&ResolutionConfig>, (h_m, v_m): Now) -> Self {
+        let now_m = if v_m.abs() < volume.vertical_m {
+            h_m
+        } else {
+            f64::INFINITY
+        };
         let (growth_m_s, cap_m) = res.map_or((0.0, 0.0), |r| {
             (r.uncertainty_growth_m_s, r.uncertainty_cap_m)
         });
@@ -337,7 +356,7 @@ impl Dms {
             own_path(without.as_ref(), (pos, psi, v, vz), horizon, &mut path);
             let kept = reports.iter().all(|r| {
                 let tr = self.track_of(intruders, r.index);
-                let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
+                let req = Requirement::new(volume, None, now_of(&r.relative));
                 predict(&path, &tr, &req).loss_s.is_none()
             });
             if kept {
@@ -365,7 +384,7 @@ impl Dms {
             if r.relative.horizontal_range_m > reach(st) {
                 continue;
             }
-            let now = r.relative.horizontal_range_m;
+            let now = now_of(&r.relative);
             if straight {
                 let closest = straight_closest_m(own, st, horizon);
                 if closest >= volume.horizontal_m {
@@ -426,8 +445,7 @@ impl Dms {
         if young {
             let tr = self.track_of(intruders, threat.index);
             // what it must lose: the NMAC tier's volume, a near collision
-            let lr = self
-                .last_resort_requirement(LastResortKeeps::Nmac, top.relative.horizontal_range_m);
+            let lr = self.last_resort_requirement(LastResortKeeps::Nmac, now_of(&top.relative));
             if keeps(&path, &tr, &lr) {
                 self.path_a = path;
                 self.pipeline = prefix;
@@ -465,8 +483,8 @@ impl Dms {
                 }
                 // the last-resort volume as in the check that found the last-resort point
                 let req = match threat.last_resort.filter(|_| r.index == threat.index) {
-                    Some(tier) => self.last_resort_requirement(tier, r.relative.horizontal_range_m),
-                    None => Requirement::new(volume, Some(res), r.relative.horizontal_range_m),
+                    Some(tier) => self.last_resort_requirement(tier, now_of(&r.relative)),
+                    None => Requirement::new(volume, Some(res), now_of(&r.relative)),
                 };
                 worst = worst.min(predict(path, &self.track_of(intruders, r.index), &req).margin_m);
                 if worst < cutoff {
@@ -646,7 +664,7 @@ impl Dms {
                 .iter()
                 .map(|r| {
                     let tr = self.track_of(intruders, r.index);
-                    let req = Requirement::new(volume, None, r.relative.horizontal_range_m);
+                    let req = Requirement::new(volume, None, now_of(&r.relative));
                     predict(path, &tr, &req).margin_m
                 })
                 .fold(f64::INFINITY, f64::min)
@@ -663,14 +681,14 @@ impl Dms {
     /// What the stand-on aircraft's last resort keeps of a volume: the protection volume with
     /// the buffer of the intruder's errors, as every resolution, or the NMAC volume grown by
     /// `last_resort_margin_m`, which has its margin already.
-    fn last_resort_requirement(&self, tier: LastResortKeeps, now_m: f64) -> Requirement {
+    fn last_resort_requirement(&self, tier: LastResortKeeps, now: Now) -> Requirement {
         let res = &self.cfg.resolution;
         match tier {
-            LastResortKeeps::WellClear => Requirement::new(self.volume(), Some(res), now_m),
+            LastResortKeeps::WellClear => Requirement::new(self.volume(), Some(res), now),
             LastResortKeeps::Nmac => Requirement::new(
                 Volume::nmac_with_margin(res.last_resort_margin_m),
                 None,
-                now_m,
+                now,
             ),
         }
     }
@@ -687,7 +705,7 @@ impl Dms {
         own: &AircraftState,
         path: &[Vec3],
         intr: &Track,
-        now_m: f64,
+        now: Now,
         turn: TurnChoice,
         scratch: &mut Vec<Vec3>,
     ) -> Option<LastResortKeeps> {
@@ -698,16 +716,20 @@ impl Dms {
             LastResortKeeps::Nmac => &[LastResortKeeps::Nmac],
         };
         for &tier in tiers {
-            let req = self.last_resort_requirement(tier, now_m);
+            let req = self.last_resort_requirement(tier, now);
             if predict(path, intr, &req).loss_s.is_none() {
                 continue;
             }
+            // whether a manoeuvre keeps the volume itself: inside it already, the relaxed
+            // requirement (open the distance at 3 m/s) could be met by waiting, cycle after
+            // cycle, and the aircraft would hold on to the end
+            let whole = self.last_resort_requirement(tier, (f64::INFINITY, 0.0));
             let wait = delay + res.last_resort_slack_s;
-            if self.any_keeps(own, intr, &req, turn, wait, scratch) {
+            if self.any_keeps(own, intr, &whole, turn, wait, scratch) {
                 return None;
             }
             let last_tier = tier == LastResortKeeps::Nmac;
-            if last_tier || self.any_keeps(own, intr, &req, turn, delay, scratch) {
+            if last_tier || self.any_keeps(own, intr, &whole, turn, delay, scratch) {
                 return Some(tier);
             }
         }
@@ -793,7 +815,7 @@ mod tests {
                 vertical_m: 100.0,
             },
             None,
-            now,
+            (now, 0.0),
         )
     }
 
