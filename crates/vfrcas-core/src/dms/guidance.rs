@@ -180,15 +180,7 @@ impl PublishedRates {
         let mut a = from;
         while a < to - 1e-9 {
             let b = (a + PIPELINE_PIECE_S).min(to);
-            let mut turned = 0.0;
-            for (k, p) in self.rates.iter().enumerate() {
-                let end = self.rates.get(k + 1).map_or(t_s, |e| e.t_s).min(b);
-                let start = p.t_s.max(a);
-                if end > start {
-                    turned += p.rate_rad_s * (end - start);
-                }
-            }
-            let rate = turned / (b - a);
+            let rate = self.integral_rad(a, b, t_s) / (b - a);
             match out.last_mut() {
                 Some(s) if (s.heading_rate_rad_s - rate).abs() < 1e-9 => {
                     s.duration_s += b - a;

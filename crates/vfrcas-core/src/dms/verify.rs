@@ -12,7 +12,7 @@
 use super::advise::{Ra, Rule};
 use super::arbitrate::Choice;
 use super::assess::{Encounter, RightOfWay};
-use super::manoeuvre::{escape_plan, usable_heading_rate_rad_s, Plan, Style, TurnChoice};
+use super::manoeuvre::{escape_plan, usable_heading_rate_rad_s, Plan, Segment, Style, TurnChoice};
 use super::pipeline::{after_pipeline, followed};
 use super::prediction::own_path_every;
 use super::volume::{LastResortKeeps, ResolutionConfig, Volume};
@@ -317,12 +317,7 @@ impl Dms {
         // Behind a delay the follower first flies what it still has of the commands published
         // (the pipeline), and anything new starts from the heading that leaves it on.
         let mut prefix = std::mem::take(&mut self.pipeline);
-        self.published.pipeline(t_s, delay, t_s, &mut prefix);
-        let ahead_psi = psi
-            + prefix
-                .iter()
-                .map(|s| s.heading_rate_rad_s * s.duration_s)
-                .sum::<f64>();
+        let ahead_psi = self.fill_pipeline(t_s, psi, &mut prefix);
         let after_prefix = |plan: Option<Plan>| after_pipeline(&prefix, plan, turn, v, horizon);
         // the path to be flown
         let planned = choice.and_then(|c| c.plan.as_ref());
@@ -641,13 +636,7 @@ impl Dms {
         let volume = self.volume();
         // behind a delay, turned back once the pipeline of published commands is flown
         let mut prefix = std::mem::take(&mut self.pipeline);
-        let delay = self.cfg.ownship.response_delay_s;
-        self.published.pipeline(t_s, delay, t_s, &mut prefix);
-        let ahead_psi = psi
-            + prefix
-                .iter()
-                .map(|s| s.heading_rate_rad_s * s.duration_s)
-                .sum::<f64>();
+        let ahead_psi = self.fill_pipeline(t_s, psi, &mut prefix);
         let back = after_pipeline(
             &prefix,
             Some(turn_onto(track, ahead_psi, turn, v, 0.0, horizon)),
@@ -676,6 +665,19 @@ impl Dms {
             || back_m >= worst(on.as_ref(), &mut path);
         self.path_b = path;
         clear
+    }
+
+    /// Fills `prefix` with the pipeline of published commands that the follower,
+    /// `response_delay_s` behind, still flies from `t_s`, and returns the heading it leaves the
+    /// follower on from `psi`.
+    fn fill_pipeline(&self, t_s: f64, psi: f64, prefix: &mut Vec<Segment>) -> f64 {
+        let delay = self.cfg.ownship.response_delay_s;
+        self.published.pipeline(t_s, delay, t_s, prefix);
+        let turned: f64 = prefix
+            .iter()
+            .map(|s| s.heading_rate_rad_s * s.duration_s)
+            .sum();
+        psi + turned
     }
 
     /// What the stand-on aircraft's last resort keeps of a volume: the protection volume with
