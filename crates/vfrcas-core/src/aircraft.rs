@@ -36,6 +36,17 @@ pub fn turn_stall_speed_m_s(level_stall_speed_m_s: f64, bank_rad: f64) -> f64 {
     level_stall_speed_m_s / bank_rad.cos().sqrt()
 }
 
+/// The bank after `dt` of the rate-limited first-order lag towards `phi_cmd`, rad: the exact
+/// first-order response `phi_cmd + (phi - phi_cmd) exp(-dt / tau)` (`tau =
+/// bank_time_constant_s`), moved by at most `max_bank_rate_rad_s dt`. The roll response of the
+/// simulator's aircraft (`vfrcas_sim::flight`) and of the delayed follower's model in the
+/// guidance (dms/guidance.rs).
+pub fn bank_step(phi: f64, phi_cmd: f64, limits: &AircraftLimits, dt: f64) -> f64 {
+    let target = phi + (phi_cmd - phi) * (1.0 - (-dt / limits.bank_time_constant_s).exp());
+    let max_step = limits.max_bank_rate_rad_s * dt;
+    phi + (target - phi).clamp(-max_step, max_step)
+}
+
 /// The default level-flight stall speed, m/s: a small fixed-wing UAS (the paper's class). A
 /// glider stalls at about 16-18 m/s, a Cessna 172 at about 24; set the aircraft's own. Below
 /// it no coordinated turn is planned (a `manoeuvre_error` says so) instead of a turn of

@@ -244,6 +244,11 @@ fn print_sweep() {
     }
 }
 
+/// How long after a plan's steady leg reaches the follower its heading is held to the
+/// commanded one, s: the roll-in of the turn before it and the feedback on what the bank lag
+/// left of it.
+const STEADY_AFTER_S: f64 = 4.0;
+
 /// A published command: its guidance rate, commanded heading and plan rate (NaN off a plan).
 type Published = (f64, f64, f64);
 
@@ -307,7 +312,7 @@ fn fly_against_a_turn(seed: u64, index: u64, tau: f64) -> (f64, usize) {
         match active {
             Some((_, h, 0.0)) => {
                 let since = *steady_since.get_or_insert(t);
-                if t >= since + tau + 8.0 {
+                if t >= since + STEADY_AFTER_S {
                     worst = worst.max(wrap_pi(h - ac.psi).abs());
                 }
             }
@@ -330,12 +335,16 @@ fn fly_against_a_turn(seed: u64, index: u64, tau: f64) -> (f64, usize) {
 /// Plans revised while the follower still flies the previous one's published commands: each
 /// new plan starts from the heading those commands leave the follower on, and the feedback
 /// compares with that predicted heading at the nominal gain, so every steady leg is flown on
-/// its commanded heading, within 0.05 rad (0.021 at worst in this sweep). Before, a revision
-/// started from the heading the aircraft had at that moment, the commands already published
-/// were flown on top of it, and the capped gain (`1 / (4 tau)`) left the error for tens of
-/// seconds: 0.23 rad here, 2.7 rad in one flight of 105 plans; behind 12.5 s a follower held
-/// 83 deg where the plan said 22 deg (evaluation encounter 4137 of seed 2026, passing 74 m
-/// from the intruder it would have missed by 1640 m unequipped).
+/// its commanded heading, within 0.08 rad from 4 s after it reaches the follower (0.054 at
+/// worst in this sweep). Before, a revision started from the heading the aircraft had at that
+/// moment, the commands already published were flown on top of it, and the capped gain
+/// (`1 / (4 tau)`) left the error for tens of seconds: 0.23 rad here, 2.7 rad in one flight of
+/// 105 plans; behind 12.5 s a follower held 83 deg where the plan said 22 deg (evaluation
+/// encounter 4137 of seed 2026, passing 74 m from the intruder it would have missed by 1640 m
+/// unequipped). Then, with the predictor's pure integral of the rates, a short turn flown
+/// short by the bank lag was corrected only a delay later: 0.36 rad off 4 s into a steady leg
+/// (evaluation encounter 5498, behind 12.5 s: a 43 degree revision flown as 23, an NMAC at
+/// 97 m); the predictor's roll model corrects it at once.
 #[test]
 fn a_plan_revised_behind_a_delay_is_flown_on_its_headings() {
     let mut revised = 0;
@@ -344,7 +353,7 @@ fn a_plan_revised_behind_a_delay_is_flown_on_its_headings() {
             let (worst, plans) = fly_against_a_turn(0x7a11, i, tau);
             revised += usize::from(plans > 1);
             assert!(
-                worst < 0.05,
+                worst < 0.08,
                 "tau {tau} s, encounter {i}: a steady leg flown {worst:.3} rad off its heading ({plans} plans)"
             );
         }

@@ -27,6 +27,7 @@
 //!    `pos += V dt (cos, sin)(psi + psi' dt / 2) + (0, 0, (vz + vz_new) / 2 dt)`,
 //!    `psi += psi' dt` (continuous: not wrapped).
 
+pub use vfrcas_core::aircraft::bank_step;
 use vfrcas_core::aircraft::{bank_for_heading_rate_rad, AircraftLimits};
 use vfrcas_core::geometry::{heading_unit, wrap_pi, Vec3, G_M_S2};
 
@@ -58,15 +59,6 @@ pub struct Step {
     pub phi_cmd: f64,
     /// The heading rate flown over the step, rad/s.
     pub psi_dot: f64,
-}
-
-/// The bank after `dt` of the rate-limited first-order lag towards `phi_cmd` (step 3 of the
-/// [module equations](self)).
-pub fn bank_step(phi: f64, phi_cmd: f64, limits: &AircraftLimits, dt: f64) -> f64 {
-    // exact first-order response over the step, within the roll-rate limit
-    let target = phi + (phi_cmd - phi) * (1.0 - (-dt / limits.bank_time_constant_s).exp());
-    let max_step = limits.max_bank_rate_rad_s * dt;
-    phi + (target - phi).clamp(-max_step, max_step)
 }
 
 impl Aircraft {

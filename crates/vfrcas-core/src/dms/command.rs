@@ -181,6 +181,7 @@ impl Dms {
             out.command
                 .map_or((0.0, false), |c| (c.guidance_rate_rad_s, c.started)),
             out.command.map(|c| c.heading_rad),
+            (&self.cfg.ownship.limits, self.turn_speed_m_s(own)),
             self.cfg.ownship.response_delay_s,
         );
     }

@@ -16,16 +16,21 @@
 //!
 //! So the feedback is on the heading the follower will have when the command reaches it (a
 //! Smith predictor): the heading now plus what it has still to fly of the rates published over
-//! the last `tau` ([`PublishedRates::pending_rad`]),
+//! the last `tau` ([`PublishedRates::pending_rad`]), with `psi_m` the heading of a model of
+//! the follower fed with the published rates,
 //!
 //! ```text
-//! r = psi_dot_plan + K_0 wrap_pi(psi_plan - (psi + integral of r over [t - tau, t]))
+//! r = psi_dot_plan + K_0 wrap_pi(psi_plan - (psi + psi_m(t) - psi_m(t - tau)))
 //! ```
 //!
-//! For a follower that flies the rates the prediction is exact, the delay is outside the loop
-//! (`L(s) = K_0 / s`), and the nominal gain `K_0` (`manoeuvre.heading_gain_1_s`) holds behind
-//! any delay. What the prediction misses (the bank lag's shortfall on a short turn) is seen in
-//! the heading and corrected `tau` later. A plan started behind a delay starts from the
+//! The integral is the one the follower's roll response makes of the rates: a model follower
+//! with the configured bank lag and roll-rate limit flies the published rates, and the
+//! prediction is its heading change over the last `tau` (a short turn is flown short by the
+//! bank lag; the pure integral would call it done and its shortfall would be corrected only
+//! `tau` later). For a follower like the model the prediction is exact, the delay is outside
+//! the loop (`L(s) = K_0 / s`), and the nominal gain `K_0` (`manoeuvre.heading_gain_1_s`)
+//! holds behind any delay; what the model misses is seen in the heading and corrected `tau`
+//! later. A plan started behind a delay starts from the
 //! predicted heading, and the verification flies the pending rates
 //! ([`PublishedRates::pipeline`]) before any new plan. The plan's own rate and heading
 //! (`plan_heading_rate_rad_s`, `commanded_heading_rad`) are published unchanged, so a follower
@@ -37,6 +42,7 @@
 //! `pi/2 - 1/4` = 75.7 deg.
 
 use super::manoeuvre::Segment;
+use crate::aircraft::{bank_for_heading_rate_rad, bank_step, heading_rate_rad_s, AircraftLimits};
 
 /// The track capture's look-ahead for a follower `response_delay_s` behind, s. The capture
 /// heading `track - atan(e / (V t_L))` closes a second loop through the cross-track error `e`,
@@ -65,15 +71,26 @@ pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> 
 
 /// The guidance rates published over the last response delay: what a rate follower `tau`
 /// behind has still to fly. Its heading when the command published now takes effect is the
-/// heading now plus the integral of these rates over the last `tau` (each held until the next
-/// cycle's). Every phase's feedback compares its heading with that predicted heading (the
+/// heading now plus the heading change that these commands still make (each held until the
+/// next cycle's). Every phase's feedback compares its heading with that predicted heading (the
 /// Smith predictor of the module's doc), so that it can use the nominal gain behind any delay:
 /// a large heading error is turned out at the usable rate, not at the capped gain's
 /// `1 / (4 tau)` (a 50 s time constant behind 12.5 s).
+///
+/// The heading change is the one the follower's roll response makes of the commands, not
+/// their integral: each rate is flown by a model of the follower (the configured
+/// `ownship.limits`: the bank for the rate, eq. 4 inverted, within the usable bank, reached
+/// through the first-order lag and the roll-rate limit of [`bank_step`], then eq. 4 at that
+/// bank), fed with the commands as published. A short turn (a revision of 20 degrees at 23
+/// deg/s is a 1 s pulse) is flown short by the bank lag: the pure integral would call it done,
+/// and the shortfall would be corrected a delay later. The model's heading at the start of
+/// every cycle is kept with its command; between two it is interpolated linearly.
 #[derive(Clone, Debug, Default)]
 pub(super) struct PublishedRates {
     /// What each cycle published, oldest first.
     rates: std::collections::VecDeque<Published>,
+    /// The follower's limits (the last ones published with).
+    limits: AircraftLimits,
 }
 
 /// One cycle's published command.
@@ -87,23 +104,94 @@ struct Published {
     heading_rad: Option<f64>,
     /// A new plan started with this command (its heading starts afresh from the aircraft's).
     started: bool,
+    /// The model follower at `t_s` (before this command acts): its bank and its heading, rad
+    /// (the heading counted from the first command kept, continuous).
+    model: Roll,
+    /// The speed the turn is flown at, m/s.
+    speed_m_s: f64,
+}
+
+/// The model follower's bank and heading, rad.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Roll {
+    bank_rad: f64,
+    heading_rad: f64,
+}
+
+/// Longest step of the model follower, s.
+const MODEL_STEP_S: f64 = 0.05;
+
+/// The model follower's roll is flown step by step for at most this long after a command; it
+/// has settled by then (a bank lag of 0.3 s, a full bank reversal at 0.7 rad/s in 3 s) and
+/// turns at its last rate after it, s.
+const MODEL_SETTLE_S: f64 = 6.0;
+
+/// The model follower from `from` after `dt_s` of the guidance rate `rate_rad_s` at
+/// `speed_m_s`: the bank for the rate within the usable bank (eq. 4 inverted, eq. 6), reached
+/// by [`bank_step`], and the heading rate of eq. 4 at the step's mean of its two banks' rates.
+fn fly_rate(
+    limits: &AircraftLimits,
+    speed_m_s: f64,
+    from: Roll,
+    rate_rad_s: f64,
+    dt_s: f64,
+) -> Roll {
+    if dt_s <= 0.0 {
+        return from;
+    }
+    let usable = limits.usable_bank_rad(speed_m_s);
+    let bank_cmd = bank_for_heading_rate_rad(speed_m_s, rate_rad_s).clamp(-usable, usable);
+    let turn = |bank: f64| {
+        if speed_m_s > 0.1 {
+            heading_rate_rad_s(speed_m_s, bank)
+        } else {
+            0.0
+        }
+    };
+    let stepped = dt_s.min(MODEL_SETTLE_S);
+    let n = (stepped / MODEL_STEP_S).ceil().max(1.0);
+    let h = stepped / n;
+    let mut r = from;
+    for _ in 0..n as usize {
+        let before = turn(r.bank_rad);
+        r.bank_rad = bank_step(r.bank_rad, bank_cmd, limits, h);
+        r.heading_rad += 0.5 * (before + turn(r.bank_rad)) * h;
+    }
+    r.heading_rad += turn(r.bank_rad) * (dt_s - stepped);
+    r
 }
 
 impl PublishedRates {
     /// Records the rate published at `t_s` (0 without a command) and the commanded heading
-    /// published with it, keeping what lies within `delay_s` of it.
+    /// published with it, for a follower with `limits` that turns at `speed_m_s`, keeping what
+    /// lies within `delay_s` of it.
     pub(super) fn push_command(
         &mut self,
         t_s: f64,
         (rate_rad_s, started): (f64, bool),
         heading_rad: Option<f64>,
+        (limits, speed_m_s): (&AircraftLimits, f64),
         delay_s: f64,
     ) {
+        let model = self.rates.back().map_or(Roll::default(), |p| {
+            fly_rate(
+                &self.limits,
+                p.speed_m_s,
+                p.model,
+                p.rate_rad_s,
+                t_s - p.t_s,
+            )
+        });
+        if self.limits != *limits {
+            self.limits = limits.clone();
+        }
         self.rates.push_back(Published {
             t_s,
             rate_rad_s,
             heading_rad,
             started,
+            model,
+            speed_m_s,
         });
         // the oldest entry still in the window starts at or before `t_s - delay_s`
         while self.rates.len() > 1 && self.rates[1].t_s <= t_s - delay_s {
@@ -147,29 +235,62 @@ impl PublishedRates {
         if delay_s <= 0.0 {
             return 0.0;
         }
-        self.integral_rad(t_s - delay_s, t_s, t_s)
+        self.turned_rad(t_s - delay_s, t_s, t_s)
     }
 
-    /// The published rates integrated over `[from_s, to_s]`, each held until the next one's
-    /// time (the last until `t_s`), rad.
-    fn integral_rad(&self, from_s: f64, to_s: f64, t_s: f64) -> f64 {
-        let mut sum = 0.0;
-        for (k, p) in self.rates.iter().enumerate() {
-            let end = self.rates.get(k + 1).map_or(t_s, |e| e.t_s).min(to_s);
-            let start = p.t_s.max(from_s);
-            if end > start {
-                sum += p.rate_rad_s * (end - start);
-            }
+    /// The model follower's heading at `at_s` (at most `t_s`, the cycle now, until which the
+    /// last command is held), rad; `None` before the first command kept.
+    fn model_heading_rad(&self, at_s: f64, t_s: f64) -> Option<f64> {
+        let k = self.rates.iter().rposition(|p| p.t_s <= at_s)?;
+        let p = &self.rates[k];
+        let (end_t, end) = match self.rates.get(k + 1) {
+            Some(q) => (q.t_s, q.model.heading_rad),
+            None => (
+                t_s,
+                fly_rate(
+                    &self.limits,
+                    p.speed_m_s,
+                    p.model,
+                    p.rate_rad_s,
+                    t_s - p.t_s,
+                )
+                .heading_rad,
+            ),
+        };
+        let span = end_t - p.t_s;
+        Some(if span > 0.0 {
+            p.model.heading_rad + (end - p.model.heading_rad) * ((at_s - p.t_s) / span).min(1.0)
+        } else {
+            p.model.heading_rad
+        })
+    }
+
+    /// The heading change the model follower makes of the published commands over
+    /// `[from_s, to_s]` (the last held until `t_s`), rad: none before the first command kept.
+    fn turned_rad(&self, from_s: f64, to_s: f64, t_s: f64) -> f64 {
+        let Some(first) = self.rates.front() else {
+            return 0.0;
+        };
+        let to = to_s.min(t_s);
+        let from = from_s.max(first.t_s);
+        if to <= from {
+            return 0.0;
         }
-        sum
+        match (
+            self.model_heading_rad(from, t_s),
+            self.model_heading_rad(to, t_s),
+        ) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
     }
 
     /// What a rate follower `delay_s` behind flies over the next `delay_s` from `t_s` (before
-    /// this cycle's command is recorded): the rates published from `t_s - delay_s` up to
-    /// `until_s` (at most `t_s`), in pieces of at most [`PIPELINE_PIECE_S`] at each piece's
-    /// mean rate (the heading at each piece's end is exact), neighbours of one rate merged,
-    /// straight where nothing was published yet. Written to `out` (cleared first); empty
-    /// without a delay.
+    /// this cycle's command is recorded): the commands published from `t_s - delay_s` up to
+    /// `until_s` (at most `t_s`), in pieces of at most [`PIPELINE_PIECE_S`] at the model
+    /// follower's mean rate over each (the heading at each piece's end is the model's),
+    /// neighbours of one rate merged, straight where nothing was published yet. Written to
+    /// `out` (cleared first); empty without a delay.
     pub(super) fn pipeline(&self, t_s: f64, delay_s: f64, until_s: f64, out: &mut Vec<Segment>) {
         out.clear();
         if delay_s <= 0.0 {
@@ -180,7 +301,7 @@ impl PublishedRates {
         let mut a = from;
         while a < to - 1e-9 {
             let b = (a + PIPELINE_PIECE_S).min(to);
-            let rate = self.integral_rad(a, b, t_s) / (b - a);
+            let rate = self.turned_rad(a, b, t_s) / (b - a);
             match out.last_mut() {
                 Some(s) if (s.heading_rate_rad_s - rate).abs() < 1e-9 => {
                     s.duration_s += b - a;
@@ -200,97 +321,125 @@ pub(super) const PIPELINE_PIECE_S: f64 = 2.0;
 mod tests {
     use super::*;
 
-    /// A follower that flies each published rate `tau` later, held for its cycle: from now to
-    /// `tau` ahead it flies the rates published over the last `tau`, so its heading then is
-    /// the heading now plus the pending change; with an irregular cycle the pending change
-    /// still counts each rate for the time it is held.
+    /// The follower of the tests: it flies each published rate `tau` later, held for its
+    /// cycle, through a roll response of its own, simulated at a step fifty times finer than
+    /// the cycle (explicit Euler of `tau_b phi' = phi_cmd - phi` within the roll-rate limit,
+    /// then `psi' = g tan(phi) / V`). Returns its heading after each cycle, from 0.
+    fn follower(rates: &[f64], lag: usize, dt: f64, v: f64) -> Vec<f64> {
+        let lim = AircraftLimits::default();
+        let usable = lim.usable_bank_rad(v);
+        let h = dt / 50.0;
+        let (mut phi, mut psi) = (0.0_f64, 0.0_f64);
+        let mut out = vec![0.0];
+        for k in 0..rates.len() {
+            let r = k.checked_sub(lag).map_or(0.0, |j| rates[j]);
+            let cmd = (v * r / crate::geometry::G_M_S2)
+                .atan()
+                .clamp(-usable, usable);
+            for _ in 0..50 {
+                let p = ((cmd - phi) / lim.bank_time_constant_s)
+                    .clamp(-lim.max_bank_rate_rad_s, lim.max_bank_rate_rad_s);
+                phi += p * h;
+                psi += crate::geometry::G_M_S2 * phi.tan() / v * h;
+            }
+            out.push(psi);
+        }
+        out
+    }
+
+    /// Rates with short pulses at the usable rate (the revisions that the bank lag flies
+    /// short), long turns and small feedback rates.
+    fn rates(n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|k| match k % 80 {
+                10..=14 => 0.4,
+                30..=49 => -0.25,
+                60 => 0.4,
+                _ => -0.03 * (k % 3) as f64,
+            })
+            .collect()
+    }
+
+    /// Behind a delay, the heading change still to come is what the follower, with its bank
+    /// lag, will turn over the next delay: within 0.01 rad of the simulated follower at every
+    /// cycle, where the integral of the rates (which the bank lag does not fly) is off by
+    /// more than 0.1 rad after the pulses. With an irregular cycle a rate counts for the time
+    /// it is held.
     #[test]
     fn the_pending_change_is_what_the_follower_still_flies() {
-        let (tau, dt): (f64, f64) = (5.0, 0.2);
+        let (tau, dt, v): (f64, f64, f64) = (5.0, 0.2, 40.0);
         let lag = (tau / dt).round() as usize;
-        let rate_at = |k: usize| {
-            if (20..60).contains(&k) {
-                0.1
-            } else {
-                -0.03 * (k % 3) as f64
-            }
-        };
+        let n = 400;
+        let r = rates(n);
+        let psi = follower(&r, lag, dt, v);
+        let lim = AircraftLimits::default();
         let mut p = PublishedRates::default();
-        let mut follower_psi = vec![0.0];
-        for k in 0..200 {
+        let (mut worst, mut worst_integral) = (0.0_f64, 0.0_f64);
+        for k in 0..n {
             let t = k as f64 * dt;
-            // from step k to k + 1 the follower flies the rate published at step k - lag
-            let flown = if k >= lag { rate_at(k - lag) } else { 0.0 };
-            follower_psi.push(follower_psi[k] + flown * dt);
-            if k >= lag && k + lag < 200 {
+            if k >= lag && k + lag < n {
+                let ahead = psi[k + lag] - psi[k];
                 let pending = p.pending_rad(t, tau);
-                // simulate on to k + lag with what is published already
-                let mut psi = follower_psi[k];
-                for j in k..k + lag {
-                    psi += rate_at(j - lag) * dt;
-                }
-                let ahead = psi - follower_psi[k];
-                assert!(
-                    (pending - ahead).abs() < 1e-9,
-                    "step {k}: {pending} vs {ahead}"
-                );
+                worst = worst.max((pending - ahead).abs());
+                let integral: f64 = r[k - lag..k].iter().sum::<f64>() * dt;
+                worst_integral = worst_integral.max((integral - ahead).abs());
             }
-            p.push_command(t, (rate_at(k), false), Some(0.0), tau);
+            p.push_command(t, (r[k], false), Some(0.0), (&lim, v), tau);
         }
+        assert!(worst < 0.01, "model off by {worst} rad");
+        assert!(worst_integral > 0.1, "integral off by {worst_integral} rad");
         assert!(p.rates.len() <= lag + 2, "kept {}", p.rates.len());
         assert_eq!(p.pending_rad(10.0, 0.0), 0.0);
-        // a rate held over a long cycle counts for the part of it inside the window
+        // a rate held over a long cycle counts for the part of it inside the window: a
+        // standard-rate turn for 4 s, in force from 0 s, seen from 6 s 5 s behind
         let mut q = PublishedRates::default();
-        q.push_command(0.0, (0.2, true), Some(1.0), 5.0);
-        q.push_command(4.0, (0.0, false), None, 5.0);
-        assert!((q.pending_rad(6.0, 5.0) - 0.2 * 3.0).abs() < 1e-12);
+        q.push_command(0.0, (0.05, true), Some(1.0), (&lim, v), 5.0);
+        q.push_command(4.0, (0.0, false), None, (&lim, v), 5.0);
+        let pending = q.pending_rad(6.0, 5.0);
+        assert!((pending - 0.05 * 3.0).abs() < 0.01, "{pending}");
         // the heading flown 5 s behind at 6 s is the one published at 1 s, in force from 0 s
-        assert_eq!(q.flown(6.0, 5.0), Some((0.2, 1.0)));
+        assert_eq!(q.flown(6.0, 5.0), Some((0.05, 1.0)));
         assert_eq!(q.started_flown(None, 6.0, 5.0), Some((true, 0.0)));
         assert_eq!(q.started_flown(Some(0.0), 6.0, 5.0), Some((false, 0.0)));
         assert_eq!(q.flown(9.5, 5.0), None);
     }
 
-    /// The pipeline is what the follower flies next: flown by a follower that turns at each
-    /// published rate `tau` later, its pieces put the heading where that follower's is at
-    /// every piece's end, straight where nothing was published, and it ends at a plan's start.
+    /// The pipeline is what the follower flies next: flown at each piece's rate, its pieces
+    /// put the heading within 0.01 rad of the simulated follower's at every piece's end,
+    /// straight where nothing was published, and it ends at a plan's start.
     #[test]
     fn the_pipeline_is_the_next_delay_of_the_follower() {
-        let (tau, dt): (f64, f64) = (5.0, 0.2);
+        let (tau, dt, v): (f64, f64, f64) = (5.0, 0.2, 40.0);
         let lag = (tau / dt).round() as usize;
-        let rate_at = |k: usize| match k {
-            0..=9 => 0.0,
-            10..=19 => 0.3,
-            _ => -0.05 * (k % 4) as f64,
-        };
+        let n = 200;
+        let r: Vec<f64> = (0..n)
+            .map(|k| match k {
+                0..=9 => 0.0,
+                10..=19 => 0.3,
+                _ => -0.05 * (k % 4) as f64,
+            })
+            .collect();
+        let psi = follower(&r, lag, dt, v);
+        let lim = AircraftLimits::default();
         let mut p = PublishedRates::default();
         let mut out = Vec::new();
-        for k in 0..60 {
+        let mut worst = 0.0_f64;
+        for k in 0..n - lag {
             let t = k as f64 * dt;
             p.pipeline(t, tau, t, &mut out);
             let total: f64 = out.iter().map(|s| s.duration_s).sum();
             assert!((total - tau).abs() < 1e-9, "step {k}: {total}");
-            // the follower from now: at step k + j it flies the rate of step k + j - lag
-            let mut psi = 0.0;
-            let mut elapsed = 0.0;
-            let mut j: usize = 0;
+            let (mut elapsed, mut turned) = (0.0, 0.0);
             for s in &out {
                 elapsed += s.duration_s;
-                while (j as f64) * dt < elapsed - 1e-9 {
-                    psi += (k + j).checked_sub(lag).map_or(0.0, rate_at) * dt;
-                    j += 1;
-                }
-                let piece: f64 = out
-                    .iter()
-                    .take_while(|q| !std::ptr::eq(*q, s))
-                    .chain(std::iter::once(s))
-                    .map(|q| q.heading_rate_rad_s * q.duration_s)
-                    .sum();
-                assert!((piece - psi).abs() < 1e-9, "step {k}: {piece} vs {psi}");
+                turned += s.heading_rate_rad_s * s.duration_s;
+                let j = k + (elapsed / dt).round() as usize;
+                worst = worst.max((turned - (psi[j] - psi[k])).abs());
             }
-            assert!((p.pending_rad(t, tau) - psi).abs() < 1e-9);
-            p.push_command(t, (rate_at(k), false), Some(0.0), tau);
+            assert!((p.pending_rad(t, tau) - turned).abs() < 1e-9);
+            p.push_command(t, (r[k], false), Some(0.0), (&lim, v), tau);
         }
+        assert!(worst < 0.01, "pipeline off by {worst} rad");
         // cut at a plan's start: only what was published before it
         p.pipeline(12.0, tau, 9.0, &mut out);
         let total: f64 = out.iter().map(|s| s.duration_s).sum();
