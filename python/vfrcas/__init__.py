@@ -1,0 +1,298 @@
+"""vfrcas from Python: the collision avoidance system's decision-making system (DMS), a batch
+of DMSs over numpy arrays, and the Monte Carlo evaluation.
+
+Frames and units are those of ``vfrcas advise`` (interface.md): positions in metres in a local
+frame with x north, y east and z up; velocities in m/s in the same frame; headings in radians
+from north, positive to the right (clockwise seen from above); times in seconds.
+
+>>> import vfrcas
+>>> dms = vfrcas.Dms()
+>>> out = dms.step(12.0, {"pos_m": [0, 0, 1000], "vel_m_s": [50, 0, 0]},
+...                [{"id": "N123", "pos_m": [3000, 0, 1000], "vel_m_s": [-50, 0, 0]}])
+>>> out["advisory"]["ra"], out["advisory"]["alert_level"]
+('right_right', 'resolution')
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _vfrcas
+
+__all__ = [
+    "Dms",
+    "Batch",
+    "BatchOutput",
+    "eval",
+    "merge_reports",
+    "report_table",
+    "default_config",
+    "CATEGORIES",
+    "CODES",
+    "CONTRACT_VERSION",
+]
+
+#: Version of the ``advise`` contract that :meth:`Dms.step` speaks.
+CONTRACT_VERSION: str = _vfrcas.CONTRACT_VERSION
+
+#: Intruder categories, in the order of the batch's ``categories`` codes.
+CATEGORIES: Tuple[str, ...] = ("powered", "glider", "balloon", "airship", "towing")
+
+#: The names behind the batch's output codes: ``CODES["ra"][k]`` is the advisory of code k,
+#: and so on for ``alert_level``, ``rule``, ``encounter`` and ``phase``.
+CODES: Dict[str, Tuple[str, ...]] = {k: tuple(v) for k, v in _vfrcas.codes()}
+
+Config = Union[None, str, Mapping[str, Any]]
+
+
+def _config(config: Config) -> Tuple[Optional[str], str]:
+    """A configuration as (text, format): TOML text as it is, a mapping as JSON."""
+    if config is None:
+        return None, "toml"
+    if isinstance(config, str):
+        return config, "toml"
+    if isinstance(config, Mapping):
+        return json.dumps(config, allow_nan=False), "json"
+    raise TypeError(
+        f"config: expected None, TOML text or a dict, got {type(config).__name__}"
+    )
+
+
+def default_config() -> str:
+    """The default DMS configuration as TOML text (``vfrcas show config``)."""
+    return _vfrcas.default_config_toml()
+
+
+def _jsonable(x: Any) -> Any:
+    """numpy scalars and arrays in an input as plain Python numbers and lists."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, Mapping):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    return x
+
+
+class Dms:
+    """One ownship's decision-making system: the same code as ``vfrcas advise``.
+
+    ``config`` is ``None`` (the defaults), TOML text, or a dict with the keys of
+    ``vfrcas show config`` (for example ``{"ownship": {"response_delay_s": 5}}``). A bad
+    configuration raises ``ValueError`` naming the key.
+
+    State is kept between :meth:`step` calls: the encounter memory, the manoeuvre in progress,
+    the dead reckoning of intruders that drop out. A bad input raises ``ValueError`` with the
+    CLI's message and changes no state.
+    """
+
+    def __init__(self, config: Config = None) -> None:
+        text, fmt = _config(config)
+        self._session = _vfrcas.Session(text, fmt)
+
+    def step(
+        self,
+        t_s: float,
+        ownship: Mapping[str, Any],
+        intruders: Iterable[Mapping[str, Any]] = (),
+    ) -> Dict[str, Any]:
+        """One decision cycle.
+
+        ``t_s``: cycle time, s (non-decreasing from call to call).
+        ``ownship``: ``{"pos_m": [x north, y east, z up], "vel_m_s": [vx, vy, vz]}``, and
+        optionally ``airspeed_m_s``, ``heading_rad``, ``formation_with``.
+        ``intruders``: ``{"id": str, "pos_m": [...], "vel_m_s": [...]}`` each, and optionally
+        ``category`` (one of :data:`CATEGORIES`).
+
+        Returns the ``advise`` output line as Python objects: ``intruders`` (in priority order,
+        with flags, encounter, range, closure rate, time to collision), ``advisory`` (``ra``,
+        ``rule``, ``encounter``, ``alert_level``, the served ``intruder``) and ``manoeuvre``
+        (``commanded_heading_rad``, ``commanded_heading_rate_rad_s`` for a rate follower,
+        ``plan_heading_rate_rad_s``, ``cross_track_m``; ``None`` when none is flown).
+        """
+        line = {
+            "t_s": _jsonable(t_s),
+            "ownship": _jsonable(ownship),
+            "intruders": _jsonable(list(intruders)),
+        }
+        try:
+            text = json.dumps(line, allow_nan=False)
+        except ValueError as e:
+            raise ValueError(f"input: {e}") from None
+        reply = json.loads(self._session.answer(text))
+        if "error" in reply:
+            raise ValueError(reply["error"])
+        return reply
+
+    def answer(self, line: str) -> Optional[Dict[str, Any]]:
+        """Answers one ``advise`` JSON line as ``vfrcas advise`` would, an error object
+        included (no exception); ``None`` for a blank line."""
+        reply = self._session.answer(line)
+        return None if reply is None else json.loads(reply)
+
+    @property
+    def config(self) -> str:
+        """The configuration in force, as TOML text."""
+        return self._session.config_toml()
+
+
+class BatchOutput:
+    """The output of one :meth:`Batch.step`: numpy arrays of length ``n``.
+
+    Codes index :data:`CODES`; ``intruder`` is the served intruder's slot (-1: none); the
+    command columns are NaN where no manoeuvre is flown, and every column is NaN for an element
+    that did not step (its message is in ``errors``).
+    """
+
+    __slots__ = (
+        "ra",
+        "alert_level",
+        "rule",
+        "encounter",
+        "intruder",
+        "phase",
+        "commanded_heading_rad",
+        "commanded_heading_rate_rad_s",
+        "plan_heading_rate_rad_s",
+        "cross_track_m",
+        "errors",
+    )
+
+    def __init__(self, rows: np.ndarray, errors: List[str]) -> None:
+        def codes(k: int) -> np.ndarray:
+            c = rows[:, k]
+            return np.where(np.isnan(c), -1, c).astype(np.int16)
+
+        self.ra = codes(0)
+        self.alert_level = codes(1)
+        self.rule = codes(2)
+        self.encounter = codes(3)
+        self.intruder = codes(4)
+        self.phase = codes(5)
+        self.commanded_heading_rad = rows[:, 6].copy()
+        self.commanded_heading_rate_rad_s = rows[:, 7].copy()
+        self.plan_heading_rate_rad_s = rows[:, 8].copy()
+        self.cross_track_m = rows[:, 9].copy()
+        self.errors = errors
+
+    def names(self, column: str) -> List[Optional[str]]:
+        """The names of a code column (``"ra"``, ``"alert_level"``, ``"rule"``,
+        ``"encounter"``, ``"phase"``); ``None`` for an element that did not step."""
+        table = CODES[column]
+        return [table[c] if c >= 0 else None for c in getattr(self, column)]
+
+
+class Batch:
+    """``n`` independent DMSs, one ownship each with up to ``slots`` intruders, stepped
+    together from numpy arrays: many aircraft of one simulation (each its own ownship), or many
+    independent encounters. The cycles run without the GIL, on ``threads`` threads.
+
+    An intruder is known by its slot: slot ``j`` of element ``i`` is the same aircraft from
+    one step to the next (its id is ``str(j)``); a NaN position leaves the slot empty this cycle
+    (a track that drops out is dead-reckoned, as in ``vfrcas advise``).
+    """
+
+    def __init__(self, n: int, slots: int = 1, config: Config = None) -> None:
+        if n < 0 or slots < 0:
+            raise ValueError(f"Batch: n = {n} and slots = {slots} must not be negative")
+        text, fmt = _config(config)
+        self._batch = _vfrcas.Batch(n, slots, text, fmt)
+        self.n = n
+        self.slots = slots
+
+    def __len__(self) -> int:
+        return self.n
+
+    def step(
+        self,
+        t_s: Union[float, np.ndarray],
+        own_pos_m: np.ndarray,
+        own_vel_m_s: np.ndarray,
+        intruder_pos_m: np.ndarray,
+        intruder_vel_m_s: np.ndarray,
+        categories: Optional[np.ndarray] = None,
+        threads: Optional[int] = None,
+    ) -> BatchOutput:
+        """One cycle of every element.
+
+        ``t_s``: a time for all, s, or one per element (shape ``(n,)``).
+        ``own_pos_m``, ``own_vel_m_s``: shape ``(n, 3)``, m and m/s (x north, y east, z up).
+        ``intruder_pos_m``, ``intruder_vel_m_s``: shape ``(n, slots, 3)`` (or ``(n, 3)`` with
+        one slot); a slot whose position is NaN is empty this cycle.
+        ``categories``: codes into :data:`CATEGORIES`, shape ``(n, slots)``; default powered.
+        ``threads``: worker threads, default 1 (the elements are split between them).
+        """
+        n, k = self.n, self.slots
+        f64 = np.float64
+        t = np.broadcast_to(np.asarray(t_s, dtype=f64), (n,))
+        own = np.concatenate(
+            [_shaped(own_pos_m, (n, 3), "own_pos_m"), _shaped(own_vel_m_s, (n, 3), "own_vel_m_s")],
+            axis=1,
+        )
+        ip = _shaped(intruder_pos_m, (n, k, 3), "intruder_pos_m")
+        iv = _shaped(intruder_vel_m_s, (n, k, 3), "intruder_vel_m_s")
+        intr = np.concatenate([ip, iv], axis=2)
+        if categories is None:
+            cat = np.zeros((n, k), dtype=np.uint8)
+        else:
+            c = np.asarray(categories)
+            if c.shape != (n, k):
+                raise ValueError(f"categories: expected shape {(n, k)}, got {c.shape}")
+            if c.size and (c.min() < 0 or c.max() >= len(CATEGORIES)):
+                raise ValueError(
+                    f"categories: codes must be 0..{len(CATEGORIES) - 1} ({', '.join(CATEGORIES)})"
+                )
+            cat = c.astype(np.uint8)
+        rows, errors = self._batch.step(
+            np.ascontiguousarray(t, dtype=f64).tobytes(),
+            np.ascontiguousarray(own, dtype=f64).tobytes(),
+            np.ascontiguousarray(intr, dtype=f64).tobytes(),
+            np.ascontiguousarray(cat).tobytes(),
+            1 if threads is None else int(threads),
+        )
+        out = np.frombuffer(rows, dtype=f64).reshape(n, _vfrcas.OUTPUT_COLUMNS)
+        return BatchOutput(out, list(errors))
+
+
+def _shaped(x: np.ndarray, shape: Tuple[int, ...], name: str) -> np.ndarray:
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != shape and len(shape) == 3 and shape[1] == 1 and a.shape == (shape[0], 3):
+        a = a.reshape(shape)
+    if a.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape}, got {a.shape}")
+    return a
+
+
+def eval(
+    config: Config = None,
+    encounters: Optional[int] = None,
+    seed: Optional[int] = None,
+    shard: Optional[Tuple[int, int]] = None,
+    threads: Optional[int] = None,
+) -> Dict[str, Any]:
+    """``vfrcas eval`` on generated encounters: the ``report.json`` as a dict.
+
+    ``config``: an evaluation configuration (the keys of ``eval/example.toml``: ``seed``,
+    ``encounters``, ``[model]``, ``[[configuration]]``, ``[dms]``), TOML text or a dict.
+    ``shard``: ``(k, n)``, the k-th of n shards (1-based), whose reports
+    :func:`merge_reports` joins exactly. ``threads``: default all cores.
+    """
+    text, fmt = _config(config)
+    if shard is not None:
+        shard = (int(shard[0]), int(shard[1]))
+    return json.loads(_vfrcas.eval(text, fmt, encounters, seed, shard, threads))
+
+
+def merge_reports(reports: Sequence[Mapping[str, Any]]) -> Dict[str, Any]:
+    """``vfrcas eval merge``: the shard reports of one run merged exactly."""
+    return json.loads(_vfrcas.merge_reports([json.dumps(r) for r in reports]))
+
+
+def report_table(report: Mapping[str, Any]) -> str:
+    """A report's table as ``vfrcas eval`` prints it."""
+    return _vfrcas.report_table(json.dumps(report))

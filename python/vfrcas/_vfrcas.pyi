@@ -1,0 +1,69 @@
+"""Types of the `vfrcas._vfrcas` extension module (the Rust side of `vfrcas`).
+
+Use the `vfrcas` package's classes (`vfrcas.Dms`, `vfrcas.Batch`, `vfrcas.eval`): these are
+their building blocks, with configurations and reports passed as text.
+"""
+
+from typing import List, Optional, Tuple
+
+#: Version of the `advise` contract.
+CONTRACT_VERSION: str
+#: Columns of a batch output row: ra, alert_level, rule, encounter (codes), served intruder
+#: slot (-1: none), phase (code), commanded heading (rad), commanded heading rate (rad/s, for a
+#: rate follower), the plan's heading rate (rad/s), cross-track distance (m, right positive).
+OUTPUT_COLUMNS: int
+
+def default_config_toml() -> str:
+    """The default DMS configuration as TOML."""
+
+def codes() -> List[Tuple[str, List[str]]]:
+    """The names behind the batch's code columns, in code order."""
+
+class Session:
+    """One DMS answering `advise` JSON lines (the CLI's code and messages)."""
+
+    def __init__(self, config: Optional[str] = None, format: str = "toml") -> None:
+        """`config`: TOML or JSON text (`format`), the keys of `vfrcas show config`; raises
+        ValueError naming a bad key."""
+    def answer(self, line: str) -> Optional[str]:
+        """The answer to one line as JSON text (an `error` object for a bad line, which
+        changes no state); None for a blank line."""
+    def config_toml(self) -> str:
+        """The configuration in force, as TOML."""
+
+class Batch:
+    """`n` independent DMSs with `slots` intruder slots each."""
+
+    def __init__(
+        self, n: int, slots: int, config: Optional[str] = None, format: str = "toml"
+    ) -> None: ...
+    def step(
+        self,
+        t_s: bytes,
+        own: bytes,
+        intruders: bytes,
+        categories: bytes,
+        threads: int = 1,
+    ) -> Tuple[bytes, List[str]]:
+        """One cycle of every element from native-endian float64 bytes: `t_s` (n), `own`
+        (n x 6: position m and velocity m/s, x north, y east, z up), `intruders` (n x slots x
+        6, a NaN position for an empty slot) and uint8 `categories` (n x slots). Returns the
+        output rows (n x OUTPUT_COLUMNS float64 bytes; NaN for an element that did not step)
+        and the errors, `element i: ...`."""
+    def __len__(self) -> int: ...
+
+def eval(
+    config: Optional[str] = None,
+    format: str = "toml",
+    encounters: Optional[int] = None,
+    seed: Optional[int] = None,
+    shard: Optional[Tuple[int, int]] = None,
+    threads: Optional[int] = None,
+) -> str:
+    """`vfrcas eval` on generated encounters: the report as JSON text."""
+
+def merge_reports(reports: List[str]) -> str:
+    """`vfrcas eval merge`: shard reports (JSON texts) merged exactly."""
+
+def report_table(report: str) -> str:
+    """A report's table as `vfrcas eval` prints it."""
