@@ -4,16 +4,17 @@ with BlueSky's MVP and with no resolution at all.
     python3 python/harness/bluesky_reso.py [--modes vfrcas mvp off] [SCENARIO ...]
 
 Importing this module registers the method: `RESO VFRCAS` then selects it in any BlueSky
-session (a plugin file can import it too). Each aircraft runs its own DMS (one element of a
+session; copied into BlueSky's plugin folder it is a plugin (`PLUGIN LOAD VFRCAS`). Each aircraft runs its own DMS (one element of a
 `vfrcas.Batch`) against every other aircraft; a DMS that flies a manoeuvre hands its
 `commanded_heading_rad` to BlueSky's autopilot as the ASAS track (BlueSky turns at its own bank,
 25 degrees by default, which the DMS is configured with), and the aircraft is back on its own
 autopilot once the DMS has captured its original track again.
 
-The volume: BlueSky's default protected zone (5 NM / 1000 ft) is airliner scale; the scenarios
-here are light aircraft (C172 at 90-130 kt, 3000 ft), so BlueSky's zone is set to vfrcas's
-default `small_uas` well clear, 2000 ft (0.33 NM) and 250 ft, for every mode: BlueSky's
-conflicts and losses of separation are counted on the volume vfrcas keeps.
+The aircraft: BlueSky's OpenAP performance has no light aircraft (its C172 is an E190, with a
+140 kt minimum speed), so the scenarios fly E190s at 150-220 kt and 3000 ft. The volume:
+BlueSky's default protected zone (5 NM / 1000 ft) is airliner en-route scale; BlueSky's zone is
+set to vfrcas's default `small_uas` well clear, 2000 ft (0.33 NM) and 250 ft, for every mode:
+BlueSky's conflicts and losses of separation are counted on the volume vfrcas keeps.
 
 Reported per scenario and mode: conflicts and losses of separation (BlueSky's own detection,
 unique pairs), the closest approach, the extra distance flown (the path length beyond the
@@ -43,12 +44,20 @@ FT = 0.3048
 NM = 1852.0
 KT = NM / 3600.0
 LAT0, LON0 = 52.0, 4.0
+#: The aircraft type (see the module's doc).
+ACTYPE = "E190"
 #: The DMS plans with BlueSky's default bank.
 BANK_DEG = 25.0
 DMS_CONFIG = {"ownship": {"limits": {"max_bank_rad": math.radians(BANK_DEG)}}}
 #: BlueSky's protected zone: the small-UAS well clear.
 ZONE_NM = 609.6 / NM
 ZONE_FT = 250.0
+
+
+def init_plugin():
+    """BlueSky's plugin entry point: with this file in BlueSky's plugin folder, `PLUGIN LOAD
+    VFRCAS` then `RESO VFRCAS` (importing the module is enough to register the method)."""
+    return {"plugin_name": "VFRCAS", "plugin_type": "sim"}
 
 
 class Vfrcas(ConflictResolution):
@@ -140,17 +149,17 @@ def circle(n: int, radius_m: float, kts: float) -> List[Aircraft]:
 def random_traffic(n: int, side_m: float, seed: int) -> List[Aircraft]:
     rng = np.random.default_rng(seed)
     return [Aircraft(f"R{k}", *rng.uniform(-side_m / 2, side_m / 2, 2),
-                     float(rng.uniform(0, 360)), float(rng.uniform(90, 130)))
+                     float(rng.uniform(0, 360)), float(rng.uniform(150, 220)))
             for k in range(n)]
 
 
 #: name -> (aircraft, simulated seconds)
 SCENARIOS = {
-    "head_on": (pair(0, 100, 180, 100, 120, offset_m=60.0), 300.0),
-    "crossing": (pair(0, 100, 270, 100, 120), 300.0),
-    "overtaking": ([Aircraft("A1", -2500.0, 0.0, 0.0, 130.0),
-                    Aircraft("A2", 0.0, 40.0, 0.0, 90.0)], 500.0),
-    "super_conflict_8": (circle(8, 6000.0, 100.0), 400.0),
+    "head_on": (pair(0, 150, 180, 150, 120, offset_m=60.0), 300.0),
+    "crossing": (pair(0, 150, 270, 150, 120), 300.0),
+    "overtaking": ([Aircraft("A1", -3000.0, 0.0, 0.0, 220.0),
+                    Aircraft("A2", 0.0, 40.0, 0.0, 150.0)], 300.0),
+    "super_conflict_8": (circle(8, 8000.0, 150.0), 400.0),
     "random_20": (random_traffic(20, 30000.0, 1), 600.0),
     "random_40": (random_traffic(40, 30000.0, 2), 600.0),
 }
@@ -210,7 +219,7 @@ def run(name: str, mode: str) -> Dict:
     bs.stack.stack({"vfrcas": "RESO VFRCAS", "mvp": "RESO MVP", "off": "RESO OFF"}[mode])
     for a in aircraft:
         lat, lon = ll(a.north_m, a.east_m)
-        bs.stack.stack(f"CRE {a.id} C172 {lat:.7f} {lon:.7f} {a.heading_deg:.2f} 3000 {a.kts:.1f}")
+        bs.stack.stack(f"CRE {a.id} {ACTYPE} {lat:.7f} {lon:.7f} {a.heading_deg:.2f} 3000 {a.kts:.1f}")
     bs.stack.process()
     # the zone (as ZONER and ZONEDH would set it: stacked here they came too late)
     bs.traf.cd.setrpz(ZONE_NM)
