@@ -261,11 +261,12 @@ def run(name: str, mode: str) -> Dict:
             dd[np.arange(len(xs)), np.arange(len(xs))] = np.inf
             closest = min(closest, float(dd.min()))
     wall = time.perf_counter() - t0
-    extra = 0.0
+    extra_by = {}
     for k, (n0, e0, h0) in start_pos.items():
         n1, e1, _ = last[k]
         along = (n1 - n0) * math.cos(math.radians(h0)) + (e1 - e0) * math.sin(math.radians(h0))
-        extra += path[k] - along
+        extra_by[k] = path[k] - along
+    extra = sum(extra_by.values())
     gw_right = gw = so = so_turned = 0
     for a in aircraft:
         if a.id in turned:
@@ -292,6 +293,9 @@ def run(name: str, mode: str) -> Dict:
         "give_way_right": gw_right,
         "stand_on_turns": so_turned,
         "wall_s_per_sim_hour": wall / duration * 3600.0,
+        "extra_distance_by_aircraft_m": extra_by,
+        "first_turns": getattr(ConflictResolution.selected(), "first_turn", None)
+        if mode == "vfrcas" else None,
     }
 
 
