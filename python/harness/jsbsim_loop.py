@@ -28,7 +28,8 @@ import json
 import math
 import os
 import sys
-from dataclasses import dataclass, field
+import tempfile
+from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
 
 import jsbsim
@@ -139,8 +140,11 @@ def aircraft(model: str, north_m: float, east_m: float, h_m: float, heading_deg:
              kts: float):
     fdm = jsbsim.FGFDMExec(None)
     fdm.set_debug_level(0)
+    # the c172x asks for a CSV log: into the temporary folder, not the working directory
+    fdm.set_output_path(tempfile.gettempdir())
     if not fdm.load_model(model):
         raise RuntimeError(f"JSBSim has no model {model}")
+    fdm.disable_output()
     lat, lon = to_latlon(north_m, east_m)
     fdm["ic/h-sl-ft"] = h_m / FT
     fdm["ic/vc-kts"] = kts
@@ -148,6 +152,7 @@ def aircraft(model: str, north_m: float, east_m: float, h_m: float, heading_deg:
     fdm["ic/lat-geod-deg"] = lat
     fdm["ic/long-gc-deg"] = lon
     fdm.run_ic()
+    fdm.disable_output()
     return fdm
 
 
