@@ -81,10 +81,13 @@ class Vfrcas(ConflictResolution):
         if n == 0:
             return
         ids = list(ownship.id)
-        if ids != self._ids:
-            # a new traffic set: DMSs afresh (state is per aircraft and slot)
+        if self._batch is None:
             self._batch = vfrcas.Batch(n, n, DMS_CONFIG)
-            self._ids = ids
+        elif ids != self._ids:
+            # aircraft created or deleted: each keeps its DMS, a new one gets a fresh DMS
+            where = {a: k for k, a in enumerate(self._ids)}
+            self._batch.rearrange([where.get(a, -1) for a in ids])
+        self._ids = ids
         lat0 = math.radians(LAT0)
         pos = np.stack([np.radians(ownship.lat - LAT0) * R_EARTH_M,
                         np.radians(ownship.lon - LON0) * R_EARTH_M * math.cos(lat0),
@@ -93,7 +96,7 @@ class Vfrcas(ConflictResolution):
         ipos = np.broadcast_to(pos, (n, n, 3)).copy()
         ipos[np.arange(n), np.arange(n)] = np.nan  # an aircraft is not its own intruder
         ivel = np.broadcast_to(vel, (n, n, 3)).copy()
-        out = self._batch.step(bs.sim.simt, pos, vel, ipos, ivel)
+        out = self._batch.step(bs.sim.simt, pos, vel, ipos, ivel, intruder_ids=ids)
         if out.errors:
             raise RuntimeError("; ".join(out.errors))
         cmd = ~np.isnan(out.commanded_heading_rad)

@@ -193,8 +193,20 @@ struct Element {
 struct Batch {
     /// In a mutex only to make the class `Sync`, as [`Session::inner`].
     elements: Mutex<Vec<Element>>,
-    slots: usize,
+    /// The ids of the slots of a step given none, `"0"`, `"1"`, ...
     ids: Vec<String>,
+    /// The configuration of every element (a new one from [`Batch::rearrange`] too).
+    config: DmsConfig,
+}
+
+impl Batch {
+    fn element(cfg: &DmsConfig) -> PyResult<Element> {
+        Ok(Element {
+            dms: Dms::new(cfg.clone()).map_err(|e| PyValueError::new_err(e.to_string()))?,
+            out: CycleOutput::default(),
+            intruders: Vec::new(),
+        })
+    }
 }
 
 /// What one element's cycle reads: its time, ownship and intruder rows, categories.
@@ -267,26 +279,55 @@ impl Batch {
     fn new(n: usize, slots: usize, config: Option<&str>, format: &str) -> PyResult<Self> {
         let cfg = config_from(config, format)?;
         let elements = (0..n)
-            .map(|_| {
-                Ok(Element {
-                    dms: Dms::new(cfg.clone()).map_err(|e| PyValueError::new_err(e.to_string()))?,
-                    out: CycleOutput::default(),
-                    intruders: Vec::with_capacity(slots),
-                })
-            })
+            .map(|_| Self::element(&cfg))
             .collect::<PyResult<Vec<_>>>()?;
         Ok(Self {
             elements: Mutex::new(elements),
-            slots,
             ids: (0..slots).map(|j| j.to_string()).collect(),
+            config: cfg,
         })
+    }
+
+    /// Rearranges the elements: element `k` becomes the old element `order[k]` (its DMS with
+    /// its state), or a new DMS where `order[k]` is negative; the others are dropped. For a
+    /// traffic set that changes: aircraft created and deleted.
+    fn rearrange(&mut self, order: Vec<i64>) -> PyResult<()> {
+        let elements = self
+            .elements
+            .get_mut()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let n = elements.len();
+        let mut seen = vec![false; n];
+        for &o in &order {
+            if o >= 0 {
+                let i = usize::try_from(o).unwrap_or(usize::MAX);
+                if i >= n || std::mem::replace(&mut seen[i], true) {
+                    return Err(PyValueError::new_err(format!(
+                        "rearrange: {o} is not an element of the {n}, or comes twice"
+                    )));
+                }
+            }
+        }
+        let mut old: Vec<Option<Element>> =
+            std::mem::take(elements).into_iter().map(Some).collect();
+        for &o in &order {
+            let e = match usize::try_from(o) {
+                Ok(i) => old[i].take().expect("checked above"),
+                Err(_) => Self::element(&self.config)?,
+            };
+            elements.push(e);
+        }
+        Ok(())
     }
 
     /// Steps every element: `t_s` (n float64), `own` (n x 6: position m, velocity m/s),
     /// `intruders` (n x slots x 6, a NaN position for an empty slot), `categories` (n x slots
-    /// uint8 codes), on `threads` threads. Returns the output rows (n x 10 float64, as bytes)
-    /// and the errors (`element i: ...`) of the elements that did not step.
-    #[pyo3(signature = (t_s, own, intruders, categories, threads=1))]
+    /// uint8 codes), on `threads` threads; `ids` names the slots (the same aircraft in every
+    /// element's slot j; default `"0"`, `"1"`, ... for the batch's `slots`). Returns the output
+    /// rows (n x 10 float64, as bytes) and the errors (`element i: ...`) of the elements that
+    /// did not step.
+    #[pyo3(signature = (t_s, own, intruders, categories, threads=1, ids=None))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -295,13 +336,15 @@ impl Batch {
         intruders: &[u8],
         categories: &[u8],
         threads: usize,
+        ids: Option<Vec<String>>,
     ) -> PyResult<(Bound<'py, PyBytes>, Vec<String>)> {
         let elements = self
             .elements
             .get_mut()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         let n = elements.len();
-        let slots = self.slots;
+        let ids = ids.as_ref().unwrap_or(&self.ids);
+        let slots = ids.len();
         let t = floats(t_s, n, "t_s")?;
         let o = floats(own, n * 6, "own")?;
         let it = floats(intruders, n * slots * 6, "intruders")?;
@@ -320,7 +363,6 @@ impl Batch {
             slots,
         };
         let mut rows = vec![f64::NAN; n * OUTPUT_COLUMNS];
-        let ids = &self.ids;
         let errors = py.detach(|| {
             let chunk = n.div_ceil(threads.clamp(1, 64)).max(1);
             let mut errors = Vec::new();

@@ -130,3 +130,55 @@ def test_shapes_and_codes_are_checked():
                  np.array([[-40.0, 0, 0]] * 2))
     assert out.names("ra") == ["right_right", "right_right"]
     assert len(b) == 2
+
+
+def test_aircraft_that_come_and_go_keep_their_dms():
+    """Three aircraft, each its own ownship and the others' intruder, in one batch named by
+    id; one is deleted and a fourth created half way: the others' DMSs keep their state and
+    each answers as its own `vfrcas.Dms` fed the same traffic."""
+    start = {  # id: (north m, east m, heading rad, speed m/s)
+        "A": (0.0, 0.0, 0.0, 50.0),
+        "B": (5000.0, 100.0, math.pi, 50.0),
+        "C": (2500.0, 2500.0, -math.pi / 2, 50.0),
+        "D": (-4000.0, -300.0, 0.2, 60.0),
+    }
+
+    def state(a, t):
+        n, e, h, v = start[a]
+        vel = [v * math.cos(h), v * math.sin(h), 0.0]
+        return [n + vel[0] * t, e + vel[1] * t, 1000.0], vel
+
+    alive = lambda t: ["A", "B", "C"] if t < 20 else ["A", "C", "D"]
+    batch = vfrcas.Batch(3, 3)
+    single = {a: vfrcas.Dms() for a in start}
+    ids_before = None
+    advised = set()
+    for k in range(60):
+        t = 1.0 * k
+        ids = alive(t)
+        if ids_before is not None and ids != ids_before:
+            where = {a: i for i, a in enumerate(ids_before)}
+            batch.rearrange([where.get(a, -1) for a in ids])
+        ids_before = ids
+        n = len(ids)
+        pos = np.array([state(a, t)[0] for a in ids])
+        vel = np.array([state(a, t)[1] for a in ids])
+        ip = np.broadcast_to(pos, (n, n, 3)).copy()
+        ip[np.arange(n), np.arange(n)] = np.nan
+        iv = np.broadcast_to(vel, (n, n, 3)).copy()
+        out = batch.step(t, pos, vel, ip, iv, intruder_ids=ids)
+        assert out.errors == []
+        for i, a in enumerate(ids):
+            others = [{"id": b, "pos_m": state(b, t)[0], "vel_m_s": state(b, t)[1]}
+                      for b in ids if b != a]
+            want = single[a].step(t, {"pos_m": state(a, t)[0], "vel_m_s": state(a, t)[1]},
+                                  others)["advisory"]
+            assert out.names("ra")[i] == want["ra"], (t, a)
+            assert out.names("rule")[i] == want["rule"], (t, a)
+            served = None if out.intruder[i] < 0 else ids[out.intruder[i]]
+            assert served == want["intruder"] or want["intruder_coasting"], (t, a)
+            advised.add((a, want["ra"]))
+    assert len(batch) == 3
+    assert any(ra != "none" for a, ra in advised if a == "A")
+    with pytest.raises(ValueError, match="rearrange"):
+        batch.rearrange([0, 0, 1])

@@ -192,9 +192,11 @@ class Batch:
     together from numpy arrays: many aircraft of one simulation (each its own ownship), or many
     independent encounters. The cycles run without the GIL, on ``threads`` threads.
 
-    An intruder is known by its slot: slot ``j`` of element ``i`` is the same aircraft from
-    one step to the next (its id is ``str(j)``); a NaN position leaves the slot empty this cycle
-    (a track that drops out is dead-reckoned, as in ``vfrcas advise``).
+    An intruder is known by its id: by default slot ``j`` is id ``str(j)`` in every element;
+    with ``intruder_ids`` a step names its slots (the same aircraft in slot ``j`` of every
+    element), and the slots may change from one step to the next. A NaN position leaves a slot
+    empty this cycle (a track that drops out is dead-reckoned, as in ``vfrcas advise``). When
+    ownships come and go, :meth:`rearrange` keeps each one's DMS with its state.
     """
 
     def __init__(self, n: int, slots: int = 1, config: Config = None) -> None:
@@ -208,6 +210,15 @@ class Batch:
     def __len__(self) -> int:
         return self.n
 
+    def rearrange(self, order: Sequence[int]) -> None:
+        """Element ``k`` becomes the old element ``order[k]``, its DMS and its state, or a new
+        DMS where ``order[k]`` is negative; the old elements left out are dropped. For a
+        traffic set that changes: ``order = [old_ids.index(a) if a in old_ids else -1 for a in
+        new_ids]``."""
+        order = [int(o) for o in order]
+        self._batch.rearrange(order)
+        self.n = len(order)
+
     def step(
         self,
         t_s: Union[float, np.ndarray],
@@ -217,6 +228,7 @@ class Batch:
         intruder_vel_m_s: np.ndarray,
         categories: Optional[np.ndarray] = None,
         threads: Optional[int] = None,
+        intruder_ids: Optional[Sequence[str]] = None,
     ) -> BatchOutput:
         """One cycle of every element.
 
@@ -226,8 +238,12 @@ class Batch:
         one slot); a slot whose position is NaN is empty this cycle.
         ``categories``: codes into :data:`CATEGORIES`, shape ``(n, slots)``; default powered.
         ``threads``: worker threads, default 1 (the elements are split between them).
+        ``intruder_ids``: the ids of this step's slots (``slots`` is then their number); the
+        output's ``intruder`` indexes them.
         """
-        n, k = self.n, self.slots
+        n = self.n
+        ids = None if intruder_ids is None else [str(i) for i in intruder_ids]
+        k = self.slots if ids is None else len(ids)
         f64 = np.float64
         t = np.broadcast_to(np.asarray(t_s, dtype=f64), (n,))
         own = np.concatenate(
@@ -254,6 +270,7 @@ class Batch:
             np.ascontiguousarray(intr, dtype=f64).tobytes(),
             np.ascontiguousarray(cat).tobytes(),
             1 if threads is None else int(threads),
+            ids,
         )
         out = np.frombuffer(rows, dtype=f64).reshape(n, _vfrcas.OUTPUT_COLUMNS)
         return BatchOutput(out, list(errors))

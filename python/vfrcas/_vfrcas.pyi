@@ -44,12 +44,17 @@ class Batch:
         intruders: bytes,
         categories: bytes,
         threads: int = 1,
+        ids: Optional[List[str]] = None,
     ) -> Tuple[bytes, List[str]]:
         """One cycle of every element from native-endian float64 bytes: `t_s` (n), `own`
         (n x 6: position m and velocity m/s, x north, y east, z up), `intruders` (n x slots x
         6, a NaN position for an empty slot) and uint8 `categories` (n x slots). Returns the
         output rows (n x OUTPUT_COLUMNS float64 bytes; NaN for an element that did not step)
-        and the errors, `element i: ...`."""
+        and the errors, `element i: ...`. `ids` names the slots (default "0", "1", ... for
+        the `slots` of the constructor)."""
+    def rearrange(self, order: List[int]) -> None:
+        """Element k becomes the old element order[k] (with its state), or a new DMS where
+        order[k] is negative."""
     def __len__(self) -> int: ...
 
 def eval(
