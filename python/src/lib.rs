@@ -28,8 +28,12 @@ fn config_from(text: Option<&str>, format: &str) -> PyResult<DmsConfig> {
         "toml" => vfrcas_formats::config::parse_dms_config(text, "config")
             .map_err(|e| PyValueError::new_err(e.to_string())),
         "json" => {
-            let cfg: DmsConfig = serde_json::from_str(text)
-                .map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
+            // a dict from Python: the position in its JSON text would only confuse
+            let cfg: DmsConfig = serde_json::from_str(text).map_err(|e| {
+                let m = e.to_string();
+                let m = m.split(" at line ").next().unwrap_or(&m).to_string();
+                PyValueError::new_err(format!("config: {m}"))
+            })?;
             cfg.validate()
                 .map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
             Ok(cfg)

@@ -124,8 +124,10 @@ def test_not_a_number_is_a_clear_error():
      ({"manoeuvre": {"manoeuvre_time_s": 1e9}}, "manoeuvre.manoeuvre_time_s")],
 )
 def test_a_bad_configuration_names_the_key(config, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=message) as e:
         vfrcas.Dms(config)
+    if isinstance(config, dict):
+        assert "line 1 column" not in str(e.value)
 
 
 def test_a_configuration_from_a_dict_or_toml():
