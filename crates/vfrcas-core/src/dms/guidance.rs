@@ -173,15 +173,10 @@ impl PublishedRates {
         (limits, speed_m_s): (&AircraftLimits, f64),
         delay_s: f64,
     ) {
-        let model = self.rates.back().map_or(Roll::default(), |p| {
-            fly_rate(
-                &self.limits,
-                p.speed_m_s,
-                p.model,
-                p.rate_rad_s,
-                t_s - p.t_s,
-            )
-        });
+        let model = self
+            .rates
+            .back()
+            .map_or(Roll::default(), |p| self.held(p, t_s));
         if self.limits != *limits {
             self.limits = limits.clone();
         }
@@ -238,6 +233,17 @@ impl PublishedRates {
         self.turned_rad(t_s - delay_s, t_s, t_s)
     }
 
+    /// The model follower at `until_s` after `p`'s command, held since its time.
+    fn held(&self, p: &Published, until_s: f64) -> Roll {
+        fly_rate(
+            &self.limits,
+            p.speed_m_s,
+            p.model,
+            p.rate_rad_s,
+            until_s - p.t_s,
+        )
+    }
+
     /// The model follower's heading at `at_s` (at most `t_s`, the cycle now, until which the
     /// last command is held), rad; `None` before the first command kept.
     fn model_heading_rad(&self, at_s: f64, t_s: f64) -> Option<f64> {
@@ -245,17 +251,7 @@ impl PublishedRates {
         let p = &self.rates[k];
         let (end_t, end) = match self.rates.get(k + 1) {
             Some(q) => (q.t_s, q.model.heading_rad),
-            None => (
-                t_s,
-                fly_rate(
-                    &self.limits,
-                    p.speed_m_s,
-                    p.model,
-                    p.rate_rad_s,
-                    t_s - p.t_s,
-                )
-                .heading_rad,
-            ),
+            None => (t_s, self.held(p, t_s).heading_rad),
         };
         let span = end_t - p.t_s;
         Some(if span > 0.0 {
