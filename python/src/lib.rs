@@ -28,20 +28,29 @@ fn config_from(text: Option<&str>, format: &str) -> PyResult<DmsConfig> {
         "toml" => vfrcas_formats::config::parse_dms_config(text, "config")
             .map_err(|e| PyValueError::new_err(e.to_string())),
         "json" => {
-            // a dict from Python: the position in its JSON text would only confuse
-            let cfg: DmsConfig = serde_json::from_str(text).map_err(|e| {
-                let m = e.to_string();
-                let m = m.split(" at line ").next().unwrap_or(&m).to_string();
-                PyValueError::new_err(format!("config: {m}"))
-            })?;
+            let cfg: DmsConfig = from_json(text)?;
             cfg.validate()
                 .map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
             Ok(cfg)
         }
-        other => Err(PyValueError::new_err(format!(
-            "config format {other:?}: expected \"toml\" or \"json\""
-        ))),
+        other => Err(bad_format(other)),
     }
+}
+
+/// A configuration from JSON text (a dict from Python): the position in that text would only
+/// confuse, so the message is the parser's without it.
+fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> PyResult<T> {
+    serde_json::from_str(text).map_err(|e| {
+        let m = e.to_string();
+        let m = m.split(" at line ").next().unwrap_or(&m).to_string();
+        PyValueError::new_err(format!("config: {m}"))
+    })
+}
+
+fn bad_format(format: &str) -> PyErr {
+    PyValueError::new_err(format!(
+        "config format {format:?}: expected \"toml\" or \"json\""
+    ))
 }
 
 /// The default configuration as TOML (`vfrcas show config`).
@@ -431,13 +440,8 @@ fn eval(
         (None, _) => ev::EvalConfig::default(),
         (Some(t), "toml") => toml::from_str::<ev::EvalConfig>(t)
             .map_err(|e| PyValueError::new_err(format!("config: {}", e.to_string().trim_end())))?,
-        (Some(t), "json") => serde_json::from_str::<ev::EvalConfig>(t)
-            .map_err(|e| PyValueError::new_err(format!("config: {e}")))?,
-        (Some(_), other) => {
-            return Err(PyValueError::new_err(format!(
-                "config format {other:?}: expected \"toml\" or \"json\""
-            )))
-        }
+        (Some(t), "json") => from_json::<ev::EvalConfig>(t)?,
+        (Some(_), other) => return Err(bad_format(other)),
     };
     if let Some(n) = encounters {
         cfg.encounters = n;
