@@ -1,27 +1,12 @@
 """`RESO VFRCAS` in BlueSky (python/harness/bluesky_reso.py), run headless beside MVP and no
 resolution at all, with BlueSky's zone set to the small-UAS well clear (2000 ft / 250 ft)."""
 
-import importlib.util
-import os
-import pathlib
-import sys
-
 import pytest
-
-HARNESS = pathlib.Path(__file__).resolve().parents[1] / "harness" / "bluesky_reso.py"
 
 
 @pytest.fixture(scope="module")
-def harness():
-    if importlib.util.find_spec("bluesky") is None:
-        if os.environ.get("VFRCAS_REQUIRE_CLIENTS"):
-            pytest.fail("bluesky-simulator is not installed")
-        pytest.skip("bluesky-simulator is not installed")
-    spec = importlib.util.spec_from_file_location("bluesky_reso", HARNESS)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # its dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
+def harness(harness_loader):
+    return harness_loader("bluesky_reso", "bluesky", "bluesky-simulator")
 
 
 def test_a_head_on_pair_in_each_mode(harness):

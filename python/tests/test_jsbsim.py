@@ -1,27 +1,12 @@
 """Closed loops flown by JSBSim (python/harness/jsbsim_loop.py): a C172 on its own autopilot
 following the DMS's `commanded_heading_rate_rad_s`, against JSBSim intruders."""
 
-import importlib.util
-import os
-import pathlib
-import sys
-
 import pytest
-
-HARNESS = pathlib.Path(__file__).resolve().parents[1] / "harness" / "jsbsim_loop.py"
 
 
 @pytest.fixture(scope="module")
-def harness():
-    if importlib.util.find_spec("jsbsim") is None:
-        if os.environ.get("VFRCAS_REQUIRE_CLIENTS"):
-            pytest.fail("jsbsim is not installed")
-        pytest.skip("jsbsim is not installed")
-    spec = importlib.util.spec_from_file_location("jsbsim_loop", HARNESS)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # its dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
+def harness(harness_loader):
+    return harness_loader("jsbsim_loop", "jsbsim", "jsbsim")
 
 
 @pytest.mark.parametrize("name", ["head_on_glider", "converging_left_c172", "balloon"])
