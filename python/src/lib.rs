@@ -7,6 +7,11 @@
 //!   buffers, passed as bytes: the stable ABI has no buffer protocol before Python 3.11),
 //!   without the GIL and on several threads.
 //! - [`eval`] and [`merge_reports`]: `vfrcas eval` and `vfrcas eval merge`, the report as JSON.
+//! - [`simulation`]: `vfrcas simulate` on a shipped scenario or a scenario's text.
+//! - [`planner::PlannerSession`]: the Section 7 planner (and its DMS) for a loop of one's own.
+
+mod planner;
+mod simulation;
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -513,6 +518,9 @@ fn _vfrcas(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eval, m)?)?;
     m.add_function(wrap_pyfunction!(merge_reports, m)?)?;
     m.add_function(wrap_pyfunction!(report_table, m)?)?;
+    m.add_class::<planner::PlannerSession>()?;
+    m.add_function(wrap_pyfunction!(simulation::shipped_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add("CONTRACT_VERSION", vfrcas_formats::advise::CONTRACT_VERSION)?;
     m.add("OUTPUT_COLUMNS", OUTPUT_COLUMNS)?;
     Ok(())

@@ -1,5 +1,6 @@
 """vfrcas from Python: the collision avoidance system's decision-making system (DMS), a batch
-of DMSs over numpy arrays, and the Monte Carlo evaluation.
+of DMSs over numpy arrays, the shipped scenarios flown closed loop (the paper's manoeuvres and
+its Section 7 planner), and the Monte Carlo evaluation.
 
 Frames and units are those of ``vfrcas advise`` (interface.md): positions in metres in a local
 frame with x north, y east and z up; velocities in m/s in the same frame; headings in radians
@@ -15,7 +16,10 @@ from north, positive to the right (clockwise seen from above); times in seconds.
 
 from __future__ import annotations
 
+import csv
+import io
 import json
+import os
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -29,6 +33,10 @@ __all__ = [
     "eval",
     "merge_reports",
     "report_table",
+    "Planner",
+    "scenarios",
+    "simulate",
+    "Simulation",
     "default_config",
     "CATEGORIES",
     "CODES",
@@ -313,3 +321,193 @@ def merge_reports(reports: Sequence[Mapping[str, Any]]) -> Dict[str, Any]:
 def report_table(report: Mapping[str, Any]) -> str:
     """A report's table as ``vfrcas eval`` prints it."""
     return _vfrcas.report_table(json.dumps(report))
+
+
+def scenarios() -> Dict[str, str]:
+    """The shipped scenarios (``vfrcas show NAME``): name (without ``.toml``) to TOML text, the
+    DMS scenarios then the planner scenarios (``kind = "planner"``)."""
+    return {n[: -len(".toml")] if n.endswith(".toml") else n: t
+            for n, t in _vfrcas.shipped_scenarios()}
+
+
+class Simulation:
+    """A scenario flown closed loop (``vfrcas simulate``).
+
+    ``summary``: ``summary.json`` as a dict (interface.md: the pairs' closest approaches, the
+    advisories, the manoeuvres, the checks of the scenario's expectations and
+    ``checks_passed``). ``table``: the terminal table. ``history_csv``: ``history.csv``, one
+    row per aircraft every 0.1 s; :meth:`history` gives it as numpy arrays.
+    """
+
+    def __init__(self, summary: Dict[str, Any], history_csv: str, table: str) -> None:
+        self.summary = summary
+        self.history_csv = history_csv
+        self.table = table
+
+    @property
+    def name(self) -> str:
+        return self.summary["scenario"]
+
+    @property
+    def checks_passed(self) -> bool:
+        return bool(self.summary["checks_passed"])
+
+    def history(self) -> Dict[str, Dict[str, Any]]:
+        """The history per aircraft id: column name to a float64 array (``t_s``, ``x_m``
+        north, ``y_m`` east, ``z_m`` up, ``heading_rad``, ...), the text columns (``ra``,
+        ``manoeuvre``) as lists of str. A planner scenario's only aircraft is ``uav``."""
+        rows = list(csv.reader(io.StringIO(self.history_csv)))
+        head, body = rows[0], rows[1:]
+        by_aircraft: Dict[str, List[List[str]]] = {}
+        if "aircraft" in head:
+            k = head.index("aircraft")
+            for r in body:
+                by_aircraft.setdefault(r[k], []).append(r)
+        else:
+            by_aircraft["uav"] = body
+        text = {"aircraft", "ra", "manoeuvre"}
+        out: Dict[str, Dict[str, Any]] = {}
+        for ident, rs in by_aircraft.items():
+            cols: Dict[str, Any] = {}
+            for j, name in enumerate(head):
+                if name == "aircraft":
+                    continue
+                column = [r[j] for r in rs]
+                cols[name] = column if name in text else np.array(column, dtype=np.float64)
+            out[ident] = cols
+        return out
+
+    def __repr__(self) -> str:
+        return f"<vfrcas.Simulation {self.name!r} checks_passed={self.checks_passed}>"
+
+
+def simulate(scenario: Union[str, "os.PathLike[str]"],
+             out: Optional[Union[str, "os.PathLike[str]"]] = None) -> Simulation:
+    """``vfrcas simulate``: flies a scenario closed loop and returns the :class:`Simulation`.
+
+    ``scenario``: the name of a shipped scenario (:func:`scenarios`, e.g. ``"paper-6-1-rsl"``),
+    a path to a scenario file (a ``PathLike``, or a str naming a file that exists), or a
+    scenario's TOML text. ``out``: a folder to write every output into (``history.csv``,
+    ``summary.json``, the SVG plots), as ``vfrcas simulate --out`` does.
+
+    A scenario that cannot be read or run raises ``ValueError`` with the CLI's message (what
+    and where); a folder that cannot be written raises ``OSError``.
+    """
+    shipped = scenarios()
+    if isinstance(scenario, os.PathLike) or (
+        isinstance(scenario, str) and scenario not in shipped
+        and "\n" not in scenario and os.path.isfile(scenario)
+    ):
+        origin = os.fspath(scenario)
+        with open(origin, encoding="utf-8") as f:
+            text = f.read()
+    elif isinstance(scenario, str):
+        name = scenario[: -len(".toml")] if scenario.endswith(".toml") else scenario
+        if name in shipped:
+            origin, text = name, shipped[name]
+        elif "=" in scenario:
+            origin, text = "<scenario text>", scenario
+        else:
+            raise ValueError(f"no shipped scenario {scenario!r} and no such file; one of: "
+                             + ", ".join(shipped))
+    else:
+        raise TypeError(f"scenario: expected a name, a path or TOML text, got "
+                        f"{type(scenario).__name__}")
+    summary, history, table = _vfrcas.simulate(
+        text, origin, None if out is None else os.fspath(out))
+    return Simulation(json.loads(summary), history, table)
+
+
+class Planner:
+    """The local trajectory planner of Section 7 for a loop of one's own: every
+    ``replan_period_s`` it solves the finite-horizon problem (eq. 39-42) from the aircraft's
+    actual state, and between re-plans :meth:`command` gives the flatness inverse's inputs
+    (eq. 32-38). With ``dms``, the DMS runs too (:meth:`dms_cycle`, every 0.2 s), and while it
+    flies a manoeuvre the planner tracks the manoeuvre's profile instead of the mission.
+
+    ``initial``: the state it starts in, a dict ``pos_m`` ([x north, y east, z up] m),
+    ``speed_m_s`` (airspeed), ``heading_rad`` (from north, clockwise) and ``flight_path_rad``
+    (climbing positive, default 0). ``config``: the ``[planner]`` keys of a planner scenario
+    (``horizon_s``, ``replan_period_s``, ``weights``, ...), a dict; None for the paper's.
+    ``aircraft``: ``"aerosonde"`` (Section 8's UAV) or a dict of the point-mass parameters
+    (``mass_kg``, ``wing_area_m2``, ``bank_max_rad``, ...). ``dms``: None (no DMS), True (the
+    default DMS), or a DMS configuration (dict or TOML text, the keys of ``vfrcas show
+    config``); the DMS plans with the aircraft's own bank and stall limits.
+
+    Bad input raises ``ValueError`` naming the field.
+    """
+
+    def __init__(self, initial: Mapping[str, Any], config: Optional[Mapping[str, Any]] = None,
+                 aircraft: Union[str, Mapping[str, Any]] = "aerosonde",
+                 dms: Union[None, bool, Config] = None) -> None:
+        if isinstance(aircraft, Mapping):
+            aircraft = json.dumps(_jsonable(aircraft), allow_nan=False)
+        elif not isinstance(aircraft, str):
+            raise TypeError(f"aircraft: expected a name or a dict, got {type(aircraft).__name__}")
+        if dms is True:
+            dms_text, dms_format = "", "toml"
+        elif dms is None or dms is False:
+            dms_text, dms_format = None, "toml"
+        else:
+            dms_text, dms_format = _config(dms)
+        self._p = _vfrcas.PlannerSession(
+            _json(initial), None if config is None else _json(config), aircraft,
+            dms_text, dms_format)
+
+    def dms_cycle(self, t_s: float, state: Mapping[str, Any],
+                  intruders: Iterable[Mapping[str, Any]] = ()) -> None:
+        """One DMS cycle (nothing without a DMS): ``intruders`` as in :meth:`Dms.step` (``id``,
+        ``pos_m``, ``vel_m_s``, optional ``category``)."""
+        self._p.dms_cycle(float(t_s), _json(state), _json(list(intruders)))
+
+    def replan(self, t_s: float, state: Mapping[str, Any], mission: Mapping[str, Any],
+               obstacles: Iterable[Mapping[str, Any]] = ()) -> Dict[str, Any]:
+        """One re-planning cycle from ``state``: tracks ``mission`` (a straight line,
+        ``start_m`` where it is at t = 0 and ``vel_m_s``), or the DMS's manoeuvre while one is
+        flown, around ``obstacles`` (spheres: ``center_m`` now, ``radius_m``, ``vel_m_s``
+        default at rest). Returns the report: ``solver`` (outcome, iterations, cost),
+        ``start`` (``warm`` or ``candidate N``), ``feasible``, ``kept``, ``solve_time_s`` and
+        ``min_obstacle_distance_m`` (surface distance along the plan)."""
+        return json.loads(self._p.replan(float(t_s), _json(state), _json(mission),
+                                         _json(list(obstacles))))
+
+    def command(self, t_s: float, dt_s: float) -> Dict[str, float]:
+        """The inputs to fly for the next ``dt_s`` s: ``bank_rad`` (right wing down positive),
+        ``thrust_n`` and ``load_factor``, the bank moved towards the plan's within the
+        aircraft's bank-rate limit. Before the first :meth:`replan`, the trim inputs."""
+        bank, thrust, n = self._p.command(float(t_s), float(dt_s))
+        return {"bank_rad": bank, "thrust_n": thrust, "load_factor": n}
+
+    @property
+    def aircraft(self) -> Dict[str, Any]:
+        """The aircraft's point-mass parameters (``bank_max_rad``, ``speed_min_m_s``, ...)."""
+        return json.loads(self._p.setup()[0])
+
+    @property
+    def config(self) -> Dict[str, Any]:
+        """The planner's settings in force (every key, defaults included)."""
+        return json.loads(self._p.setup()[1])
+
+    @property
+    def ra(self) -> str:
+        """The DMS's latest advisory (``none`` without a DMS)."""
+        return self._p.status()[0]
+
+    @property
+    def following_manoeuvre(self) -> bool:
+        """True while a DMS manoeuvre is the planner's reference."""
+        return self._p.status()[1]
+
+    @property
+    def advisories(self) -> List[Tuple[float, str, str, str]]:
+        """The DMS's advisory changes so far: (t_s, intruder, encounter, advisory)."""
+        return self._p.advisories()
+
+    @property
+    def manoeuvres(self) -> List[Tuple[float, str, str]]:
+        """The DMS manoeuvres handed to the planner so far: (t_s, kind, intruder)."""
+        return self._p.manoeuvres()
+
+
+def _json(x: Any) -> str:
+    return json.dumps(_jsonable(x), allow_nan=False)

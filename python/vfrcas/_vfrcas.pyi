@@ -72,3 +72,34 @@ def merge_reports(reports: List[str]) -> str:
 
 def report_table(report: str) -> str:
     """A report's table as `vfrcas eval` prints it."""
+
+def shipped_scenarios() -> List[Tuple[str, str]]:
+    """The shipped scenarios: (file name, TOML text), DMS scenarios then planner scenarios."""
+
+def simulate(text: str, origin: str, out: Optional[str] = None) -> Tuple[str, str, str]:
+    """`vfrcas simulate` on a scenario's TOML text (`origin` names it in errors): its summary
+    (JSON text), its history (CSV text) and the terminal table; with `out`, writes every output
+    into that folder."""
+
+class PlannerSession:
+    """The Section 7 planner (vfrcas-sim's `Pilot`) and optionally its DMS; every argument is
+    JSON text (see `vfrcas.Planner`)."""
+    def __init__(
+        self,
+        initial: str,
+        config: Optional[str] = None,
+        aircraft: str = "aerosonde",
+        dms: Optional[str] = None,
+        dms_format: str = "toml",
+    ) -> None: ...
+    def dms_cycle(self, t_s: float, state: str, intruders: str) -> None: ...
+    def replan(self, t_s: float, state: str, mission: str, obstacles: str) -> str:
+        """The re-plan's report as JSON text."""
+    def command(self, t_s: float, dt_s: float) -> Tuple[float, float, float]:
+        """(bank rad, thrust N, load factor) for the next dt_s."""
+    def status(self) -> Tuple[str, bool]:
+        """(the DMS's latest advisory, a DMS manoeuvre is the reference)."""
+    def setup(self) -> Tuple[str, str]:
+        """(the aircraft's point-mass parameters, the planner's settings) as JSON texts."""
+    def advisories(self) -> List[Tuple[float, str, str, str]]: ...
+    def manoeuvres(self) -> List[Tuple[float, str, str]]: ...

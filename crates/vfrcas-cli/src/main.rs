@@ -10,6 +10,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use vfrcas_core::dms::DmsConfig;
 use vfrcas_formats::advise::{Session, CONTRACT_VERSION};
+use vfrcas_sim::simulation::simulate;
 
 /// `println!` that returns an error instead of panicking when standard output is gone (a
 /// closed pipe: `vfrcas demo | head`); `main` ends such a run quietly, as Unix tools do.
@@ -673,47 +674,26 @@ fn run(cli: Cli) -> Result<()> {
         Command::Simulate { scenario, out } => {
             let text = std::fs::read_to_string(&scenario)
                 .with_context(|| format!("{}", scenario.display()))?;
-            let origin = scenario.display().to_string();
-            if vfrcas_sim::scenario::is_planner(&text) {
-                let s = vfrcas_sim::planner_run::parse(&text, &origin)?;
-                let r = vfrcas_sim::planner_run::run(&s)?;
-                vfrcas_sim::output::write_planner(&s, &r, &out)
-                    .with_context(|| format!("writing {}", out.display()))?;
-                say!("{}", vfrcas_sim::output::planner_table(&[(&s, &r)]));
-                say!("wrote {}", out.display());
-                return Ok(());
-            }
-            let s = vfrcas_sim::scenario::parse(&text, &origin)?;
-            let result = vfrcas_sim::run::run(&s)?;
-            vfrcas_sim::output::write_all(&s, &result, &out)
+            let run = simulate(&text, &scenario.display().to_string())?;
+            run.write(&out)
                 .with_context(|| format!("writing {}", out.display()))?;
-            say!("{}", vfrcas_sim::output::table(&[(&s, &result)]));
+            say!(
+                "{}",
+                vfrcas_sim::simulation::table(std::slice::from_ref(&run))
+            );
             say!("wrote {}", out.display());
             Ok(())
         }
         Command::Demo { out } => {
-            let mut rows = Vec::new();
-            for (name, text) in vfrcas_sim::scenario::SHIPPED {
-                let s = vfrcas_sim::scenario::parse(text, name)?;
-                let result = vfrcas_sim::run::run(&s)?;
-                let dir = out.join(&s.name);
-                vfrcas_sim::output::write_all(&s, &result, &dir)
+            let mut runs = Vec::new();
+            for (name, text) in vfrcas_sim::simulation::shipped() {
+                let run = simulate(text, name)?;
+                let dir = out.join(run.name());
+                run.write(&dir)
                     .with_context(|| format!("writing {}", dir.display()))?;
-                rows.push((s, result));
+                runs.push(run);
             }
-            let refs: Vec<_> = rows.iter().map(|(s, r)| (s, r)).collect();
-            say!("{}", vfrcas_sim::output::table(&refs));
-            let mut prow = Vec::new();
-            for (name, text) in vfrcas_sim::scenario::SHIPPED_PLANNER {
-                let s = vfrcas_sim::planner_run::parse(text, name)?;
-                let r = vfrcas_sim::planner_run::run(&s)?;
-                let dir = out.join(&s.name);
-                vfrcas_sim::output::write_planner(&s, &r, &dir)
-                    .with_context(|| format!("writing {}", dir.display()))?;
-                prow.push((s, r));
-            }
-            let prefs: Vec<_> = prow.iter().map(|(s, r)| (s, r)).collect();
-            say!("{}", vfrcas_sim::output::planner_table(&prefs));
+            say!("{}", vfrcas_sim::simulation::table(&runs));
             say!("plots, histories and summaries in {}", out.display());
             Ok(())
         }
@@ -727,24 +707,15 @@ fn run(cli: Cli) -> Result<()> {
                 );
                 return Ok(());
             }
-            let found = vfrcas_sim::scenario::SHIPPED
-                .iter()
-                .find(|(n, _)| *n == what || n.trim_end_matches(".toml") == what);
-            match found {
-                Some((_, text)) => {
+            match vfrcas_sim::simulation::find_shipped(&what) {
+                Some(text) => {
                     say_inline!("{text}");
                     Ok(())
                 }
-                None => {
-                    let names: Vec<&str> = vfrcas_sim::scenario::SHIPPED
-                        .iter()
-                        .map(|(n, _)| n.trim_end_matches(".toml"))
-                        .collect();
-                    anyhow::bail!(
-                        "no shipped scenario '{what}'; try `config` or one of: {}",
-                        names.join(", ")
-                    )
-                }
+                None => anyhow::bail!(
+                    "no shipped scenario '{what}'; try `config` or one of: {}",
+                    vfrcas_sim::simulation::shipped_names().join(", ")
+                ),
             }
         }
     }

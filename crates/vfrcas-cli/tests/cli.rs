@@ -185,7 +185,15 @@ fn errors_are_clean_exits_not_panics() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("aircraft[0].speed_m_s"));
     let out = vfrcas(&["show", "nonsense"], "");
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("paper-6-1-rsl"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("paper-6-1-rsl") && err.contains("paper-8-1-popup"),
+        "{err}"
+    );
+    // a planner scenario is shipped too, and shown like the others
+    let out = vfrcas(&["show", "paper-8-1-popup"], "");
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("kind = \"planner\""));
 }
 
 #[test]

@@ -12,3 +12,4 @@ pub mod planner_run;
 pub mod results;
 pub mod run;
 pub mod scenario;
+pub mod simulation;

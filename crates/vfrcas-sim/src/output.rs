@@ -54,10 +54,13 @@ pub fn summary_json(s: &Scenario, r: &RunResult) -> Value {
     })
 }
 
-fn history_csv(r: &RunResult, stride: usize) -> String {
+/// The rows of `history.csv`: every aircraft's state and advisory, one row a sample (every
+/// 0.1 s, or every sample when the step is longer).
+pub fn history_csv(sc: &Scenario, r: &RunResult) -> String {
+    let stride = history_stride(sc.dt_s);
     let mut s = String::from("t_s,aircraft,x_m,y_m,z_m,heading_rad,heading_ref_rad,speed_m_s,vertical_speed_m_s,bank_rad,bank_cmd_rad,heading_rate_rad_s,heading_rate_cmd_rad_s,ra,manoeuvre\n");
     for (id, samples) in &r.tracks {
-        for x in samples.iter().step_by(stride.max(1)) {
+        for x in samples.iter().step_by(stride) {
             let _ = writeln!(
                 s,
                 "{:.3},{id},{:.3},{:.3},{:.3},{:.5},{:.5},{:.3},{:.3},{:.5},{:.5},{:.5},{:.5},{},{}",
@@ -256,8 +259,8 @@ pub fn write_all(s: &Scenario, r: &RunResult, dir: &Path) -> std::io::Result<()>
             std::fs::remove_file(&path)?;
         }
     }
-    let stride = ((0.1 / s.dt_s).round() as usize).max(1);
-    std::fs::write(dir.join("history.csv"), history_csv(r, stride))?;
+    let stride = history_stride(s.dt_s);
+    std::fs::write(dir.join("history.csv"), history_csv(s, r))?;
     let summary =
         serde_json::to_string_pretty(&summary_json(s, r)).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("summary.json"), summary + "\n")?;
@@ -506,13 +509,15 @@ pub fn planner_summary_json(s: &PlannerScenario, r: &PlannerRun) -> Value {
     })
 }
 
-/// Writes a planner run: `history.csv`, `summary.json`, `paths.svg` (top and side views, like
-/// the paper's Figures 27 and 29) and `states.svg` (position, speed, heading and flight-path
-/// angle against time, Figures 28 and 30).
-pub fn write_planner(s: &PlannerScenario, r: &PlannerRun, dir: &Path) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
+/// Samples between two rows of `history.csv` (one every 0.1 s).
+fn history_stride(dt_s: f64) -> usize {
+    ((0.1 / dt_s).round() as usize).max(1)
+}
+
+/// The rows of a planner run's `history.csv`: state, inputs and cross-track, every 0.1 s.
+pub fn planner_history_csv(s: &PlannerScenario, r: &PlannerRun) -> String {
     let mut csv = String::from("t_s,x_m,y_m,z_m,speed_m_s,heading_rad,flight_path_rad,bank_rad,thrust_n,load_factor,cross_track_m\n");
-    let stride = ((0.1 / s.dt_s).round() as usize).max(1);
+    let stride = history_stride(s.dt_s);
     for x in r.samples.iter().step_by(stride) {
         let st = &x.state;
         let _ = writeln!(
@@ -531,7 +536,15 @@ pub fn write_planner(s: &PlannerScenario, r: &PlannerRun, dir: &Path) -> std::io
             s.global.cross_track_m(st.pos_m)
         );
     }
-    std::fs::write(dir.join("history.csv"), csv)?;
+    csv
+}
+
+/// Writes a planner run: `history.csv`, `summary.json`, `paths.svg` (top and side views, like
+/// the paper's Figures 27 and 29) and `states.svg` (position, speed, heading and flight-path
+/// angle against time, Figures 28 and 30).
+pub fn write_planner(s: &PlannerScenario, r: &PlannerRun, dir: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    std::fs::write(dir.join("history.csv"), planner_history_csv(s, r))?;
     let summary =
         serde_json::to_string_pretty(&planner_summary_json(s, r)).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("summary.json"), summary + "\n")?;

@@ -171,3 +171,51 @@ fn bad_planner_scenarios_say_what_and_where() {
         );
     }
 }
+
+/// One entry point runs either kind of scenario (what `vfrcas simulate` and the Python package
+/// call): the kind comes from the file, the history has one row per aircraft every 0.1 s, and a
+/// bad file of either kind keeps its own message.
+#[test]
+fn simulate_runs_either_kind_and_says_what_is_wrong() {
+    use vfrcas_sim::simulation::{find_shipped, shipped, simulate, Simulation};
+    assert_eq!(shipped().count(), SHIPPED.len() + SHIPPED_PLANNER.len());
+    let head_on = find_shipped("head-on-both-equipped").unwrap();
+    assert_eq!(find_shipped("head-on-both-equipped.toml"), Some(head_on));
+    assert!(find_shipped("nonsense").is_none());
+    let run = simulate(head_on, "head-on").unwrap();
+    assert!(matches!(run, Simulation::Dms { .. }) && run.checks_passed());
+    let csv = run.history_csv();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert!(rows[0].starts_with("t_s,aircraft,x_m"));
+    // 120 s at 0.1 s for two aircraft, both ends included
+    assert_eq!(rows.len() - 1, 2 * 1201, "{}", rows[1]);
+    assert_eq!(run.summary_json()["scenario"], run.name());
+
+    let popup = find_shipped("paper-8-1-popup")
+        .unwrap()
+        .replace("duration_s = 150", "duration_s = 4");
+    let run = simulate(&popup, "popup").unwrap();
+    assert!(matches!(run, Simulation::Planner { .. }));
+    let csv = run.history_csv();
+    assert!(csv.starts_with("t_s,x_m,y_m,z_m,speed_m_s"));
+    assert_eq!(csv.lines().count() - 1, 41);
+    assert!(run.summary_json()["planner"]["replans"].as_u64().unwrap() >= 2);
+
+    let e = simulate(
+        &head_on.replace("speed_m_s = 40", "speed_m_s = -3"),
+        "bad.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("bad.toml") && e.contains("speed_m_s"), "{e}");
+    let e = simulate(
+        &popup.replace("duration_s = 4", "duration_s = 0"),
+        "bad-planner.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("bad-planner.toml") && e.contains("duration_s"),
+        "{e}"
+    );
+}
