@@ -10,12 +10,13 @@ The ownships (their controllers are in `jsbsim_airframes.py`):
 - a T-6 Texan II (`t6texan2`) flying the paper's Section 6.1 and 6.2 geometries at the
   paper's speeds (75 and 60 m/s) and 60 degree bank, which a C172 cannot fly. JSBSim has no
   autopilot for it: a PID heading, altitude and airspeed hold of the harness follows the
-  commanded heading rate (its bank limit 65 degrees, 5 above the 60 the DMS plans with, so it
-  can catch up a lag). The DMS is configured as in the point-mass scenarios
-  (`scenarios/paper-6-1-rsl.toml`, `paper-6-2-circle.toml`): `well_clear = "paper"`, the
-  paper's manoeuvre style and times, the default UAV limits (60 degrees, a fast roll) -- the
-  T-6 is a stand-in that can fly them, not the paper's UAV; the intruder is another T-6 on
-  the same PID hold, holding its heading;
+  commanded heading rate (its bank limit 5 degrees above the bank the DMS plans with, so it
+  can catch up a lag). Nothing is scaled. The DMS is configured as in the point-mass
+  scenarios (`scenarios/paper-6-1-rsl.toml`, `paper-6-2-circle.toml`): `well_clear =
+  "paper"`, the paper's manoeuvre style and times, the default UAV limits (60 degrees, a fast
+  roll), and the T-6's stall speed (48 m/s), which at 6.2's 60 m/s limits the usable bank to
+  50 degrees -- the T-6 is a stand-in that can fly the paper's numbers, not the paper's UAV;
+  the intruder is another T-6 on the same PID hold, holding its heading;
 - a J-3 Cub (`J3Cub`, 35 m/s) on the same PID hold, its DMS configured for it (30 degrees of
   bank, a slow roll, an 18 m/s stall);
 - the F450 quadcopter at 12 m/s on a velocity controller of the harness, its DMS configured
@@ -48,7 +49,7 @@ import json
 import math
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # jsbsim_airframes beside it
@@ -163,7 +164,6 @@ class Scenario:
     ownship: str = "c172"
     #: the manoeuvre kind the paper flies in this geometry (`manoeuvre.kind`), if any
     paper_kind: Optional[str] = None
-    notes: List[str] = field(default_factory=list)
 
 
 SCENARIOS: Dict[str, Scenario] = {
