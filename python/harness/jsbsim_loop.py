@@ -434,10 +434,20 @@ def svg(r: Dict) -> str:
         f'blue: {r["ownship"]} flown by JSBSim; dashed: ideal follower; red: {r["intruder_model"]} '
         f'(JSBSim); manoeuvres {"-".join(r["manoeuvre_kinds"]) or "none"}; north up, {span:.0f} m across</text>',
         line(r["flown"], "#1f4e9c"),
-        line(r["ideal"], "#1f4e9c", ' stroke-dasharray="5,4"') if r["ideal"] else "",
+        *(line(seg, "#1f4e9c", ' stroke-dasharray="5,4"') for seg in segments(r["ideal"])),
         line(r["intruder"], "#c0392b"),
         "</svg>",
     ])
+
+
+def segments(path) -> List[List]:
+    """The ideal path cut where it restarts (one piece per manoeuvre or move flown)."""
+    out: List[List] = []
+    for p in path:
+        if not out or p[0] - out[-1][-1][0] > 1.5 * DMS_PERIOD_S:
+            out.append([])
+        out[-1].append(p)
+    return out
 
 
 def main(argv=None) -> int:
