@@ -298,6 +298,7 @@ def fly(name: str) -> Dict:
     flown, ideal_path, intr_path = [], [], []
     first_ra = None
     kinds: List[str] = []
+    prev_move = None  # the F450's move in the previous cycle
     max_dev = 0.0
     max_xtrk = 0.0
     t = 0.0
@@ -320,8 +321,10 @@ def fly(name: str) -> Dict:
             mv = out.get("hover")
             # between moves the F450 cruises north again
             cmd_v = tuple(mv["velocity_m_s"]) if mv else (os_.speed_m_s, 0.0, 0.0)
-            if mv and (not kinds or kinds[-1] != "move_" + mv["side"]):
+            # one entry per move: a new one after a cycle without, or a change of side
+            if mv and (prev_move is None or prev_move["side"] != mv["side"]):
                 kinds.append("move_" + mv["side"])
+            prev_move = mv
             pilot.vel = cmd_v[:2]
             pilot.h += cmd_v[2] * DMS_PERIOD_S
             max_xtrk = max(max_xtrk, abs(op[1]))

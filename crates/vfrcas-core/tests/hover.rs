@@ -320,3 +320,57 @@ fn no_descent_below_the_floor() {
     assert!(!floored.contains(&Vertical::Descend), "{floored:?}");
     assert!(floored.contains(&Vertical::Climb), "{floored:?}");
 }
+
+/// A multirotor on its way (8 m/s north, under `hover.below_speed_m_s`) flies its cruise again
+/// whenever no move is commanded, as a mission controller does. Its move must end only when
+/// that cruise is clear: ended when stopping was clear, it was handed back a cruise that met
+/// the threat again, and a JSBSim F450 flew four moves against one glider (issue 13).
+#[test]
+fn a_multirotor_on_its_way_is_handed_back_a_cruise_that_is_clear() {
+    for (name, start, vel) in [
+        ("head-on", [2400.0, 0.0, 100.0], [-20.0, 0.0, 0.0]),
+        ("from the right", [640.0, 1600.0, 100.0], [0.0, -20.0, 0.0]),
+        ("from the left", [640.0, -1600.0, 100.0], [0.0, 20.0, 0.0]),
+    ] {
+        let mut dms = Dms::new(hovering_config()).unwrap();
+        dms.declare_heading(Some(0.0));
+        let cruise = Vec3::new(8.0, 0.0, 0.0);
+        let mut c = Copter {
+            pos: Vec3::new(0.0, 0.0, 100.0),
+            vel: cruise,
+        };
+        let dt = 0.2;
+        let (mut episodes, mut moving, mut min_h) = (0, false, f64::INFINITY);
+        let mut first: Option<Vec3> = None;
+        for k in 0..(240.0 / dt) as usize {
+            let t = k as f64 * dt;
+            let own = AircraftState {
+                pos_m: c.pos,
+                vel_m_s: c.vel,
+            };
+            let traffic = [intruder("G", start, vel, t)];
+            let out = dms.step(t, &own, &traffic).unwrap();
+            let command = out.hover.map(|m| m.velocity_m_s);
+            if command.is_some() && !moving {
+                episodes += 1;
+            }
+            moving = command.is_some();
+            first = first.or(command);
+            c.fly(Some(command.unwrap_or(cruise)), dt);
+            let d = traffic[0].state.projected_m(dt) - c.pos;
+            min_h = min_h.min(d.horizontal_norm());
+        }
+        assert_eq!(episodes, 1, "{name}: {episodes} moves");
+        assert!(!moving, "{name}: still moving at the end");
+        assert!(min_h > 609.6, "{name}: {min_h} m");
+        // head-on, the least change of the cruise that keeps well clear is a side-step on its
+        // way, not a reversal; from the side, 2000 ft from a 20 m/s crossing is kept only by
+        // staying short of the crossing's track, and the move backs away from it
+        let v = first.expect("a move");
+        if name == "head-on" {
+            assert!(v.x > 0.0, "{name}: the move is {v:?}");
+        } else {
+            assert!(v.y * vel[1] > 0.0, "{name}: the move is {v:?}");
+        }
+    }
+}

@@ -10,7 +10,8 @@
 //!   and the protection volume's own alerting time (DO-365's 35 s), within at most
 //!   [`MAX_HORIZON_S`].
 //! - **Which.** Candidates are 24 directions (every 15 degrees) at a quarter, a half, three
-//!   quarters and all of `max_speed_m_s`, level or climbing or descending at
+//!   quarters and all of `max_speed_m_s` (and, for an ownship on its way, a stop in place:
+//!   `advisory.ra` is then `hold`), level or climbing or descending at
 //!   `max_vertical_speed_m_s` for at most `max_vertical_change_m`. Each is flown ahead: the present velocity for the response
 //!   delay, then a first-order lag of `response_time_s` to the commanded velocity. The tiers are
 //!   those of the stand-on last resort: the protection volume first, then the NMAC volume grown
@@ -18,12 +19,17 @@
 //!   (best effort, chosen by that separation alone). Within the other tiers a level move comes
 //!   before one that climbs or descends (the
 //!   ground is near a hovering aircraft, and `hover.floor_altitude_m` is never descended
-//!   through), then the least effort wins: the horizontal speed plus 1.5 times the vertical
-//!   one, plus 1 m/s for a move to the right of the threat's track (the side a rules-abiding
-//!   threat turns to).
+//!   through), then the least effort wins: the horizontal velocity's departure from the one
+//!   flown before the move (for a hovering ownship its speed; for one on its way, the
+//!   smallest change of its course and speed) plus 1.5 times the vertical speed, plus 1 m/s
+//!   for a move to the right of the threat's track (the side a rules-abiding threat turns to).
+//!   A move that keeps the protection volume grown by `resolution.clearance_margin` comes
+//!   before one that keeps it only just (which the next cycle's check would replace).
 //! - **Every cycle.** The move in force is kept while it keeps the best tier that any move
-//!   keeps now, else replaced. It ends when stopping (a zero velocity command) keeps the
-//!   protection volume, grown by `resolution.clearance_margin`, over the whole horizon.
+//!   keeps now, else replaced. It ends when resuming the velocity flown before the move (zero
+//!   for an ownship that hovered, the cruise of one that was on its way) keeps the protection
+//!   volume, grown by `resolution.clearance_margin`, over the whole horizon: a multirotor on
+//!   its way is not handed back a cruise that meets the threat again.
 //! - **The side.** `advisory.ra` is `right_right` or `left_left` for a move to the right or the
 //!   left of the ownship's nose (`ownship.heading_rad` of the input: ATTITUDE yaw or VFR_HUD
 //!   heading on MAVLink); without a heading, of the line of sight to the threat.
@@ -320,7 +326,18 @@ impl Dms {
         Some(f)
     }
 
-    /// How far ahead a move is checked against `intr`, s: the verification horizon, or longer,
+    /// A move is due when holding the present velocity would lose the protection volume
+    /// within this time, s (see the module's documentation).
+    fn hover_alerting_s(&self) -> f64 {
+        self.cfg.hover.alerting_time_s
+            + self.cfg.well_clear.alerting_time_s()
+            + self.cfg.ownship.response_delay_s
+            + self.cfg.hover.response_time_s
+    }
+
+    /// How far ahead a move is checked against `intr`, s: the verification horizon, and at
+    /// least as far as a move is due ahead (a move, or the velocity resumed after it, that
+    /// kept the volume for less would be due again as soon as it is flown), or longer,
     /// until the intruder's closest approach to the moving ownship has passed (a move away from
     /// an intruder only delays its arrival, which a fixed horizon would take for a resolution),
     /// at most [`MAX_HORIZON_S`].
@@ -336,7 +353,8 @@ impl Dms {
         } else {
             0.0
         };
-        (cpa + 10.0).clamp(self.cfg.resolution.horizon_s, MAX_HORIZON_S)
+        let least = self.cfg.resolution.horizon_s.max(self.hover_alerting_s());
+        (cpa + 10.0).clamp(least.min(MAX_HORIZON_S), MAX_HORIZON_S)
     }
 
     /// The time at which holding `v_cmd` first loses the protection volume against `intr`
@@ -385,10 +403,7 @@ impl Dms {
         out.coasting_target = None;
         out.hover = None;
         let protection = self.volume();
-        let alerting = self.cfg.hover.alerting_time_s
-            + self.cfg.well_clear.alerting_time_s()
-            + self.cfg.ownship.response_delay_s
-            + self.cfg.hover.response_time_s;
+        let alerting = self.hover_alerting_s();
         let mut losses: Vec<(usize, Option<f64>)> = intruders
             .iter()
             .enumerate()
@@ -409,19 +424,26 @@ impl Dms {
         });
         let due = |l: &Option<f64>| l.is_some_and(|t| t <= alerting);
         let previous = self.hover_move.take();
+        // what the ownship flies again when the move ends: the velocity it had when the move
+        // began (zero when it hovered), or its present one
+        let resume = self
+            .hover_resume_m_s
+            .filter(|_| previous.is_some())
+            .unwrap_or(own.vel_m_s);
         let target = losses.iter().find(|l| due(&l.1)).map(|l| l.0).or_else(|| {
-            // the move in force goes on until stopping is clear
+            // the move in force goes on until resuming that velocity is clear
             let (id, _) = previous.as_ref()?;
             let k = intruders.iter().position(|i| &i.id == id)?;
-            let stop = self.hover_fly(
+            let back = self.hover_fly(
                 own,
-                Vec3::new(0.0, 0.0, 0.0),
+                resume,
                 intruders,
                 protection,
                 1.0 + self.cfg.resolution.clearance_margin,
             );
-            (stop.ratio_protection < 1.0).then_some(k)
+            (back.ratio_protection < 1.0).then_some(k)
         });
+        self.hover_resume_m_s = target.map(|_| resume);
         // where the move began, for its vertical limit
         self.hover_base_altitude_m = target.map(|_| {
             self.hover_base_altitude_m
@@ -432,7 +454,10 @@ impl Dms {
             let keep = previous
                 .filter(|(id, _)| *id == intruders[k].id)
                 .map(|(_, m)| m);
-            (k, self.hover_choose(own, intruders, k, protection, keep))
+            (
+                k,
+                self.hover_choose(own, intruders, k, (protection, resume), keep),
+            )
         });
         out.intruders.clear();
         // the output reports the input's intruders only
@@ -450,7 +475,7 @@ impl Dms {
                 rf,
             };
             let ra = match (served, &chosen) {
-                (true, Some((_, m))) => side_ra(m.side),
+                (true, Some((_, m))) => m.ra(),
                 _ => Ra::None,
             };
             out.intruders.push(IntruderReport {
@@ -473,7 +498,7 @@ impl Dms {
         out.advisory = match &chosen {
             Some((k, m)) => Advisory {
                 intruder: (*k < seen).then_some(*k),
-                ra: side_ra(m.side),
+                ra: m.ra(),
                 rule: Rule::Hover,
                 encounter: Encounter::None,
             },
@@ -501,15 +526,19 @@ impl Dms {
     }
 
     /// The move against all intruders, `threat` the most urgent: the least effort in the best
-    /// tier, or `keep` (the move in force) when it keeps that tier still.
+    /// tier, or `keep` (the move in force) when it keeps that tier still. The effort of a move
+    /// is its departure from `resume`, the velocity flown before it (for a hovering ownship,
+    /// its speed).
     fn hover_choose(
         &self,
         own: &AircraftState,
         intruders: &[Intruder],
         threat: usize,
-        protection: Volume,
+        (protection, resume): (Volume, Vec3),
         keep: Option<HoverMove>,
     ) -> HoverMove {
+        let resume_h = Vec3::new(resume.x, resume.y, 0.0);
+        let roomy = 1.0 + self.cfg.resolution.clearance_margin;
         let h = &self.cfg.hover;
         let threat_state = &intruders[threat].state;
         let threat_right =
@@ -533,56 +562,68 @@ impl Dms {
             if vz != 0.0 && best.as_ref().is_some_and(|b| b.0 == Keeps::WellClear) {
                 break;
             }
-            for dir in 0..24 {
+            // an ownship on its way may also stop and hold its position
+            let stop = (resume_h.norm() > 0.5).then_some(Vec3::new(0.0, 0.0, 0.0));
+            let grid = (0..24).flat_map(|dir| {
                 let u = heading_unit(dir as f64 * std::f64::consts::PI / 12.0);
-                for frac in [0.25, 0.5, 0.75, 1.0] {
-                    let horizontal = u * (h.max_speed_m_s * frac);
-                    let v = Vec3::new(horizontal.x, horizontal.y, vz);
-                    if self.below_floor(own, v) {
-                        continue;
+                [0.25, 0.5, 0.75, 1.0].map(|frac| u * (h.max_speed_m_s * frac))
+            });
+            for horizontal in stop.into_iter().chain(grid) {
+                let v = Vec3::new(horizontal.x, horizontal.y, vz);
+                if self.below_floor(own, v) {
+                    continue;
+                }
+                // what it must keep to beat the best so far: the best's tier, or in best
+                // effort its separation
+                // (the NMAC tier's volume is the taller one: a move can keep the protection
+                // volume by height and not the NMAC tier's)
+                let cutoff = best.as_ref().map(|b| match b.0 {
+                    Keeps::WellClear if b.2 >= roomy => (roomy, f64::INFINITY),
+                    Keeps::WellClear => (1.0, f64::INFINITY),
+                    Keeps::Nmac => (1.0, 1.0),
+                    Keeps::BestEffort => (1.0, b.4.ratio_nmac),
+                });
+                let Some(f) = self.hover_fly_until(own, v, intruders, protection, 1.0, cutoff)
+                else {
+                    continue;
+                };
+                let penalty = threat_right
+                    .filter(|r| r.dot(horizontal) > 1e-9)
+                    .map_or(0.0, |_| 1.0);
+                let cost = (horizontal - resume_h).norm() + vertical_cost + penalty;
+                // the best tier; within it a level move before a vertical one, then one that
+                // keeps the protection volume with the clearance margin (a move on its edge
+                // fails the next cycle's check and is replaced: a churn of sides), then the
+                // least effort, then the largest separation (best effort: only that)
+                let key_of = |k: Keeps, vz: f64, ratio: f64| {
+                    (
+                        k,
+                        vz == 0.0 && k != Keeps::BestEffort,
+                        k == Keeps::WellClear && ratio >= roomy,
+                    )
+                };
+                let key = key_of(f.keeps(), vz, f.ratio_protection);
+                let better = match &best {
+                    None => true,
+                    Some((k, c, ratio, bv, bf)) => {
+                        let best_key = key_of(*k, bv.z, *ratio);
+                        key > best_key
+                            || (key == best_key
+                                && if *k == Keeps::BestEffort {
+                                    f.ratio_nmac > bf.ratio_nmac
+                                } else {
+                                    cost < *c - 1e-9
+                                        || (cost <= *c + 1e-9
+                                            && f.ratio_protection > bf.ratio_protection)
+                                })
                     }
-                    // what it must keep to beat the best so far: the best's tier, or in best
-                    // effort its separation
-                    // (the NMAC tier's volume is the taller one: a move can keep the protection
-                    // volume by height and not the NMAC tier's)
-                    let cutoff = best.as_ref().map(|b| match b.0 {
-                        Keeps::WellClear => (1.0, f64::INFINITY),
-                        Keeps::Nmac => (1.0, 1.0),
-                        Keeps::BestEffort => (1.0, b.4.ratio_nmac),
-                    });
-                    let Some(f) = self.hover_fly_until(own, v, intruders, protection, 1.0, cutoff)
-                    else {
-                        continue;
-                    };
-                    let penalty = threat_right
-                        .filter(|r| r.dot(horizontal) > 1e-9)
-                        .map_or(0.0, |_| 1.0);
-                    let cost = h.max_speed_m_s * frac + vertical_cost + penalty;
-                    // the best tier; within it a level move before a vertical one, then the
-                    // least effort, then the largest separation (best effort: only that)
-                    let key = (f.keeps(), vz == 0.0 && f.keeps() != Keeps::BestEffort);
-                    let better = match &best {
-                        None => true,
-                        Some((k, c, _, bv, bf)) => {
-                            let best_key = (*k, bv.z == 0.0 && *k != Keeps::BestEffort);
-                            key > best_key
-                                || (key == best_key
-                                    && if *k == Keeps::BestEffort {
-                                        f.ratio_nmac > bf.ratio_nmac
-                                    } else {
-                                        cost < *c - 1e-9
-                                            || (cost <= *c + 1e-9
-                                                && f.ratio_protection > bf.ratio_protection)
-                                    })
-                        }
-                    };
-                    if better {
-                        best = Some((f.keeps(), cost, f.ratio_protection, v, f));
-                    }
+                };
+                if better {
+                    best = Some((f.keeps(), cost, f.ratio_protection, v, f));
                 }
             }
         }
-        let (tier, _, _, v, f) = best.expect("24 x 4 x 3 candidates were tried");
+        let (tier, _, _, v, f) = best.expect("at least 24 x 4 x 3 candidates were tried");
         if let Some(m) = keep.filter(|m| !self.below_floor(own, m.velocity_m_s)) {
             let f = self.hover_fly(own, m.velocity_m_s, intruders, protection, 1.0);
             if f.keeps() >= tier {
@@ -616,9 +657,16 @@ impl Dms {
     }
 }
 
-fn side_ra(side: Side) -> Ra {
-    match side {
-        Side::Right => Ra::RightRight,
-        Side::Left => Ra::LeftLeft,
+impl HoverMove {
+    /// The advisory it is: `hold` for a stop in place, else `right_right` or `left_left` for
+    /// its side.
+    pub fn ra(&self) -> Ra {
+        if self.velocity_m_s.horizontal_norm() < 1e-9 {
+            return Ra::Hold;
+        }
+        match self.side {
+            Side::Right => Ra::RightRight,
+            Side::Left => Ra::LeftLeft,
+        }
     }
 }

@@ -236,6 +236,9 @@ pub struct Dms {
     hover_move: Option<(String, hover::HoverMove)>,
     /// The altitude where the hovering ownship's move began, m.
     hover_base_altitude_m: Option<f64>,
+    /// The velocity the hovering ownship flew when its move began, which it resumes when the
+    /// move ends (zero for one that hovered), m/s.
+    hover_resume_m_s: Option<Vec3>,
     /// Whether the plan in progress is flown (dms/following.rs).
     follow: following::FollowCheck,
     /// Formation partners and tows (dms/formation.rs).
@@ -287,6 +290,7 @@ impl Dms {
             ownship_heading_rad: None,
             hover_move: None,
             hover_base_altitude_m: None,
+            hover_resume_m_s: None,
             follow: following::FollowCheck::default(),
             formations: formation::Formations::default(),
         })
