@@ -2,7 +2,9 @@
 //! advisory and the DMS's rule: where the rules of the air are not kept, and why.
 //!
 //! `cargo run --release -p vfrcas-eval --example rules_cases -- [CONFIG] [ENCOUNTERS] [SEED]`
-//! (CONFIG is a configuration name of the default evaluation, default `autonomous`).
+//! (CONFIG is a configuration name of the default evaluation, default `autonomous`). With
+//! `SHOW=PREFIX` in the environment, the encounters whose row starts with PREFIX (for example
+//! `SHOW="GiveWay Hold"`) are printed to stderr with their starting states.
 
 use std::collections::BTreeMap;
 use vfrcas_core::separation::WellClear;
@@ -24,12 +26,19 @@ fn main() {
         well_clear: WellClear::default(),
         well_clear_small: cfg.small_uas_well_clear,
     };
+    let show = std::env::var("SHOW").ok();
     let mut tally: BTreeMap<String, (u64, u64, u64, u64)> = BTreeMap::new();
     for i in 0..n {
         let e = generate(&cfg.model, seed, i);
         let o = fly(&e, conf, &cfg.dms, &th, seed, None);
         if let Some(f) = o.first {
             let key = format!("{:?} {:?} {:?}", f.judged, f.ra, f.rule);
+            if show.as_deref().is_some_and(|p| key.starts_with(p)) {
+                eprintln!(
+                    "{i} {key} {:?} own {:?} intruder {:?}",
+                    e.category, e.own, e.intruder
+                );
+            }
             let t = tally.entry(key).or_default();
             t.0 += 1;
             t.1 += u64::from(o.nmac);

@@ -1,7 +1,7 @@
 //! Layer 2, collision assessment (Section 4.2): the encounter type by the rules of the air,
 //! who has the right of way, and the nine o'clock (NF) and resolved (RF) flags.
 
-use crate::geometry::{heading_unit, wrap_pi, Vec3, FT_M};
+use crate::geometry::{wrap_pi, Vec3, FT_M};
 use crate::traffic::{AircraftState, Category, Relative};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -130,10 +130,8 @@ pub struct Assessment {
 ///
 /// With `beta` the intruder's bearing relative to the ownship's track and `dpsi` the track
 /// difference (intruder minus ownship), both in `(-pi, pi]`, and only while closing:
-/// 1. overtaken: the intruder is in the ownship's rear sector (`|beta| >= pi - sector`), or
-///    the tracks are similar (`|dpsi| < pi/2`) and its line of approach, its velocity relative
-///    to the ownship, is within `overtaking_sector` of the ownship's track (SERA.3210's wording:
-///    it keeps overtaking while it passes abeam);
+/// 1. overtaken: the intruder is in the ownship's rear sector (`|beta| >= pi - sector`,
+///    SERA.3210's position from which it could see neither of the ownship's side lights);
 /// 2. overtaking: the same seen from the intruder (or the intruder is near-stationary and
 ///    ahead);
 /// 3. head-on: `|beta| <= head_on_bearing` and `|dpsi| >= pi - head_on_heading_tolerance`;
@@ -241,23 +239,20 @@ fn classify(
     }
     let dpsi = wrap_pi(intruder.heading_rad() - own.heading_rad());
     // SERA.3210: the overtaking aircraft "approaches from the rear on a line forming an angle
-    // of less than 70 degrees with the plane of symmetry" of the other. From the rear sector
-    // (bearing more than 110 deg off the nose) it is overtaking whatever its track; with similar
-    // tracks, the line of approach (the relative velocity) within 70 deg of the other's track
-    // also counts, so a faster aircraft passing abeam is still overtaking.
+    // of less than 70 degrees with the plane of symmetry" of the other, "i.e. is in such a
+    // position ... that at night it would be unable to see either of the latter's left or
+    // right navigation lights": a position, the bearing more than 110 deg off the other's
+    // nose, whatever its track. It stays overtaking while it passes abeam (until "entirely
+    // past and clear") by the latch of the first advisory's encounter (dms/latch.rs), not by
+    // this classification: a faster aircraft first met abeam, on a track that crosses, is
+    // converging, and a balloon there keeps its right of way.
     let tail = PI - cfg.overtaking_sector_rad;
-    let dv = Vec3::new(rel.dv_m_s.x, rel.dv_m_s.y, 0.0);
-    let speed = dv.horizontal_norm();
-    let similar = dpsi.abs() < FRAC_PI_2 && speed > 1e-9;
-    let limit = cfg.overtaking_sector_rad.cos();
-    if beta.abs() >= tail || (similar && dv.dot(heading_unit(own.heading_rad())) / speed >= limit) {
+    if beta.abs() >= tail {
         return Encounter::Overtaken;
     }
     // the ownship's bearing from the intruder, relative to the intruder's track
     let back = wrap_pi(rel.bearing_rad + PI - intruder.heading_rad());
-    if back.abs() >= tail
-        || (similar && (-dv).dot(heading_unit(intruder.heading_rad())) / speed >= limit)
-    {
+    if back.abs() >= tail {
         return Encounter::Overtaking;
     }
     if beta.abs() <= cfg.head_on_bearing_rad && dpsi.abs() >= PI - cfg.head_on_heading_tolerance_rad
@@ -340,6 +335,37 @@ mod tests {
             run([-1000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0]).encounter,
             Encounter::None
         );
+    }
+
+    /// SERA.3210's overtaking is a position (within 70 deg of the other's tail), not a line of
+    /// relative motion: a faster aircraft first met abeam on a crossing track converges, and
+    /// a balloon there keeps its right of way over a powered ownship.
+    #[test]
+    fn overtaking_is_a_position_behind_the_beam() {
+        // 98 deg off the nose to the left, 1450 m, flying 24 deg at 80 m/s (the ownship flies
+        // north at 50): its relative velocity is 55 deg off the ownship's track, and its track
+        // crosses the ownship's ahead of both (at 3 km, in 44 s and 60 s)
+        let b = (-98f64).to_radians();
+        let h = 24f64.to_radians();
+        let pos = [1450.0 * b.cos(), 1450.0 * b.sin(), 1000.0];
+        let vel = [80.0 * h.cos(), 80.0 * h.sin(), 0.0];
+        let a = run(pos, vel);
+        assert_eq!(a.encounter, Encounter::ConvergingLeft);
+        assert_eq!(
+            right_of_way(a.encounter, Category::Powered, Category::Balloon),
+            RightOfWay::Intruder
+        );
+        // 112 deg off the nose: behind the beam, overtaking whatever its track
+        let b = 112f64.to_radians();
+        let behind = run(
+            [1450.0 * b.cos(), 1450.0 * b.sin(), 1000.0],
+            [
+                60.0 * (-30f64).to_radians().cos(),
+                60.0 * (-30f64).to_radians().sin(),
+                0.0,
+            ],
+        );
+        assert_eq!(behind.encounter, Encounter::Overtaken);
     }
 
     #[test]
