@@ -18,9 +18,10 @@ BlueSky's conflicts and losses of separation are counted on the volume vfrcas ke
 
 Reported per scenario and mode: conflicts and losses of separation (BlueSky's own detection,
 unique pairs), the closest approach, the extra distance flown (the path length beyond the
-progress made along the initial track, summed over the aircraft), the rules of the air as an
-independent classifier here judges each aircraft's first turn (give-way aircraft that turned
-right; stand-on aircraft that turned at all), and wall time per simulated hour.
+progress made along the initial track, summed over the aircraft), the rules of the air at
+each aircraft's first turn as the evaluation's independent judge (`vfrcas.judge`) sees it
+(give-way aircraft that turned right; stand-on aircraft that turned at all), and wall time
+per simulated hour.
 """
 
 from __future__ import annotations
@@ -179,37 +180,39 @@ def start() -> None:
 
 def judge(a: Aircraft, others: List[Aircraft], pos: Dict[str, Tuple[float, float, float]],
           t_s: float) -> Optional[str]:
-    """The independent classifier: the encounter of `a` at `t_s` with the aircraft that comes
-    closest to it flying straight from there, by the rules (SERA.3210): `give_way` (head-on
-    within 20 degrees, traffic converging from the right, or `a` overtaking from within 70
-    degrees of the other's tail) or `stand_on`; None without a closing neighbour."""
+    """The rules' duty of `a` at `t_s` towards the aircraft that comes closest to it flying
+    straight from there, by the evaluation's independent judge (`vfrcas.judge`, SERA.3210,
+    written from the rules and not from the DMS): `give_way` (head-on, converging from the
+    right, overtaking) or `stand_on` (converging from the left, overtaken); None without a
+    closing neighbour or when the rules give no duty."""
+    def vel(h_deg: float, kts: float) -> np.ndarray:
+        return np.array([math.cos(math.radians(h_deg)), math.sin(math.radians(h_deg))]) * kts * KT
+
     n0, e0, h0 = pos[a.id]
-    va = np.array([math.cos(math.radians(h0)), math.sin(math.radians(h0))]) * a.kts * KT
+    va = vel(h0, a.kts)
     best = None
     for b in others:
         if b.id == a.id:
             continue
         n1, e1, h1 = pos[b.id]
-        vb = np.array([math.cos(math.radians(h1)), math.sin(math.radians(h1))]) * b.kts * KT
+        vb = vel(h1, b.kts)
         d = np.array([n1 - n0, e1 - e0])
         dv = vb - va
         t = max(0.0, -float(d @ dv) / max(float(dv @ dv), 1e-9))
         miss = float(np.linalg.norm(d + dv * t))
         if t > 0 and (best is None or miss < best[0]):
-            best = (miss, b, h1, d)
+            best = (miss, b, vb)
     if best is None:
         return None
-    _, b, h1, d = best
-    bearing = (math.degrees(math.atan2(d[1], d[0])) - h0 + 540.0) % 360.0 - 180.0
-    course = (h1 - h0 + 540.0) % 360.0 - 180.0
-    back = (math.degrees(math.atan2(-d[1], -d[0])) - h1 + 540.0) % 360.0 - 180.0
-    if abs(abs(course) - 180.0) < 20.0 and abs(bearing) < 20.0:
-        return "give_way"  # head-on: both turn right
-    if abs(back) > 110.0 and a.kts > b.kts:
-        return "give_way"  # overtaking
-    if abs(bearing) > 110.0 and b.kts > a.kts:
-        return "stand_on"  # being overtaken
-    return "give_way" if bearing > 0 else "stand_on"
+    _, b, vb = best
+    n1, e1, _ = pos[b.id]
+    verdict = vfrcas.judge({"pos_m": [n0, e0, 0.0], "vel_m_s": [va[0], va[1], 0.0]},
+                           {"pos_m": [n1, e1, 0.0], "vel_m_s": [vb[0], vb[1], 0.0]})
+    if verdict in ("head_on", "give_way", "overtaking"):
+        return "give_way"
+    if verdict in ("stand_on", "overtaken"):
+        return "stand_on"
+    return None
 
 
 def run(name: str, mode: str) -> Dict:

@@ -9,8 +9,10 @@
 //! - [`eval`] and [`merge_reports`]: `vfrcas eval` and `vfrcas eval merge`, the report as JSON.
 //! - [`simulation`]: `vfrcas simulate` on a shipped scenario or a scenario's text.
 //! - [`planner::PlannerSession`]: the Section 7 planner (and its DMS) for a loop of one's own.
+//! - [`rules::judge`]: the evaluation's independent judge of the rules of the air.
 
 mod planner;
+mod rules;
 mod simulation;
 
 use pyo3::exceptions::PyValueError;
@@ -519,6 +521,7 @@ fn _vfrcas(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(merge_reports, m)?)?;
     m.add_function(wrap_pyfunction!(report_table, m)?)?;
     m.add_class::<planner::PlannerSession>()?;
+    m.add_function(wrap_pyfunction!(rules::judge, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::shipped_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add("CONTRACT_VERSION", vfrcas_formats::advise::CONTRACT_VERSION)?;

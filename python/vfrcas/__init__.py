@@ -34,6 +34,7 @@ __all__ = [
     "merge_reports",
     "report_table",
     "Planner",
+    "judge",
     "scenarios",
     "simulate",
     "Simulation",
@@ -511,3 +512,19 @@ class Planner:
 
 def _json(x: Any) -> str:
     return json.dumps(_jsonable(x), allow_nan=False)
+
+
+def judge(own: Mapping[str, Any], intruder: Mapping[str, Any], own_category: str = "powered",
+          intruder_category: str = "powered") -> str:
+    """The encounter by the rules of the air (SERA.3210) from the ownship's side, by the
+    evaluation's independent judge (the one ``vfrcas eval`` scores the DMS with, written from
+    the rules and not from the DMS's assessment): ``head_on`` (both turn right),
+    ``give_way`` (traffic converging from the right, or with the right of way by category),
+    ``overtaking`` (the ownship overtakes: it keeps right), ``stand_on``, ``overtaken`` (the
+    ownship holds) or ``no_duty`` (the tracks do not cross ahead and neither overtakes).
+
+    ``own`` and ``intruder``: dicts with ``pos_m`` and ``vel_m_s`` (x north, y east, z up, m and
+    m/s); the categories as in :data:`CATEGORIES`."""
+    o, i = _jsonable(own), _jsonable(intruder)
+    return _vfrcas.judge(o["pos_m"], o["vel_m_s"], i["pos_m"], i["vel_m_s"],
+                         own_category, intruder_category)

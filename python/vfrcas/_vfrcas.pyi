@@ -4,7 +4,7 @@ Use the `vfrcas` package's classes (`vfrcas.Dms`, `vfrcas.Batch`, `vfrcas.eval`)
 their building blocks, with configurations and reports passed as text.
 """
 
-from typing import List, Optional, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 #: Version of the `advise` contract.
 CONTRACT_VERSION: str
@@ -103,3 +103,14 @@ class PlannerSession:
         """(the aircraft's point-mass parameters, the planner's settings) as JSON texts."""
     def advisories(self) -> List[Tuple[float, str, str, str]]: ...
     def manoeuvres(self) -> List[Tuple[float, str, str]]: ...
+
+def judge(
+    own_pos_m: Sequence[float],
+    own_vel_m_s: Sequence[float],
+    intruder_pos_m: Sequence[float],
+    intruder_vel_m_s: Sequence[float],
+    own_category: str = "powered",
+    intruder_category: str = "powered",
+) -> str:
+    """The evaluation's judge of SERA.3210 from the ownship's side: `head_on`, `give_way`,
+    `stand_on`, `overtaking`, `overtaken` or `no_duty`."""

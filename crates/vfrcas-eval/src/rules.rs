@@ -57,6 +57,28 @@ pub enum Judged {
 }
 
 impl Judged {
+    /// Every verdict, in the order of [`Judged::name`]'s names.
+    pub const ALL: [Judged; 6] = [
+        Judged::HeadOn,
+        Judged::GiveWay,
+        Judged::StandOn,
+        Judged::Overtaking,
+        Judged::Overtaken,
+        Judged::NoDuty,
+    ];
+
+    /// Its name: `head_on`, `give_way`, `stand_on`, `overtaking`, `overtaken`, `no_duty`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Judged::HeadOn => "head_on",
+            Judged::GiveWay => "give_way",
+            Judged::StandOn => "stand_on",
+            Judged::Overtaking => "overtaking",
+            Judged::Overtaken => "overtaken",
+            Judged::NoDuty => "no_duty",
+        }
+    }
+
     /// The ownship must give way (turn right, pass behind).
     pub fn gives_way(self) -> bool {
         matches!(self, Judged::HeadOn | Judged::GiveWay | Judged::Overtaking)
