@@ -6,6 +6,7 @@ pub mod advise;
 pub mod alert;
 mod arbitrate;
 pub mod assess;
+mod clearance;
 mod command;
 mod config;
 pub mod detect;

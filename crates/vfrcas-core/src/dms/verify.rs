@@ -15,10 +15,10 @@ use super::assess::{Encounter, RightOfWay};
 use super::manoeuvre::{escape_plan, usable_heading_rate_rad_s, Plan, Segment, Style, TurnChoice};
 use super::pipeline::{after_pipeline, followed};
 use super::prediction::own_path_every;
-use super::volume::{LastResortKeeps, ResolutionConfig, Volume};
+use super::volume::{LastResortKeeps, Volume};
 use super::{Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{horizontal_closest_s, wrap_pi, Vec3};
-use crate::traffic::{AircraftState, Intruder, Relative};
+use crate::traffic::{AircraftState, Intruder};
 
 /// The heading changes tried on each side, degrees, smallest first: the first that keeps the
 /// volume from every intruder is flown.
@@ -32,10 +32,8 @@ const HEADING_CHANGES_DEG: [f64; 14] = [
 /// verified again like any other).
 const ESCAPE_HOLD_S: f64 = 30.0;
 
-/// Step of the verification's predicted paths, s. Between samples the closest approach is
-/// exact for straight flight; on a turn at the double advisory's rate the chord is within a few
-/// metres of the arc.
-pub(super) const VERIFY_STEP_S: f64 = 2.0;
+pub(super) use super::clearance::VERIFY_STEP_S;
+use super::clearance::{keeps, now_of, predict, Now, Requirement, Track};
 
 /// The predicted path every [`VERIFY_STEP_S`], climbing at the ownship's vertical speed
 /// `vz_m_s` (the plans are horizontal).
@@ -79,9 +77,6 @@ fn turn_onto(
 /// left one needs a heading change smaller by more than this, rad (45 degrees).
 const RIGHT_PREFERENCE_RAD: f64 = std::f64::consts::FRAC_PI_4;
 
-/// Inside the volume already, a path must open the distance at least this fast, m/s.
-const RECOVERY_RATE_M_S: f64 = 3.0;
-
 /// A plan in progress (or a rules plan) is kept while it loses at most this fraction of the
 /// volume's radius: a plan sized to the volume exactly meets it within the sampling error.
 const KEEP_TOLERANCE: f64 = 0.03;
@@ -89,172 +84,6 @@ const KEEP_TOLERANCE: f64 = 0.03;
 /// A revision replaces the path flown only when it improves the worst margin by at least this
 /// fraction of the volume's radius (or keeps the volume).
 const REVISION_GAIN: f64 = 0.1;
-
-/// What one intruder must be kept from: the volume, the buffer and the distance now.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Requirement {
-    /// The volume.
-    pub volume: Volume,
-    /// Buffer growth, m/s, and its cap, m.
-    pub growth_m_s: f64,
-    pub cap_m: f64,
-    /// The horizontal distance now when the intruder is inside the volume now (both planes),
-    /// m: the path must then open it; infinity otherwise (the volume itself is needed).
-    pub now_m: f64,
-}
-
-/// The horizontal and vertical distances to an intruder now, m.
-pub(super) type Now = (f64, f64);
-
-/// The distances now of `rel`.
-fn now_of(rel: &Relative) -> Now {
-    (rel.horizontal_range_m, rel.relative_altitude_m)
-}
-
-impl Requirement {
-    /// Inside the volume already (`now`, in both planes) a path must open the horizontal
-    /// distance at [`RECOVERY_RATE_M_S`]. Only inside it: an intruder within the horizontal
-    /// radius but vertically apart has not taken the volume yet, and a path that merely opens
-    /// the distance slowly would let it (a stand-on aircraft overtaken from below held on,
-    /// cycle after cycle, to a loss it could still have avoided).
-    fn new(volume: Volume, res: Option<&ResolutionConfig>, (h_m, v_m): Now) -> Self {
-        let now_m = if v_m.abs() < volume.vertical_m {
-            h_m
-        } else {
-            f64::INFINITY
-        };
-        let (growth_m_s, cap_m) = res.map_or((0.0, 0.0), |r| {
-            (r.uncertainty_growth_m_s, r.uncertainty_cap_m)
-        });
-        Self {
-            volume,
-            growth_m_s,
-            cap_m,
-            now_m,
-        }
-    }
-
-    /// The horizontal distance needed `t_s` ahead, m.
-    fn needed_m(&self, t_s: f64) -> f64 {
-        let buffered = self.volume.horizontal_m + (self.growth_m_s * t_s).min(self.cap_m);
-        buffered.min(self.now_m + RECOVERY_RATE_M_S * t_s)
-    }
-}
-
-/// A path against one intruder.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct Prediction {
-    /// The worst of `distance - needed` over the horizon, m (positive: kept).
-    pub margin_m: f64,
-    /// When the requirement is first not met, s ahead.
-    pub loss_s: Option<f64>,
-}
-
-/// Flies `path` (positions every [`VERIFY_STEP_S`]) against `intr` flying straight. Between
-/// samples both move linearly, and the horizontal closest approach of each step is found
-/// exactly; a step counts when the vertical distance there is inside the volume.
-pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Prediction {
-    let straight = predict_until(path, &intr.state, 0.0, req, false);
-    if intr.turn_rad_s == 0.0 {
-        return straight;
-    }
-    // a turning intruder may also roll out: both projections must keep the volume
-    let arc = predict_until(path, &intr.state, intr.turn_rad_s, req, false);
-    Prediction {
-        margin_m: straight.margin_m.min(arc.margin_m),
-        loss_s: match (straight.loss_s, arc.loss_s) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        },
-    }
-}
-
-/// True when `path` keeps `req` from `intr` (see [`predict`]; stops at the first loss).
-pub(super) fn keeps(path: &[Vec3], intr: &Track, req: &Requirement) -> bool {
-    predict_until(path, &intr.state, 0.0, req, true)
-        .loss_s
-        .is_none()
-        && (intr.turn_rad_s == 0.0
-            || predict_until(path, &intr.state, intr.turn_rad_s, req, true)
-                .loss_s
-                .is_none())
-}
-
-/// An intruder as the verification projects it: its state, and its measured turn rate (0 for
-/// straight flight), with which it is also projected along an arc for at most
-/// [`TURN_HOLD_S`].
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Track {
-    pub state: AircraftState,
-    pub turn_rad_s: f64,
-}
-
-/// A turning intruder is projected turning for at most this long, then straight, s (a 90
-/// degree turn at 3 deg/s).
-const TURN_HOLD_S: f64 = 30.0;
-
-fn predict_until(
-    path: &[Vec3],
-    intr: &AircraftState,
-    turn_rad_s: f64,
-    req: &Requirement,
-    stop_at_loss: bool,
-) -> Prediction {
-    let dt = VERIFY_STEP_S;
-    // the intruder's velocity over each step (turned at mid-step while it turns)
-    let (hs, hc) = (0.5 * turn_rad_s * dt).sin_cos();
-    let (ws, wc) = (turn_rad_s * dt).sin_cos();
-    let rot = |v: Vec3, (s, c): (f64, f64)| Vec3::new(v.x * c - v.y * s, v.x * s + v.y * c, v.z);
-    let mut vel = intr.vel_m_s;
-    let mut q = intr.pos_m;
-    let mut out = Prediction {
-        margin_m: f64::INFINITY,
-        loss_s: None,
-    };
-    let note = |t: f64, d: Vec3, out: &mut Prediction| {
-        if d.z.abs() < req.volume.vertical_m {
-            let m = (d.x * d.x + d.y * d.y).sqrt() - req.needed_m(t);
-            out.margin_m = out.margin_m.min(m);
-            if m < 0.0 && out.loss_s.is_none() {
-                out.loss_s = Some(t);
-            }
-        }
-    };
-    let Some(&first) = path.first() else {
-        return out;
-    };
-    // vertically apart over the whole path: nothing to check
-    // (the own path climbs at a constant rate, see `own_path`)
-    let dz0 = intr.pos_m.z - first.z;
-    let span = (path.len() - 1) as f64 * dt;
-    let own_dz = path.last().map_or(0.0, |l| l.z - first.z);
-    if dz0.abs() - (intr.vel_m_s.z * span - own_dz).abs() >= req.volume.vertical_m {
-        return out;
-    }
-    let mut d0 = intr.pos_m - first;
-    note(0.0, d0, &mut out);
-    for (k, w) in path.windows(2).enumerate() {
-        if stop_at_loss && out.loss_s.is_some() {
-            return out;
-        }
-        if turn_rad_s != 0.0 && (k as f64) * dt < TURN_HOLD_S {
-            q = q + rot(vel, (hs, hc)) * dt;
-            vel = rot(vel, (ws, wc));
-        } else {
-            q = q + vel * dt;
-        }
-        let d1 = q - w[1];
-        let dd = d1 - d0;
-        let s = horizontal_closest_s(d0, dd, 1.0);
-        let t0 = k as f64 * dt;
-        if s > 0.0 && s < 1.0 {
-            note(t0 + s * dt, d0 + dd * s, &mut out);
-        }
-        note(t0 + dt, d1, &mut out);
-        d0 = d1;
-    }
-    out
-}
 
 /// The closest horizontal approach within `horizon_s` of two aircraft flying straight, m
 /// (infinity when they stay vertically apart by the widest volume, 500 ft, all along).
@@ -480,7 +309,8 @@ impl Dms {
                 let req = match threat.last_resort.filter(|_| r.index == threat.index) {
                     Some(tier) => self.last_resort_requirement(tier, now_of(&r.relative)),
                     None => Requirement::new(volume, Some(res), now_of(&r.relative)),
-                };
+                }
+                .for_speed(intruders[r.index].state.ground_speed_m_s());
                 worst = worst.min(predict(path, &self.track_of(intruders, r.index), &req).margin_m);
                 if worst < cutoff {
                     break;

@@ -1,0 +1,229 @@
+//! The clearance of a predicted path from one intruder: what must be kept (the volume, the
+//! buffer of the intruder's projection errors, the distance now), and the path flown against
+//! the intruder's straight (or turning) projection, its closest approach between samples found
+//! exactly. The verified resolution (`dms/verify.rs`) sizes and checks every path with it.
+
+use super::volume::{ResolutionConfig, Volume};
+use crate::geometry::{horizontal_closest_s, Vec3};
+use crate::traffic::{AircraftState, Relative};
+
+/// Step of the verification's predicted paths, s. Between samples the closest approach is
+/// exact for straight flight; on a turn at the double advisory's rate the chord is within a few
+/// metres of the arc.
+pub(super) const VERIFY_STEP_S: f64 = 2.0;
+
+/// Inside the volume already, a path must open the distance at least this fast, m/s.
+pub(super) const RECOVERY_RATE_M_S: f64 = 3.0;
+
+/// What one intruder must be kept from: the volume, the buffer and the distance now.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Requirement {
+    /// The volume.
+    pub volume: Volume,
+    /// Buffer growth, m/s, and its cap, m.
+    pub growth_m_s: f64,
+    pub cap_m: f64,
+    /// The horizontal distance now when the intruder is inside the volume now (both planes),
+    /// m: the path must then open it; infinity otherwise (the volume itself is needed).
+    pub now_m: f64,
+}
+
+/// The horizontal and vertical distances to an intruder now, m.
+pub(super) type Now = (f64, f64);
+
+/// The distances now of `rel`.
+pub(super) fn now_of(rel: &Relative) -> Now {
+    (rel.horizontal_range_m, rel.relative_altitude_m)
+}
+
+impl Requirement {
+    /// Inside the volume already (`now`, in both planes) a path must open the horizontal
+    /// distance at [`RECOVERY_RATE_M_S`]. Only inside it: an intruder within the horizontal
+    /// radius but vertically apart has not taken the volume yet, and a path that merely opens
+    /// the distance slowly would let it (a stand-on aircraft overtaken from below held on,
+    /// cycle after cycle, to a loss it could still have avoided).
+    pub(super) fn new(volume: Volume, res: Option<&ResolutionConfig>, (h_m, v_m): Now) -> Self {
+        let now_m = if v_m.abs() < volume.vertical_m {
+            h_m
+        } else {
+            f64::INFINITY
+        };
+        let (growth_m_s, cap_m) = res.map_or((0.0, 0.0), |r| {
+            (r.uncertainty_growth_m_s, r.uncertainty_cap_m)
+        });
+        Self {
+            volume,
+            growth_m_s,
+            cap_m,
+            now_m,
+        }
+    }
+
+    /// The buffer of an intruder flying at `speed_m_s`: its heading error moves it sideways
+    /// at [`HEADING_ERROR`] times its speed, when that is more than the configured growth.
+    pub(super) fn for_speed(mut self, speed_m_s: f64) -> Self {
+        if self.growth_m_s > 0.0 {
+            self.growth_m_s = self.growth_m_s.max(HEADING_ERROR * speed_m_s);
+        }
+        self
+    }
+
+    /// The horizontal distance needed `t_s` ahead, m.
+    pub(super) fn needed_m(&self, t_s: f64) -> f64 {
+        let buffered = self.volume.horizontal_m + (self.growth_m_s * t_s).min(self.cap_m);
+        buffered.min(self.now_m + RECOVERY_RATE_M_S * t_s)
+    }
+}
+
+/// The heading error of an intruder's projection, as the sideways drift it gives per m/s of its
+/// speed: sin 3 deg. A fast intruder's buffer grows with it (20,000 encounters of `vfrcas
+/// eval`: the 12.5 s pilot's NMACs 15 to 9, the 5 s pilot's 1 to 0, small-UAS losses of well
+/// clear 3-7 % fewer, 3 % more deviation; 2 deg gave 13, 4 deg 10).
+const HEADING_ERROR: f64 = 0.0523;
+
+/// A path against one intruder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Prediction {
+    /// The worst of `distance - needed` over the horizon, m (positive: kept).
+    pub margin_m: f64,
+    /// When the requirement is first not met, s ahead.
+    pub loss_s: Option<f64>,
+}
+
+/// Flies `path` (positions every [`VERIFY_STEP_S`]) against `intr` flying straight. Between
+/// samples both move linearly, and the horizontal closest approach of each step is found
+/// exactly; a step counts when the vertical distance there is inside the volume.
+pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Prediction {
+    let straight = predict_until(path, &intr.state, 0.0, req, false);
+    if intr.turn_rad_s == 0.0 {
+        return straight;
+    }
+    // a turning intruder may also roll out: both projections must keep the volume
+    let arc = predict_until(path, &intr.state, intr.turn_rad_s, req, false);
+    Prediction {
+        margin_m: straight.margin_m.min(arc.margin_m),
+        loss_s: match (straight.loss_s, arc.loss_s) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        },
+    }
+}
+
+/// True when `path` keeps `req` from `intr` (see [`predict`]; stops at the first loss).
+pub(super) fn keeps(path: &[Vec3], intr: &Track, req: &Requirement) -> bool {
+    predict_until(path, &intr.state, 0.0, req, true)
+        .loss_s
+        .is_none()
+        && (intr.turn_rad_s == 0.0
+            || predict_until(path, &intr.state, intr.turn_rad_s, req, true)
+                .loss_s
+                .is_none())
+}
+
+/// An intruder as the verification projects it: its state, and its measured turn rate (0 for
+/// straight flight), with which it is also projected along an arc for at most
+/// [`TURN_HOLD_S`].
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Track {
+    pub state: AircraftState,
+    pub turn_rad_s: f64,
+}
+
+/// A turning intruder is projected turning for at most this long, then straight, s (a 90
+/// degree turn at 3 deg/s).
+const TURN_HOLD_S: f64 = 30.0;
+
+fn predict_until(
+    path: &[Vec3],
+    intr: &AircraftState,
+    turn_rad_s: f64,
+    req: &Requirement,
+    stop_at_loss: bool,
+) -> Prediction {
+    let dt = VERIFY_STEP_S;
+    // the intruder's velocity over each step (turned at mid-step while it turns)
+    let (hs, hc) = (0.5 * turn_rad_s * dt).sin_cos();
+    let (ws, wc) = (turn_rad_s * dt).sin_cos();
+    let rot = |v: Vec3, (s, c): (f64, f64)| Vec3::new(v.x * c - v.y * s, v.x * s + v.y * c, v.z);
+    let mut vel = intr.vel_m_s;
+    let mut q = intr.pos_m;
+    let mut out = Prediction {
+        margin_m: f64::INFINITY,
+        loss_s: None,
+    };
+    let note = |t: f64, d: Vec3, out: &mut Prediction| {
+        if d.z.abs() < req.volume.vertical_m {
+            let m = (d.x * d.x + d.y * d.y).sqrt() - req.needed_m(t);
+            out.margin_m = out.margin_m.min(m);
+            if m < 0.0 && out.loss_s.is_none() {
+                out.loss_s = Some(t);
+            }
+        }
+    };
+    let Some(&first) = path.first() else {
+        return out;
+    };
+    // vertically apart over the whole path: nothing to check
+    // (the own path climbs at a constant rate, see `own_path`)
+    let dz0 = intr.pos_m.z - first.z;
+    let span = (path.len() - 1) as f64 * dt;
+    let own_dz = path.last().map_or(0.0, |l| l.z - first.z);
+    if dz0.abs() - (intr.vel_m_s.z * span - own_dz).abs() >= req.volume.vertical_m {
+        return out;
+    }
+    let mut d0 = intr.pos_m - first;
+    note(0.0, d0, &mut out);
+    for (k, w) in path.windows(2).enumerate() {
+        if stop_at_loss && out.loss_s.is_some() {
+            return out;
+        }
+        if turn_rad_s != 0.0 && (k as f64) * dt < TURN_HOLD_S {
+            q = q + rot(vel, (hs, hc)) * dt;
+            vel = rot(vel, (ws, wc));
+        } else {
+            q = q + vel * dt;
+        }
+        let d1 = q - w[1];
+        let dd = d1 - d0;
+        let s = horizontal_closest_s(d0, dd, 1.0);
+        let t0 = k as f64 * dt;
+        if s > 0.0 && s < 1.0 {
+            note(t0 + s * dt, d0 + dd * s, &mut out);
+        }
+        note(t0 + dt, d1, &mut out);
+        d0 = d1;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The buffer covers a 3 degree error of a fast intruder's heading: 20 s ahead, a 120 m/s
+    /// intruder 3 degrees off its reported track is 125 m from its projection, more than the
+    /// configured 2 m/s growth (40 m); a slow one keeps the configured growth.
+    #[test]
+    fn a_fast_intruders_buffer_covers_its_heading_error() {
+        let res = ResolutionConfig::default();
+        let volume = Volume {
+            horizontal_m: 609.6,
+            vertical_m: 76.2,
+        };
+        let req = Requirement::new(volume, Some(&res), (f64::INFINITY, 0.0));
+        let off_track = |speed: f64, t: f64| speed * t * 3f64.to_radians().sin();
+        let fast = req.for_speed(120.0).needed_m(20.0) - volume.horizontal_m;
+        assert!(fast >= off_track(120.0, 20.0) - 0.5, "{fast}");
+        let slow = req.for_speed(30.0).needed_m(20.0) - volume.horizontal_m;
+        assert!(
+            (slow - res.uncertainty_growth_m_s * 20.0).abs() < 1e-9,
+            "{slow}"
+        );
+        // the cap still holds, and a requirement without a buffer gets none
+        assert!(
+            req.for_speed(120.0).needed_m(1000.0) <= volume.horizontal_m + res.uncertainty_cap_m
+        );
+        let bare = Requirement::new(volume, None, (f64::INFINITY, 0.0)).for_speed(120.0);
+        assert_eq!(bare.needed_m(20.0), volume.horizontal_m);
+    }
+}
