@@ -30,3 +30,44 @@ fn no_turn_is_planned_below_the_stall_speed() {
     let out = dms.step(0.0, &own, &traffic).unwrap();
     assert!(out.command.is_some() && out.plan_error.is_none());
 }
+
+/// A glider replayed as the ownship (its class from the data) is planned with a glider's
+/// stall speed, not the 12 m/s default: at 22 m/s it can bank only to where its turn stall
+/// speed (eq. 6) meets its speed, about 48 degrees, and a tug towing a glider at 24 m/s only
+/// about 23 degrees; a 30 m/s powered UAV keeps the default.
+#[test]
+fn the_ownships_class_sets_the_floor_of_its_stall_speed() {
+    let plan_rate = |class: Option<Category>, v: f64| {
+        let mut cfg = DmsConfig::default();
+        if let Some(c) = class {
+            cfg.ownship.set_class(c);
+        }
+        let mut dms = Dms::new(cfg).unwrap();
+        let own = AircraftState::new([0.0, 0.0, 300.0], [v, 0.0, 0.0]);
+        let traffic = [Intruder {
+            id: "H".into(),
+            state: AircraftState::new([1500.0, 0.0, 300.0], [-30.0, 0.0, 0.0]),
+            category: Category::Powered,
+        }];
+        let out = dms.step(0.0, &own, &traffic).unwrap();
+        assert!(out.plan_error.is_none(), "{:?}", out.plan_error);
+        dms.plan().expect("a turn").heading_rate_rad_s
+    };
+    let g = 9.80665;
+    // the largest rate at the bank where V_stall / sqrt(cos phi) = V
+    let rate_at = |stall: f64, v: f64| g * ((stall / v).powi(2)).acos().tan() / v;
+    let glider = plan_rate(Some(Category::Glider), 22.0);
+    assert!(glider <= rate_at(18.0, 22.0) + 1e-9, "{glider}");
+    let unclassed = plan_rate(None, 22.0);
+    assert!(unclassed > rate_at(18.0, 22.0) + 0.05, "{unclassed}");
+    let tug = plan_rate(Some(Category::Towing), 24.0);
+    assert!(tug <= rate_at(23.0, 24.0) + 1e-9, "{tug}");
+    let uav = plan_rate(Some(Category::Powered), 30.0);
+    assert_eq!(uav, plan_rate(None, 30.0));
+    // a configured stall speed above the floor stands
+    let mut cfg = DmsConfig::default();
+    cfg.ownship.limits.stall_speed_m_s = 21.0;
+    cfg.ownship.set_class(Category::Glider);
+    assert_eq!(cfg.ownship.limits.stall_speed_m_s, 21.0);
+    assert_eq!(cfg.ownship.category, Category::Glider);
+}

@@ -1,7 +1,7 @@
 //! Layer 2, collision assessment (Section 4.2): the encounter type by the rules of the air,
 //! who has the right of way, and the nine o'clock (NF) and resolved (RF) flags.
 
-use crate::geometry::{wrap_pi, Vec3, FT_M};
+use crate::geometry::{heading_unit, wrap_pi, Vec3, FT_M};
 use crate::traffic::{AircraftState, Category, Relative};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -131,7 +131,10 @@ pub struct Assessment {
 /// With `beta` the intruder's bearing relative to the ownship's track and `dpsi` the track
 /// difference (intruder minus ownship), both in `(-pi, pi]`, and only while closing:
 /// 1. overtaken: the intruder is in the ownship's rear sector (`|beta| >= pi - sector`,
-///    SERA.3210's position from which it could see neither of the ownship's side lights);
+///    SERA.3210's position from which it could see neither of the ownship's side lights), or
+///    the paths do not cross ahead, the tracks are similar (`|dpsi| < pi/2`) and its line of
+///    approach, its velocity relative to the ownship, is within `overtaking_sector` of the
+///    ownship's track (it came from the rear and keeps overtaking while it passes abeam);
 /// 2. overtaking: the same seen from the intruder (or the intruder is near-stationary and
 ///    ahead);
 /// 3. head-on: `|beta| <= head_on_bearing` and `|dpsi| >= pi - head_on_heading_tolerance`;
@@ -241,25 +244,34 @@ fn classify(
     // SERA.3210: the overtaking aircraft "approaches from the rear on a line forming an angle
     // of less than 70 degrees with the plane of symmetry" of the other, "i.e. is in such a
     // position ... that at night it would be unable to see either of the latter's left or
-    // right navigation lights": a position, the bearing more than 110 deg off the other's
-    // nose, whatever its track. It stays overtaking while it passes abeam (until "entirely
-    // past and clear") by the latch of the first advisory's encounter (dms/latch.rs), not by
-    // this classification: a faster aircraft first met abeam, on a track that crosses, is
-    // converging, and a balloon there keeps its right of way.
+    // right navigation lights": from the rear sector (the bearing more than 110 deg off the
+    // other's nose) it is overtaking whatever its track. It stays overtaking while it passes
+    // abeam, "until it is entirely past and clear": on tracks that do not cross, a faster
+    // aircraft on a similar track whose line of approach (the relative velocity) is within
+    // 70 deg of the other's track has come from the rear, and is still overtaking. On tracks
+    // that cross ahead it is converging (a faster aircraft first met abeam, and a balloon there
+    // keeps its right of way), and once latched by the first advisory an overtaking stays so.
     let tail = PI - cfg.overtaking_sector_rad;
-    if beta.abs() >= tail {
+    let crossing = paths_cross(own, intruder, cfg.converging_horizon_s);
+    let dv = Vec3::new(rel.dv_m_s.x, rel.dv_m_s.y, 0.0);
+    let speed = dv.horizontal_norm();
+    let passing = !crossing && dpsi.abs() < FRAC_PI_2 && speed > 1e-9;
+    let limit = cfg.overtaking_sector_rad.cos();
+    if beta.abs() >= tail || (passing && dv.dot(heading_unit(own.heading_rad())) / speed >= limit) {
         return Encounter::Overtaken;
     }
     // the ownship's bearing from the intruder, relative to the intruder's track
     let back = wrap_pi(rel.bearing_rad + PI - intruder.heading_rad());
-    if back.abs() >= tail {
+    if back.abs() >= tail
+        || (passing && (-dv).dot(heading_unit(intruder.heading_rad())) / speed >= limit)
+    {
         return Encounter::Overtaking;
     }
     if beta.abs() <= cfg.head_on_bearing_rad && dpsi.abs() >= PI - cfg.head_on_heading_tolerance_rad
     {
         return Encounter::HeadOn;
     }
-    if !paths_cross(own, intruder, cfg.converging_horizon_s) {
+    if !crossing {
         return Encounter::None;
     }
     if beta > 0.0 {
@@ -337,9 +349,10 @@ mod tests {
         );
     }
 
-    /// SERA.3210's overtaking is a position (within 70 deg of the other's tail), not a line of
-    /// relative motion: a faster aircraft first met abeam on a crossing track converges, and
-    /// a balloon there keeps its right of way over a powered ownship.
+    /// SERA.3210's overtaking is a position (within 70 deg of the other's tail), or a faster
+    /// aircraft that came from there and is passing abeam on a track that does not cross; a
+    /// faster aircraft first met abeam on a crossing track converges, and a balloon there keeps
+    /// its right of way over a powered ownship.
     #[test]
     fn overtaking_is_a_position_behind_the_beam() {
         // 98 deg off the nose to the left, 1450 m, flying 24 deg at 80 m/s (the ownship flies
@@ -366,6 +379,14 @@ mod tests {
             ],
         );
         assert_eq!(behind.encounter, Encounter::Overtaken);
+        // 98 deg off the nose but on a parallel track, 40 m/s faster: it came from the rear
+        // and is passing abeam, still overtaking (the paths do not cross)
+        let b = 98f64.to_radians();
+        let abeam = run(
+            [1450.0 * b.cos(), 1450.0 * b.sin(), 1000.0],
+            [90.0, 0.0, 0.0],
+        );
+        assert_eq!(abeam.encounter, Encounter::Overtaken);
     }
 
     #[test]

@@ -103,6 +103,21 @@ pub struct OwnshipConfig {
     pub response_delay_s: f64,
 }
 
+impl OwnshipConfig {
+    /// The ownship's class as the data tells it: `category` becomes `class`, and the level
+    /// stall speed is raised to the class's minimum manoeuvring speed
+    /// ([`Category::min_manoeuvring_speed_m_s`]) when it is lower, so that a glider replayed
+    /// as the ownship is not planned with a 12 m/s UAV's turns. A configured stall speed
+    /// above the floor stands.
+    pub fn set_class(&mut self, class: Category) {
+        self.category = class;
+        let floor = class.min_manoeuvring_speed_m_s();
+        if self.limits.stall_speed_m_s < floor {
+            self.limits.stall_speed_m_s = floor;
+        }
+    }
+}
+
 /// Every setting of the decision-making system, with the paper's values as defaults.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

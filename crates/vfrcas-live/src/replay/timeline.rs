@@ -214,13 +214,14 @@ pub fn replay(
     cfg: &ReplayConfig,
 ) -> Result<Timeline, ReplayError> {
     let mut dms = cfg.dms.clone();
-    // The ownship's category, when its rows tell it (the aircraft type).
+    // The ownship's class, when its rows tell it (the aircraft type): its category for the
+    // rules, and the floor of its stall speed
     if let Some(c) = rows
         .iter()
         .find(|r| r.update.icao == ownship && r.update.category.is_some())
         .and_then(|r| r.update.category)
     {
-        dms.ownship.category = c;
+        dms.ownship.set_class(c);
     }
     let mut engine = Engine::new(dms)?;
     let mut flight = 0;
