@@ -23,6 +23,8 @@ pub(super) struct Requirement {
     /// Buffer growth, m/s, and its cap, m.
     pub growth_m_s: f64,
     pub cap_m: f64,
+    /// The buffer's growth per m/s of the intruder's speed (the sine of its heading error).
+    pub drift_per_speed: f64,
     /// The horizontal distance now when the intruder is inside the volume now (both planes),
     /// m: the path must then open it; infinity otherwise (the volume itself is needed).
     pub now_m: f64,
@@ -48,23 +50,30 @@ impl Requirement {
         } else {
             f64::INFINITY
         };
-        let (growth_m_s, cap_m) = res.map_or((0.0, 0.0), |r| {
-            (r.uncertainty_growth_m_s, r.uncertainty_cap_m)
+        let (growth_m_s, cap_m, drift_per_speed) = res.map_or((0.0, 0.0, 0.0), |r| {
+            (
+                r.uncertainty_growth_m_s,
+                r.uncertainty_cap_m,
+                r.heading_error_rad.sin(),
+            )
         });
         Self {
             volume,
             growth_m_s,
             cap_m,
+            drift_per_speed,
             now_m,
         }
     }
 
-    /// The buffer of an intruder flying at `speed_m_s`: its heading error moves it sideways
-    /// at [`HEADING_ERROR`] times its speed, when that is more than the configured growth.
+    /// The buffer of an intruder flying at `speed_m_s`: its heading error
+    /// (`resolution.heading_error_rad`) moves it sideways at its speed times the error's sine,
+    /// when that is more than the configured growth. A fast intruder's buffer grows with it
+    /// (20,000 encounters of `vfrcas eval` with 3 degrees: the 12.5 s pilot's NMACs 15 to 9,
+    /// the 5 s pilot's 1 to 0, small-UAS losses of well clear 3-7 % fewer, 3 % more deviation;
+    /// 2 degrees gave 13, 4 degrees 10).
     pub(super) fn for_speed(mut self, speed_m_s: f64) -> Self {
-        if self.growth_m_s > 0.0 {
-            self.growth_m_s = self.growth_m_s.max(HEADING_ERROR * speed_m_s);
-        }
+        self.growth_m_s = self.growth_m_s.max(self.drift_per_speed * speed_m_s);
         self
     }
 
@@ -74,12 +83,6 @@ impl Requirement {
         buffered.min(self.now_m + RECOVERY_RATE_M_S * t_s)
     }
 }
-
-/// The heading error of an intruder's projection, as the sideways drift it gives per m/s of its
-/// speed: sin 3 deg. A fast intruder's buffer grows with it (20,000 encounters of `vfrcas
-/// eval`: the 12.5 s pilot's NMACs 15 to 9, the 5 s pilot's 1 to 0, small-UAS losses of well
-/// clear 3-7 % fewer, 3 % more deviation; 2 deg gave 13, 4 deg 10).
-const HEADING_ERROR: f64 = 0.0523;
 
 /// A path against one intruder.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -225,5 +228,17 @@ mod tests {
         );
         let bare = Requirement::new(volume, None, (f64::INFINITY, 0.0)).for_speed(120.0);
         assert_eq!(bare.needed_m(20.0), volume.horizontal_m);
+        // a heading error of 0 leaves the configured growth alone; more than 45 degrees is
+        // refused, by name
+        let off = ResolutionConfig {
+            heading_error_rad: 0.0,
+            ..res.clone()
+        };
+        let plain = Requirement::new(volume, Some(&off), (f64::INFINITY, 0.0)).for_speed(120.0);
+        assert!((plain.needed_m(20.0) - volume.horizontal_m - 40.0).abs() < 1e-9);
+        let mut cfg = crate::dms::DmsConfig::default();
+        cfg.resolution.heading_error_rad = 1.0;
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains("resolution.heading_error_rad"), "{e}");
     }
 }

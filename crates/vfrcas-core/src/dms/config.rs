@@ -398,6 +398,11 @@ impl DmsConfig {
             ),
             ("resolution.uncertainty_cap_m", r.uncertainty_cap_m, 5000.0),
             (
+                "resolution.heading_error_rad",
+                r.heading_error_rad,
+                std::f64::consts::FRAC_PI_4,
+            ),
+            (
                 "resolution.last_resort_margin_m",
                 r.last_resort_margin_m,
                 5000.0,

@@ -120,6 +120,10 @@ pub struct ResolutionConfig {
     pub uncertainty_growth_m_s: f64,
     /// The buffer stops growing here, m.
     pub uncertainty_cap_m: f64,
+    /// The heading error of an intruder's projection, rad: a fast intruder's buffer grows at
+    /// its speed times the sine of this when that is more than `uncertainty_growth_m_s`
+    /// (3 degrees: a 120 m/s intruder drifts 6.3 m/s).
+    pub heading_error_rad: f64,
     /// A resolution is due when the volume would be lost within this time plus the response
     /// delay (and DO-365's alerting time), s.
     pub alerting_time_s: f64,
@@ -145,6 +149,7 @@ impl Default for ResolutionConfig {
             clearance_margin: 0.15,
             uncertainty_growth_m_s: 2.0,
             uncertainty_cap_m: 150.0,
+            heading_error_rad: 3f64.to_radians(),
             alerting_time_s: 40.0,
             last_resort_keeps: LastResortKeeps::WellClear,
             last_resort_margin_m: 150.0,
