@@ -35,7 +35,7 @@ fn config_from(text: Option<&str>, format: &str) -> PyResult<DmsConfig> {
         "toml" => vfrcas_formats::config::parse_dms_config(text, "config")
             .map_err(|e| PyValueError::new_err(e.to_string())),
         "json" => {
-            let cfg: DmsConfig = from_json(text)?;
+            let cfg: DmsConfig = from_json(text, "config")?;
             cfg.validate()
                 .map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
             Ok(cfg)
@@ -44,14 +44,20 @@ fn config_from(text: Option<&str>, format: &str) -> PyResult<DmsConfig> {
     }
 }
 
-/// A configuration from JSON text (a dict from Python): the position in that text would only
-/// confuse, so the message is the parser's without it.
-fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> PyResult<T> {
+/// A value from JSON text (a dict from Python), its error naming `what`: the position in that
+/// text would only confuse, so the message is the parser's without it.
+fn from_json<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> PyResult<T> {
     serde_json::from_str(text).map_err(|e| {
         let m = e.to_string();
         let m = m.split(" at line ").next().unwrap_or(&m).to_string();
-        PyValueError::new_err(format!("config: {m}"))
+        PyValueError::new_err(format!("{what}: {m}"))
     })
+}
+
+/// A category by its name (`CATEGORIES`), the error naming `what`.
+fn category(name: &str, what: &str) -> PyResult<Category> {
+    Category::from_name(name)
+        .ok_or_else(|| PyValueError::new_err(format!("{what}: unknown category {name:?}")))
 }
 
 fn bad_format(format: &str) -> PyErr {
@@ -447,7 +453,7 @@ fn eval(
         (None, _) => ev::EvalConfig::default(),
         (Some(t), "toml") => toml::from_str::<ev::EvalConfig>(t)
             .map_err(|e| PyValueError::new_err(format!("config: {}", e.to_string().trim_end())))?,
-        (Some(t), "json") => from_json::<ev::EvalConfig>(t)?,
+        (Some(t), "json") => from_json::<ev::EvalConfig>(t, "config")?,
         (Some(_), other) => return Err(bad_format(other)),
     };
     if let Some(n) = encounters {

@@ -14,6 +14,8 @@ use vfrcas_planner::cost::Obstacle;
 use vfrcas_planner::planner::{Line, PlannerConfig};
 use vfrcas_sim::pilot::Pilot;
 
+use crate::{category, from_json};
+
 /// A state as Python gives it: eq. 30's position, flight-path angle, heading and airspeed.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -65,15 +67,6 @@ struct IntruderIn {
     category: Option<String>,
 }
 
-/// JSON text (from a dict) as `T`; the error names `what`, without the text's line and column.
-fn parse<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> PyResult<T> {
-    serde_json::from_str(text).map_err(|e| {
-        let m = e.to_string();
-        let m = m.split(" at line ").next().unwrap_or(&m).to_string();
-        PyValueError::new_err(format!("{what}: {m}"))
-    })
-}
-
 /// The planner (and optionally the DMS) of one UAV.
 #[pyclass(module = "vfrcas._vfrcas")]
 pub struct PlannerSession {
@@ -105,19 +98,19 @@ impl PlannerSession {
         dms_format: &str,
     ) -> PyResult<Self> {
         let cfg: PlannerConfig = match config {
-            Some(t) => parse(t, "config")?,
+            Some(t) => from_json(t, "config")?,
             None => PlannerConfig::default(),
         };
         let params = if aircraft == "aerosonde" {
             PointMassParams::aerosonde()
         } else if aircraft.trim_start().starts_with('{') {
-            parse(aircraft, "aircraft")?
+            from_json(aircraft, "aircraft")?
         } else {
             return Err(PyValueError::new_err(format!(
                 "aircraft: unknown aircraft {aircraft:?}; give \"aerosonde\" or the point-mass parameters"
             )));
         };
-        let initial: PmState = parse::<StateIn>(initial, "initial")?.into();
+        let initial: PmState = from_json::<StateIn>(initial, "initial")?.into();
         let dms = match dms {
             Some(t) => Some(crate::config_from(Some(t), dms_format)?),
             None => None,
@@ -131,17 +124,13 @@ impl PlannerSession {
 
     /// One DMS cycle (nothing without a DMS) from `state` against `intruders` (JSON list).
     fn dms_cycle(&mut self, t_s: f64, state: &str, intruders: &str) -> PyResult<()> {
-        let state: PmState = parse::<StateIn>(state, "state")?.into();
-        let list: Vec<IntruderIn> = parse(intruders, "intruders")?;
+        let state: PmState = from_json::<StateIn>(state, "state")?.into();
+        let list: Vec<IntruderIn> = from_json(intruders, "intruders")?;
         let mut traffic = Vec::with_capacity(list.len());
         for (k, i) in list.into_iter().enumerate() {
             let category = match i.category.as_deref() {
                 None => Category::Powered,
-                Some(name) => Category::from_name(name).ok_or_else(|| {
-                    PyValueError::new_err(format!(
-                        "intruders[{k}].category: unknown category {name:?}"
-                    ))
-                })?,
+                Some(name) => category(name, &format!("intruders[{k}].category"))?,
             };
             traffic.push(Intruder {
                 id: i.id,
@@ -167,13 +156,13 @@ impl PlannerSession {
         mission: &str,
         obstacles: &str,
     ) -> PyResult<String> {
-        let state: PmState = parse::<StateIn>(state, "state")?.into();
-        let m: LineIn = parse(mission, "mission")?;
+        let state: PmState = from_json::<StateIn>(state, "state")?.into();
+        let m: LineIn = from_json(mission, "mission")?;
         let mission = Line {
             start_m: Vec3::from_array(m.start_m),
             vel_m_s: Vec3::from_array(m.vel_m_s),
         };
-        let obstacles: Vec<Obstacle> = parse::<Vec<ObstacleIn>>(obstacles, "obstacles")?
+        let obstacles: Vec<Obstacle> = from_json::<Vec<ObstacleIn>>(obstacles, "obstacles")?
             .into_iter()
             .map(|o| Obstacle {
                 center_m: Vec3::from_array(o.center_m),
@@ -207,15 +196,16 @@ impl PlannerSession {
         (p.last_ra().name(), p.following_manoeuvre())
     }
 
-    /// The aircraft's point-mass parameters and the planner's settings, as JSON texts.
-    fn setup(&mut self) -> PyResult<(String, String)> {
-        let planner = self.pilot().planner();
-        let json =
-            |v: serde_json::Result<String>| v.map_err(|e| PyValueError::new_err(e.to_string()));
-        Ok((
-            json(serde_json::to_string(planner.aircraft()))?,
-            json(serde_json::to_string(planner.config()))?,
-        ))
+    /// The aircraft's point-mass parameters, as JSON text.
+    fn aircraft_json(&mut self) -> PyResult<String> {
+        serde_json::to_string(self.pilot().planner().aircraft())
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// The planner's settings in force, as JSON text.
+    fn config_json(&mut self) -> PyResult<String> {
+        serde_json::to_string(self.pilot().planner().config())
+            .map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     /// The advisory changes so far: (t_s, intruder, encounter, advisory).

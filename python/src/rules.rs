@@ -3,13 +3,10 @@
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use vfrcas_core::traffic::{AircraftState, Category};
+use vfrcas_core::traffic::AircraftState;
 use vfrcas_eval::rules;
 
-fn category(name: &str, what: &str) -> PyResult<Category> {
-    Category::from_name(name)
-        .ok_or_else(|| PyValueError::new_err(format!("{what}: unknown category {name:?}")))
-}
+use crate::category;
 
 fn state(pos: [f64; 3], vel: [f64; 3], what: &str) -> PyResult<AircraftState> {
     if pos.iter().chain(&vel).all(|v| v.is_finite()) {

@@ -482,12 +482,12 @@ class Planner:
     @property
     def aircraft(self) -> Dict[str, Any]:
         """The aircraft's point-mass parameters (``bank_max_rad``, ``speed_min_m_s``, ...)."""
-        return json.loads(self._p.setup()[0])
+        return json.loads(self._p.aircraft_json())
 
     @property
     def config(self) -> Dict[str, Any]:
         """The planner's settings in force (every key, defaults included)."""
-        return json.loads(self._p.setup()[1])
+        return json.loads(self._p.config_json())
 
     @property
     def ra(self) -> str:

@@ -99,8 +99,10 @@ class PlannerSession:
         """(bank rad, thrust N, load factor) for the next dt_s."""
     def status(self) -> Tuple[str, bool]:
         """(the DMS's latest advisory, a DMS manoeuvre is the reference)."""
-    def setup(self) -> Tuple[str, str]:
-        """(the aircraft's point-mass parameters, the planner's settings) as JSON texts."""
+    def aircraft_json(self) -> str:
+        """The aircraft's point-mass parameters as JSON text."""
+    def config_json(self) -> str:
+        """The planner's settings in force as JSON text."""
     def advisories(self) -> List[Tuple[float, str, str, str]]: ...
     def manoeuvres(self) -> List[Tuple[float, str, str]]: ...
 

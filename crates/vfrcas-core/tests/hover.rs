@@ -52,6 +52,14 @@ struct Copter {
 }
 
 impl Copter {
+    /// Its state as the DMS reads it.
+    fn state(&self) -> AircraftState {
+        AircraftState {
+            pos_m: self.pos,
+            vel_m_s: self.vel,
+        }
+    }
+
     fn fly(&mut self, command: Option<Vec3>, dt: f64) {
         let want = command.unwrap_or(Vec3::new(0.0, 0.0, 0.0));
         let dv = want - self.vel;
@@ -94,10 +102,7 @@ fn fly(start: [f64; 3], vel: [f64; 3], heading: Option<f64>, duration: f64) -> F
     };
     for k in 0..(duration / dt) as usize {
         let t = k as f64 * dt;
-        let own = AircraftState {
-            pos_m: c.pos,
-            vel_m_s: c.vel,
-        };
+        let own = c.state();
         let traffic = [intruder("T", start, vel, t)];
         let out = dms.step(t, &own, &traffic).unwrap();
         let level = out.alert_level();
@@ -256,10 +261,7 @@ fn two_intruders_and_a_five_second_delay_are_avoided_by_one_move() {
     let (mut min_a, mut min_b, mut moved) = (f64::INFINITY, f64::INFINITY, false);
     for k in 0..(160.0 / dt) as usize {
         let t = k as f64 * dt;
-        let own = AircraftState {
-            pos_m: c.pos,
-            vel_m_s: c.vel,
-        };
+        let own = c.state();
         let traffic = [
             intruder("A", [4000.0, 0.0, 100.0], [-40.0, 0.0, 0.0], t),
             intruder("B", [0.0, 3600.0, 110.0], [0.0, -36.0, 0.0], t),
@@ -344,10 +346,7 @@ fn a_multirotor_on_its_way_is_handed_back_a_cruise_that_is_clear() {
         let mut first: Option<Vec3> = None;
         for k in 0..(240.0 / dt) as usize {
             let t = k as f64 * dt;
-            let own = AircraftState {
-                pos_m: c.pos,
-                vel_m_s: c.vel,
-            };
+            let own = c.state();
             let traffic = [intruder("G", start, vel, t)];
             let out = dms.step(t, &own, &traffic).unwrap();
             let command = out.hover.map(|m| m.velocity_m_s);
