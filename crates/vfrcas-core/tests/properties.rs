@@ -98,7 +98,9 @@ fn intruder_strategy(t_cpa_max: f64) -> impl Strategy<Value = IntruderParams> {
         ),
         (
             prop_oneof![1 => Just(0.0), 9 => 0.0..300.0f64],
-            -PI..PI,
+            // every track, and one draw in five near the reciprocal (the head-on sector is
+            // 20 degrees wide each side, a ninth of the circle): more head-on cases, none left out
+            prop_oneof![4 => -PI..PI, 1 => (PI - 0.6)..(PI + 0.6)],
             prop_oneof![3 => Just(0.0), 1 => -10.0..10.0f64],
         ),
         (

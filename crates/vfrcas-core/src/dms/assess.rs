@@ -61,7 +61,12 @@ pub struct AssessmentConfig {
     /// Head-on: the intruder is within this angle of the ownship's nose, rad (paper: 45 deg).
     pub head_on_bearing_rad: f64,
     /// Head-on: the intruder's track is within this angle of the reciprocal of the ownship's,
-    /// rad (45 deg, the same sector seen from the intruder).
+    /// rad (20 deg). The paper gives only the bearing ("within 45 degrees of the nose, from the
+    /// opposite direction"); SERA.3210 says "head-on or approximately so". With 45 deg here,
+    /// traffic converging from the left 20-45 deg off reciprocal was head-on (turn right) to
+    /// the DMS where the rules make the ownship stand on: the evaluation's independent judge
+    /// (20 deg) found 14 % of stand-on first advisories turning, and 0.4 % with 20 deg, at
+    /// the same NMAC count.
     pub head_on_heading_tolerance_rad: f64,
     /// Overtaking: the overtaking aircraft is within this angle of the other's tail, rad
     /// (paper and SERA: 70 deg).
@@ -88,7 +93,7 @@ impl Default for AssessmentConfig {
     fn default() -> Self {
         Self {
             head_on_bearing_rad: PI / 4.0,
-            head_on_heading_tolerance_rad: PI / 4.0,
+            head_on_heading_tolerance_rad: 20f64.to_radians(),
             overtaking_sector_rad: 70f64.to_radians(),
             min_track_speed_m_s: 1.0,
             converging_horizon_s: 180.0,

@@ -404,15 +404,24 @@ impl Dms {
             ),
             (a, b) => a.or(b),
         };
+        // The stand-on aircraft's last resort has no side in the rules (SERA.3210: it acts
+        // as will best aid to avoid collision); its right turn is this DMS's habit, and the
+        // left one, when only that keeps the volume, is still its last resort, not a departure
+        // from the rules.
+        let other_side = if rule == Rule::LastResort {
+            Rule::LastResort
+        } else {
+            Rule::OppositeSide
+        };
         let (chosen, rule) = match preferred {
             Some(Side::Right) => match (right, left) {
                 (Some(c), _) => (c, rule),
-                (None, Some(c)) => (c, Rule::OppositeSide),
+                (None, Some(c)) => (c, other_side),
                 (None, None) => (best?, Rule::BestEffort),
             },
             Some(Side::Left) => match (left, right) {
                 (Some(c), _) => (c, rule),
-                (None, Some(c)) => (c, Rule::OppositeSide),
+                (None, Some(c)) => (c, other_side),
                 (None, None) => (best?, Rule::BestEffort),
             },
             // right first: a tie goes to the right
