@@ -32,7 +32,7 @@ fn main() {
     let mut tally = std::collections::BTreeMap::<String, u32>::new();
     for i in 0..n {
         let e = generate(&cfg.model, seed, i);
-        let o = fly(&e, conf, &cfg.dms, &th, seed, None);
+        let o = fly(&e, conf, &cfg.dms, &th, seed ^ 0x5EED, None);
         let hit = if lowc {
             o.loss_of_well_clear_small
         } else {
@@ -42,7 +42,7 @@ fn main() {
             continue;
         }
         nmac += 1;
-        let u = fly(&e, reference, &cfg.dms, &th, seed, None);
+        let u = fly(&e, reference, &cfg.dms, &th, seed ^ 0x5EED, None);
         let missed = if lowc {
             !u.loss_of_well_clear_small
         } else {

@@ -30,7 +30,7 @@ fn main() {
     let mut tally: BTreeMap<String, (u64, u64, u64, u64)> = BTreeMap::new();
     for i in 0..n {
         let e = generate(&cfg.model, seed, i);
-        let o = fly(&e, conf, &cfg.dms, &th, seed, None);
+        let o = fly(&e, conf, &cfg.dms, &th, seed ^ 0x5EED, None);
         if let Some(f) = o.first {
             let key = format!("{:?} {:?} {:?}", f.judged, f.ra, f.rule);
             if show.as_deref().is_some_and(|p| key.starts_with(p)) {

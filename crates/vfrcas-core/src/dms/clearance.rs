@@ -25,6 +25,9 @@ pub(super) struct Requirement {
     pub cap_m: f64,
     /// The buffer's growth per m/s of the intruder's speed (the sine of its heading error).
     pub drift_per_speed: f64,
+    /// Vertical buffer growth, m/s, and its cap, m.
+    pub vertical_growth_m_s: f64,
+    pub vertical_cap_m: f64,
     /// The horizontal distance now when the intruder is inside the volume now (both planes),
     /// m: the path must then open it; infinity otherwise (the volume itself is needed).
     pub now_m: f64,
@@ -50,18 +53,23 @@ impl Requirement {
         } else {
             f64::INFINITY
         };
-        let (growth_m_s, cap_m, drift_per_speed) = res.map_or((0.0, 0.0, 0.0), |r| {
-            (
-                r.uncertainty_growth_m_s,
-                r.uncertainty_cap_m,
-                r.heading_error_rad.sin(),
-            )
-        });
+        let none = (0.0, 0.0, 0.0, (0.0, 0.0));
+        let (growth_m_s, cap_m, drift_per_speed, (vertical_growth_m_s, vertical_cap_m)) = res
+            .map_or(none, |r| {
+                (
+                    r.uncertainty_growth_m_s,
+                    r.uncertainty_cap_m,
+                    r.heading_error_rad.sin(),
+                    (r.vertical_uncertainty_m_s, r.vertical_uncertainty_cap_m),
+                )
+            });
         Self {
             volume,
             growth_m_s,
             cap_m,
             drift_per_speed,
+            vertical_growth_m_s,
+            vertical_cap_m,
             now_m,
         }
     }
@@ -75,6 +83,12 @@ impl Requirement {
     pub(super) fn for_speed(mut self, speed_m_s: f64) -> Self {
         self.growth_m_s = self.growth_m_s.max(self.drift_per_speed * speed_m_s);
         self
+    }
+
+    /// The vertical distance needed `t_s` ahead, m: the volume's half-height and the buffer of
+    /// the intruder's vertical rate error.
+    pub(super) fn vertical_needed_m(&self, t_s: f64) -> f64 {
+        self.volume.vertical_m + (self.vertical_growth_m_s * t_s).min(self.vertical_cap_m)
     }
 
     /// The horizontal distance needed `t_s` ahead, m.
@@ -93,53 +107,65 @@ pub(super) struct Prediction {
     pub loss_s: Option<f64>,
 }
 
-/// Flies `path` (positions every [`VERIFY_STEP_S`]) against `intr` flying straight. Between
-/// samples both move linearly, and the horizontal closest approach of each step is found
-/// exactly; a step counts when the vertical distance there is inside the volume.
+/// Flies `path` (positions every [`VERIFY_STEP_S`]) against `intr`: flying straight, and
+/// when it turns, also turning and rolling out after each of [`ROLL_OUTS_S`]. Between samples
+/// both move linearly, and the horizontal closest approach of each step is found exactly; a
+/// step counts when the vertical distance there is inside the volume (grown by its vertical buffer). The worst of the
+/// projections is the prediction.
 pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Prediction {
-    let straight = predict_until(path, &intr.state, 0.0, req, false);
+    let mut worst = predict_until(path, &intr.state, (0.0, 0.0), req, false);
     if intr.turn_rad_s == 0.0 {
-        return straight;
+        return worst;
     }
-    // a turning intruder may also roll out: both projections must keep the volume
-    let arc = predict_until(path, &intr.state, intr.turn_rad_s, req, false);
-    Prediction {
-        margin_m: straight.margin_m.min(arc.margin_m),
-        loss_s: match (straight.loss_s, arc.loss_s) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        },
+    // a turning intruder may roll out at any time: every roll-out must keep the volume
+    for hold_s in ROLL_OUTS_S {
+        let p = predict_until(path, &intr.state, (intr.turn_rad_s, hold_s), req, false);
+        worst = Prediction {
+            margin_m: worst.margin_m.min(p.margin_m),
+            loss_s: match (worst.loss_s, p.loss_s) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            },
+        };
     }
+    worst
 }
 
 /// True when `path` keeps `req` from `intr` (see [`predict`]; stops at the first loss).
 pub(super) fn keeps(path: &[Vec3], intr: &Track, req: &Requirement) -> bool {
-    predict_until(path, &intr.state, 0.0, req, true)
-        .loss_s
-        .is_none()
+    let kept = |turn: (f64, f64)| {
+        predict_until(path, &intr.state, turn, req, true)
+            .loss_s
+            .is_none()
+    };
+    kept((0.0, 0.0))
         && (intr.turn_rad_s == 0.0
-            || predict_until(path, &intr.state, intr.turn_rad_s, req, true)
-                .loss_s
-                .is_none())
+            || ROLL_OUTS_S
+                .into_iter()
+                .all(|hold_s| kept((intr.turn_rad_s, hold_s))))
 }
 
 /// An intruder as the verification projects it: its state, and its measured turn rate (0 for
 /// straight flight), with which it is also projected along an arc for at most
-/// [`TURN_HOLD_S`].
+/// the longest of [`ROLL_OUTS_S`].
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Track {
     pub state: AircraftState,
     pub turn_rad_s: f64,
 }
 
-/// A turning intruder is projected turning for at most this long, then straight, s (a 90
-/// degree turn at 3 deg/s).
-const TURN_HOLD_S: f64 = 30.0;
+/// A turning intruder is projected rolling out after each of these times, then straight, s:
+/// up to a 90 degree turn at 3 deg/s. With only the two ends (straight now, or turning for
+/// 30 s) a resolution could be sized between them, against a roll-out in the middle: 20,000
+/// encounters behind the 12.5 s pilot had an intruder that turned 34 degrees and met the
+/// ownship that had been sized against no turn and a 90 degree one.
+const ROLL_OUTS_S: [f64; 3] = [10.0, 20.0, 30.0];
 
+/// `path` against `intr` turning at `turn_rad_s` for `hold_s`, then straight.
 fn predict_until(
     path: &[Vec3],
     intr: &AircraftState,
-    turn_rad_s: f64,
+    (turn_rad_s, hold_s): (f64, f64),
     req: &Requirement,
     stop_at_loss: bool,
 ) -> Prediction {
@@ -155,7 +181,7 @@ fn predict_until(
         loss_s: None,
     };
     let note = |t: f64, d: Vec3, out: &mut Prediction| {
-        if d.z.abs() < req.volume.vertical_m {
+        if d.z.abs() < req.vertical_needed_m(t) {
             let m = (d.x * d.x + d.y * d.y).sqrt() - req.needed_m(t);
             out.margin_m = out.margin_m.min(m);
             if m < 0.0 && out.loss_s.is_none() {
@@ -171,7 +197,7 @@ fn predict_until(
     let dz0 = intr.pos_m.z - first.z;
     let span = (path.len() - 1) as f64 * dt;
     let own_dz = path.last().map_or(0.0, |l| l.z - first.z);
-    if dz0.abs() - (intr.vel_m_s.z * span - own_dz).abs() >= req.volume.vertical_m {
+    if dz0.abs() - (intr.vel_m_s.z * span - own_dz).abs() >= req.vertical_needed_m(span) {
         return out;
     }
     let mut d0 = intr.pos_m - first;
@@ -180,7 +206,7 @@ fn predict_until(
         if stop_at_loss && out.loss_s.is_some() {
             return out;
         }
-        if turn_rad_s != 0.0 && (k as f64) * dt < TURN_HOLD_S {
+        if turn_rad_s != 0.0 && (k as f64) * dt < hold_s {
             q = q + rot(vel, (hs, hc)) * dt;
             vel = rot(vel, (ws, wc));
         } else {
@@ -240,5 +266,75 @@ mod tests {
         cfg.resolution.heading_error_rad = 1.0;
         let e = cfg.validate().unwrap_err().to_string();
         assert!(e.contains("resolution.heading_error_rad"), "{e}");
+    }
+
+    /// A turning intruder may roll out at any time, not only now or after a 90 degree turn: a
+    /// point 60 s along the path of an intruder that turns at 3 deg/s for 10 s, then flies
+    /// straight, is clear of its straight projection and of its projection turning for 30 s by
+    /// more than 1.1 km, and is lost to the roll-out after 10 s.
+    #[test]
+    fn a_turning_intruder_is_checked_rolling_out_at_any_time() {
+        let (v, w) = (50.0, 3f64.to_radians());
+        let r = v / w;
+        // the roll-out after 10 s, by the arc's geometry: heading 30 deg, then 50 s straight
+        let th = w * 10.0;
+        let (sx, sy) = (r * th.sin(), r * (1.0 - th.cos()));
+        let p = Vec3::new(sx + v * 50.0 * th.cos(), sy + v * 50.0 * th.sin(), 1000.0);
+        let path = vec![p; 38];
+        let track = Track {
+            state: AircraftState::new([0.0, 0.0, 1000.0], [v, 0.0, 0.0]),
+            turn_rad_s: w,
+        };
+        let volume = Volume {
+            horizontal_m: 600.0,
+            vertical_m: 100.0,
+        };
+        let req = Requirement::new(volume, None, (f64::INFINITY, 0.0));
+        // the two ends alone keep the volume (what the check was before)
+        let ends = [(0.0, 0.0), (w, 30.0)]
+            .map(|turn| predict_until(&path, &track.state, turn, &req, false).margin_m);
+        assert!(ends.iter().all(|&m| m > 500.0), "{ends:?}");
+        let p = predict(&path, &track, &req);
+        assert!(p.margin_m < -550.0, "{p:?}");
+        let loss = p.loss_s.expect("lost");
+        // it comes within 600 m of the point 12 s before it gets there
+        assert!((45.0..=60.0).contains(&loss), "{loss}");
+        assert!(!keeps(&path, &track, &req));
+        // straight, the same point is clear
+        let straight = Track {
+            turn_rad_s: 0.0,
+            ..track
+        };
+        assert!(keeps(&path, &straight, &req));
+    }
+
+    /// The vertical buffer: a head-on intruder 40 m below climbing at 2.5 m/s, 60 s away, is
+    /// predicted 95 m above when it comes within the volume's radius and 110 m at the closest
+    /// approach, outside the 76.2 m half-height; with its vertical rate uncertain (1 m/s, the
+    /// default) that is not relied on. Level traffic 1000 ft apart stays clear of it (the cap, 75 m).
+    #[test]
+    fn a_vertical_separation_from_a_small_rate_is_not_relied_on() {
+        let res = ResolutionConfig::default();
+        let volume = Volume {
+            horizontal_m: 609.6,
+            vertical_m: 76.2,
+        };
+        let own = |t: f64| Vec3::new(50.0 * t, 0.0, 1000.0);
+        let path: Vec<Vec3> = (0..38).map(|k| own(k as f64 * VERIFY_STEP_S)).collect();
+        let at = |dz: f64, vz: f64| Track {
+            // head-on, meeting the ownship at 60 s
+            state: AircraftState::new([6000.0, 0.0, 1000.0 + dz], [-50.0, 0.0, vz]),
+            turn_rad_s: 0.0,
+        };
+        let bare = Requirement::new(volume, None, (f64::INFINITY, 0.0));
+        let buffered = Requirement::new(volume, Some(&res), (f64::INFINITY, 0.0));
+        let climbing = at(-40.0, 2.5);
+        assert!(keeps(&path, &climbing, &bare));
+        let p = predict(&path, &climbing, &buffered);
+        assert!(p.loss_s.is_some_and(|t| (50.0..60.0).contains(&t)), "{p:?}");
+        let level = at(1000.0 * crate::geometry::FT_M, 0.0);
+        assert!(keeps(&path, &level, &buffered));
+        // at most the cap: 76.2 + 75 m
+        assert!((buffered.vertical_needed_m(1e6) - 151.2).abs() < 1e-9);
     }
 }

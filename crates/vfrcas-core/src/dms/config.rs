@@ -398,6 +398,16 @@ impl DmsConfig {
             ),
             ("resolution.uncertainty_cap_m", r.uncertainty_cap_m, 5000.0),
             (
+                "resolution.vertical_uncertainty_m_s",
+                r.vertical_uncertainty_m_s,
+                20.0,
+            ),
+            (
+                "resolution.vertical_uncertainty_cap_m",
+                r.vertical_uncertainty_cap_m,
+                1000.0,
+            ),
+            (
                 "resolution.heading_error_rad",
                 r.heading_error_rad,
                 std::f64::consts::FRAC_PI_4,

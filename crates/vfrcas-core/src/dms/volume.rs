@@ -124,6 +124,15 @@ pub struct ResolutionConfig {
     /// its speed times the sine of this when that is more than `uncertainty_growth_m_s`
     /// (3 degrees: a 120 m/s intruder drifts 6.3 m/s).
     pub heading_error_rad: f64,
+    /// Growth of the uncertainty of an intruder's vertical projection, m per second ahead: the
+    /// vertical half-height of the volume grows by this (to `vertical_uncertainty_cap_m`), so
+    /// that a vertical separation predicted from a small vertical rate is not relied on. An
+    /// intruder that levels off or reverses a 2 m/s climb is 60 m from its projection after
+    /// 30 s.
+    pub vertical_uncertainty_m_s: f64,
+    /// The vertical buffer stops growing here, m (75 m, about 250 ft: level traffic 1000 ft
+    /// apart keeps its separation in the check).
+    pub vertical_uncertainty_cap_m: f64,
     /// A resolution is due when the volume would be lost within this time plus the response
     /// delay (and DO-365's alerting time), s.
     pub alerting_time_s: f64,
@@ -150,6 +159,8 @@ impl Default for ResolutionConfig {
             uncertainty_growth_m_s: 2.0,
             uncertainty_cap_m: 150.0,
             heading_error_rad: 3f64.to_radians(),
+            vertical_uncertainty_m_s: 1.0,
+            vertical_uncertainty_cap_m: 75.0,
             alerting_time_s: 40.0,
             last_resort_keeps: LastResortKeeps::WellClear,
             last_resort_margin_m: 150.0,
