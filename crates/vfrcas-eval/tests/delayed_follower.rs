@@ -344,7 +344,11 @@ fn fly_against_a_turn(seed: u64, index: u64, tau: f64) -> (f64, usize) {
 /// unequipped). Then, with the predictor's pure integral of the rates, a short turn flown
 /// short by the bank lag was corrected only a delay later: 0.36 rad off 4 s into a steady leg
 /// (evaluation encounter 5498, behind 12.5 s: a 43 degree revision flown as 23, an NMAC at
-/// 97 m); the predictor's roll model corrects it at once.
+/// 97 m); the predictor's roll model corrects it at once. And a stand-on's right orbit revised
+/// 5 s into the first one (begun 55 degrees right of the track, where the published commands
+/// leave the follower) ended with its final leg on the track's heading, a 55 degree step back
+/// that neither the plan nor the verification had: encounter 17 behind 5 s, 0.59 rad off 4 s
+/// into that leg; the orbit's final leg now holds the heading it ends on.
 #[test]
 fn a_plan_revised_behind_a_delay_is_flown_on_its_headings() {
     let mut revised = 0;

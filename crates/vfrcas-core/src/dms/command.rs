@@ -8,6 +8,10 @@ use super::{CAPTURE_HEADING_TOLERANCE_RAD, CAPTURE_LOOKAHEAD_S};
 use crate::geometry::{right_unit, wrap_pi};
 use crate::traffic::{AircraftState, Intruder};
 
+/// An orbit's final leg is flown on the original track's heading when the orbit ends within
+/// this of it, rad (10 degrees); otherwise on the heading it ends on.
+const ORBIT_SNAP_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
 /// What the manoeuvre in progress commands this cycle (its plan is [`Dms::plan`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Command {
@@ -118,10 +122,18 @@ impl Dms {
             let dt = t_s - a.segment_start_t_s;
             let (origin, track_heading) = self.track.unwrap_or((own.pos_m, own.heading_rad()));
             // T4 is flown "parallel to the global trajectory" (Section 5.1.1): on the final leg
-            // the original track's heading, even for a manoeuvre that began during a return
+            // the original track's heading, even for a manoeuvre that began during a return.
+            // Not after an orbit that did not begin on the track's heading (a revision behind
+            // a delay begins where the published commands leave the follower): a right orbit
+            // begun 55 degrees right of the track ends there, and its final leg holds that
+            // heading, the path the verification flew, instead of a 55 degree step back that
+            // neither the plan nor the check had (the return follows, verified).
+            let orbit_off_track = a.plan.kind == ManoeuvreKind::Circle
+                && wrap_pi(a.segment_start_heading_rad - track_heading).abs() > ORBIT_SNAP_RAD;
             let final_leg = seg.until == Some(Event::Resolved)
                 && a.segment + 1 == a.plan.segments.len()
-                && a.plan.kind != ManoeuvreKind::Escape;
+                && a.plan.kind != ManoeuvreKind::Escape
+                && !orbit_off_track;
             let heading = if final_leg && self.track.is_some() {
                 track_heading
             } else {
