@@ -42,9 +42,33 @@ pub fn turn_stall_speed_m_s(level_stall_speed_m_s: f64, bank_rad: f64) -> f64 {
 /// simulator's aircraft (`vfrcas_sim::flight`) and of the delayed follower's model in the
 /// guidance (dms/guidance.rs).
 pub fn bank_step(phi: f64, phi_cmd: f64, limits: &AircraftLimits, dt: f64) -> f64 {
-    let target = phi + (phi_cmd - phi) * (1.0 - (-dt / limits.bank_time_constant_s).exp());
-    let max_step = limits.max_bank_rate_rad_s * dt;
-    phi + (target - phi).clamp(-max_step, max_step)
+    BankLag::new(limits, dt).step(phi, phi_cmd)
+}
+
+/// [`bank_step`] for one step length, its exponential computed once: a loop of many equal
+/// steps calls [`BankLag::step`].
+#[derive(Clone, Copy, Debug)]
+pub struct BankLag {
+    /// `1 - exp(-dt / tau)`.
+    gain: f64,
+    /// `max_bank_rate_rad_s dt`, rad.
+    max_step_rad: f64,
+}
+
+impl BankLag {
+    /// The lag of `limits` over steps of `dt` s.
+    pub fn new(limits: &AircraftLimits, dt: f64) -> Self {
+        Self {
+            gain: 1.0 - (-dt / limits.bank_time_constant_s).exp(),
+            max_step_rad: limits.max_bank_rate_rad_s * dt,
+        }
+    }
+
+    /// The bank one step after `phi` towards `phi_cmd`, rad.
+    pub fn step(self, phi: f64, phi_cmd: f64) -> f64 {
+        let target = phi + (phi_cmd - phi) * self.gain;
+        phi + (target - phi).clamp(-self.max_step_rad, self.max_step_rad)
+    }
 }
 
 /// The default level-flight stall speed, m/s: a small fixed-wing UAS (the paper's class). A

@@ -64,7 +64,9 @@ impl Vec3 {
 
     /// Length of the horizontal part `(x, y)`.
     pub fn horizontal_norm(self) -> f64 {
-        self.x.hypot(self.y)
+        // not `hypot`: its care for overflow and underflow costs several times a square root,
+        // and no position or velocity here is near either
+        (self.x * self.x + self.y * self.y).sqrt()
     }
 
     /// True when every component is finite.

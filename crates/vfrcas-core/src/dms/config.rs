@@ -525,7 +525,11 @@ impl DmsConfig {
 }
 
 /// Checks one aircraft state; `name` is its place in the input (`ownship`, `intruders[3]`).
-pub fn validate_state(name: &str, s: &AircraftState, lim: &InputLimits) -> Result<(), DmsError> {
+pub fn validate_state(
+    name: &dyn std::fmt::Display,
+    s: &AircraftState,
+    lim: &InputLimits,
+) -> Result<(), DmsError> {
     for (field, v) in [("pos_m", s.pos_m), ("vel_m_s", s.vel_m_s)] {
         for (i, c) in v.to_array().into_iter().enumerate() {
             if !c.is_finite() {

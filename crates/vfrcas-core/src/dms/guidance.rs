@@ -42,7 +42,7 @@
 //! `pi/2 - 1/4` = 75.7 deg.
 
 use super::manoeuvre::Segment;
-use crate::aircraft::{bank_for_heading_rate_rad, bank_step, heading_rate_rad_s, AircraftLimits};
+use crate::aircraft::{bank_for_heading_rate_rad, heading_rate_rad_s, AircraftLimits, BankLag};
 
 /// The track capture's look-ahead for a follower `response_delay_s` behind, s. The capture
 /// heading `track - atan(e / (V t_L))` closes a second loop through the cross-track error `e`,
@@ -80,7 +80,7 @@ pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> 
 /// The heading change is the one the follower's roll response makes of the commands, not
 /// their integral: each rate is flown by a model of the follower (the configured
 /// `ownship.limits`: the bank for the rate, eq. 4 inverted, within the usable bank, reached
-/// through the first-order lag and the roll-rate limit of [`bank_step`], then eq. 4 at that
+/// through the first-order lag and the roll-rate limit of [`crate::aircraft::bank_step`], then eq. 4 at that
 /// bank), fed with the commands as published. A short turn (a revision of 20 degrees at 23
 /// deg/s is a 1 s pulse) is flown short by the bank lag: the pure integral would call it done,
 /// and the shortfall would be corrected a delay later. The model's heading at the start of
@@ -128,7 +128,7 @@ const MODEL_SETTLE_S: f64 = 6.0;
 
 /// The model follower from `from` after `dt_s` of the guidance rate `rate_rad_s` at
 /// `speed_m_s`: the bank for the rate within the usable bank (eq. 4 inverted, eq. 6), reached
-/// by [`bank_step`], and the heading rate of eq. 4 at the step's mean of its two banks' rates.
+/// by [`crate::aircraft::bank_step`], and the heading rate of eq. 4 at the step's mean of its two banks' rates.
 fn fly_rate(
     limits: &AircraftLimits,
     speed_m_s: f64,
@@ -151,13 +151,16 @@ fn fly_rate(
     let stepped = dt_s.min(MODEL_SETTLE_S);
     let n = (stepped / MODEL_STEP_S).ceil().max(1.0);
     let h = stepped / n;
+    let lag = BankLag::new(limits, h);
     let mut r = from;
+    let mut rate = turn(r.bank_rad);
     for _ in 0..n as usize {
-        let before = turn(r.bank_rad);
-        r.bank_rad = bank_step(r.bank_rad, bank_cmd, limits, h);
-        r.heading_rad += 0.5 * (before + turn(r.bank_rad)) * h;
+        r.bank_rad = lag.step(r.bank_rad, bank_cmd);
+        let after = turn(r.bank_rad);
+        r.heading_rad += 0.5 * (rate + after) * h;
+        rate = after;
     }
-    r.heading_rad += turn(r.bank_rad) * (dt_s - stepped);
+    r.heading_rad += rate * (dt_s - stepped);
     r
 }
 

@@ -95,6 +95,9 @@ pub struct Advisory {
 const CAPTURE_LOOKAHEAD_S: f64 = 8.0;
 /// The capture ends once the heading is this close to the track's, rad.
 const CAPTURE_HEADING_TOLERANCE_RAD: f64 = 0.002;
+/// Up to this many intruders a repeated id is found by scanning the ones before, above it
+/// by a set.
+const SCAN_IDS_UP_TO: usize = 16;
 
 /// The result of one decision cycle.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -485,17 +488,24 @@ impl Dms {
             }
         }
         let lim = &self.cfg.input;
-        validate_state("ownship", own, lim)?;
+        validate_state(&"ownship", own, lim)?;
         let gs = own.ground_speed_m_s();
         if gs < lim.min_ownship_speed_m_s && !self.hovering(own) {
             return Err(input_err("ownship.vel_m_s", format!("ground speed {gs} m/s is below the minimum {} m/s: the ownship has no track to assess against", lim.min_ownship_speed_m_s)));
         }
-        let mut ids = std::collections::HashSet::with_capacity(intruders.len());
+        // a repeated id: by a scan among a few intruders, by a set among many (nothing is
+        // allocated or formatted on a valid cycle of a small picture)
+        let mut ids = (intruders.len() > SCAN_IDS_UP_TO)
+            .then(|| std::collections::HashSet::with_capacity(intruders.len()));
         for (k, intr) in intruders.iter().enumerate() {
             if intr.id.is_empty() {
                 return Err(input_err(format!("intruders[{k}].id"), "is empty"));
             }
-            if !ids.insert(intr.id.as_str()) {
+            let repeated = match ids.as_mut() {
+                Some(set) => !set.insert(intr.id.as_str()),
+                None => intruders[..k].iter().any(|o| o.id == intr.id),
+            };
+            if repeated {
                 let j = intruders[..k]
                     .iter()
                     .position(|o| o.id == intr.id)
@@ -505,7 +515,7 @@ impl Dms {
                     format!("'{}' repeats intruders[{j}].id", intr.id),
                 ));
             }
-            validate_state(&format!("intruders[{k}]"), &intr.state, lim)?;
+            validate_state(&format_args!("intruders[{k}]"), &intr.state, lim)?;
         }
         Ok(())
     }
