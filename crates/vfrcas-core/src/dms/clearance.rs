@@ -110,8 +110,8 @@ pub(super) struct Prediction {
 /// Flies `path` (positions every [`VERIFY_STEP_S`]) against `intr`: flying straight, and
 /// when it turns, also turning and rolling out after each of [`ROLL_OUTS_S`]. Between samples
 /// both move linearly, and the horizontal closest approach of each step is found exactly; a
-/// step counts when the vertical distance there is inside the volume (grown by its vertical buffer). The worst of the
-/// projections is the prediction.
+/// step counts when the vertical distance there is inside the volume (grown by its vertical
+/// buffer). The worst of the projections is the prediction.
 pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Prediction {
     let mut worst = predict_until(path, &intr.state, (0.0, 0.0), req, false);
     if intr.turn_rad_s == 0.0 {
@@ -311,7 +311,8 @@ mod tests {
     /// The vertical buffer: a head-on intruder 40 m below climbing at 2.5 m/s, 60 s away, is
     /// predicted 95 m above when it comes within the volume's radius and 110 m at the closest
     /// approach, outside the 76.2 m half-height; with its vertical rate uncertain (1 m/s, the
-    /// default) that is not relied on. Level traffic 1000 ft apart stays clear of it (the cap, 75 m).
+    /// default) that is not relied on. Level traffic 1000 ft apart stays clear of it (the
+    /// cap, 75 m).
     #[test]
     fn a_vertical_separation_from_a_small_rate_is_not_relied_on() {
         let res = ResolutionConfig::default();

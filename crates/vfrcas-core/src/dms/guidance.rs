@@ -80,8 +80,8 @@ pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> 
 /// The heading change is the one the follower's roll response makes of the commands, not
 /// their integral: each rate is flown by a model of the follower (the configured
 /// `ownship.limits`: the bank for the rate, eq. 4 inverted, within the usable bank, reached
-/// through the first-order lag and the roll-rate limit of [`crate::aircraft::bank_step`], then eq. 4 at that
-/// bank), fed with the commands as published. A short turn (a revision of 20 degrees at 23
+/// through the first-order lag and the roll-rate limit of [`crate::aircraft::bank_step`],
+/// then eq. 4 at that bank), fed with the commands as published. A short turn (a revision of 20 degrees at 23
 /// deg/s is a 1 s pulse) is flown short by the bank lag: the pure integral would call it done,
 /// and the shortfall would be corrected a delay later. The model's heading at the start of
 /// every cycle is kept with its command; between two it is interpolated linearly.
@@ -128,7 +128,8 @@ const MODEL_SETTLE_S: f64 = 6.0;
 
 /// The model follower from `from` after `dt_s` of the guidance rate `rate_rad_s` at
 /// `speed_m_s`: the bank for the rate within the usable bank (eq. 4 inverted, eq. 6), reached
-/// by [`crate::aircraft::bank_step`], and the heading rate of eq. 4 at the step's mean of its two banks' rates.
+/// by [`crate::aircraft::bank_step`] (one [`BankLag`] for the equal steps), and the heading
+/// rate of eq. 4 at the step's mean of its two banks' rates.
 fn fly_rate(
     limits: &AircraftLimits,
     speed_m_s: f64,
