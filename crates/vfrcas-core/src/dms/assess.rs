@@ -245,7 +245,8 @@ fn classify(
             Encounter::ConvergingLeft
         };
     }
-    let dpsi = wrap_pi(intruder.heading_rad() - own.heading_rad());
+    let (own_h, int_h) = (own.heading_rad(), intruder.heading_rad());
+    let dpsi = wrap_pi(int_h - own_h);
     // SERA.3210: the overtaking aircraft "approaches from the rear on a line forming an angle
     // of less than 70 degrees with the plane of symmetry" of the other, "i.e. is in such a
     // position ... that at night it would be unable to see either of the latter's left or
@@ -262,14 +263,12 @@ fn classify(
     let speed = dv.horizontal_norm();
     let passing = !crossing && dpsi.abs() < FRAC_PI_2 && speed > 1e-9;
     let limit = cfg.overtaking_sector_rad.cos();
-    if beta.abs() >= tail || (passing && dv.dot(heading_unit(own.heading_rad())) / speed >= limit) {
+    if beta.abs() >= tail || (passing && dv.dot(heading_unit(own_h)) / speed >= limit) {
         return Encounter::Overtaken;
     }
     // the ownship's bearing from the intruder, relative to the intruder's track
-    let back = wrap_pi(rel.bearing_rad + PI - intruder.heading_rad());
-    if back.abs() >= tail
-        || (passing && (-dv).dot(heading_unit(intruder.heading_rad())) / speed >= limit)
-    {
+    let back = wrap_pi(rel.bearing_rad + PI - int_h);
+    if back.abs() >= tail || (passing && (-dv).dot(heading_unit(int_h)) / speed >= limit) {
         return Encounter::Overtaking;
     }
     if beta.abs() <= cfg.head_on_bearing_rad && dpsi.abs() >= PI - cfg.head_on_heading_tolerance_rad

@@ -228,6 +228,12 @@ fn predict_until(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dms::volume::WellClearDefinition;
+
+    /// The default protection volume, 2000 ft and 250 ft.
+    fn small_uas() -> Volume {
+        WellClearDefinition::SmallUas.volume(500.0)
+    }
 
     /// The buffer covers a 3 degree error of a fast intruder's heading: 20 s ahead, a 120 m/s
     /// intruder 3 degrees off its reported track is 125 m from its projection, more than the
@@ -235,10 +241,7 @@ mod tests {
     #[test]
     fn a_fast_intruders_buffer_covers_its_heading_error() {
         let res = ResolutionConfig::default();
-        let volume = Volume {
-            horizontal_m: 609.6,
-            vertical_m: 76.2,
-        };
+        let volume = small_uas();
         let req = Requirement::new(volume, Some(&res), (f64::INFINITY, 0.0));
         let off_track = |speed: f64, t: f64| speed * t * 3f64.to_radians().sin();
         let fast = req.for_speed(120.0).needed_m(20.0) - volume.horizontal_m;
@@ -316,10 +319,7 @@ mod tests {
     #[test]
     fn a_vertical_separation_from_a_small_rate_is_not_relied_on() {
         let res = ResolutionConfig::default();
-        let volume = Volume {
-            horizontal_m: 609.6,
-            vertical_m: 76.2,
-        };
+        let volume = small_uas();
         let own = |t: f64| Vec3::new(50.0 * t, 0.0, 1000.0);
         let path: Vec<Vec3> = (0..38).map(|k| own(k as f64 * VERIFY_STEP_S)).collect();
         let at = |dz: f64, vz: f64| Track {
