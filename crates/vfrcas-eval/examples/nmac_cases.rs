@@ -4,7 +4,8 @@
 //! independent judge's encounter type and the first advisory's rule.
 //!
 //! `cargo run --release -p vfrcas-eval --example nmac_cases -- [CONFIG] [ENCOUNTERS] [SEED] [lowc]`
-//! (CONFIG is a configuration name of the default evaluation, default `autonomous`).
+//! (CONFIG is a configuration name of the default evaluation, default `autonomous`; the
+//! environment's `ONLY=i` flies encounter `i` alone).
 
 use vfrcas_core::separation::WellClear;
 use vfrcas_eval::encounter::{generate, Mission};
@@ -30,7 +31,9 @@ fn main() {
     let lowc = args.get(4).is_some_and(|a| a == "lowc");
     let (mut nmac, mut induced) = (0, 0);
     let mut tally = std::collections::BTreeMap::<String, u32>::new();
-    for i in 0..n {
+    // ONLY=i flies that one encounter (for a trace)
+    let only: Option<u64> = std::env::var("ONLY").ok().and_then(|s| s.parse().ok());
+    for i in only.map_or(0..n, |i| i..i + 1) {
         let e = generate(&cfg.model, seed, i);
         let o = fly(&e, conf, &cfg.dms, &th, seed ^ 0x5EED, None);
         let hit = if lowc {

@@ -442,3 +442,38 @@ fn a_stand_on_aircraft_overtaken_from_below_acts_before_the_volume_is_lost() {
     assert!(o.manoeuvred, "{o:?}");
     assert!(!o.loss_of_well_clear_small, "{o:?}");
 }
+
+/// A stand-on aircraft behind the 12.5 s pilot, overtaken by a 113 m/s intruder that turns 26
+/// degrees towards it after the last resort began (encounter 8007 of seed 2026). The plan in
+/// progress was judged against the bare volume and the candidates against the last-resort
+/// tier with the buffer, so a best effort a few hundred metres "better" replaced it every
+/// cycle, right and left in turn, and the follower was handed a new turn each 0.2 s (four
+/// advisory changes). Judged alike, the advisories are the hold and the right last resort,
+/// revised on its side only. The encounter still ends in an NMAC (58 m, against 461 m
+/// unequipped): the turn came after the last resort, and a revision reaches this pilot 12.5 s
+/// later (the safety issue's open induced NMACs, README).
+#[test]
+fn a_last_resort_is_not_replaced_by_a_best_effort_judged_on_another_volume() {
+    let cfg = EvalConfig::default();
+    let e = generate(&cfg.model, 2026, 8007);
+    let pilot = &cfg.configuration[3];
+    assert_eq!(pilot.name, "pilot_12.5s");
+    let o = fly(&e, pilot, &cfg.dms, &thresholds(), 2026 ^ 0x5EED, None);
+    let first = o.first.expect("an advisory");
+    assert_eq!(first.ra, vfrcas_core::dms::advise::Ra::Hold, "{first:?}");
+    assert_eq!(o.advisories, 2, "the hold, then the right turn only: {o:?}");
+}
+
+/// A give-way aircraft behind the 12.5 s pilot whose intruder turns 34 degrees towards it 20 s
+/// into its resolution (encounter 730 of seed 2026: 27 and 73 m/s, 985 m apart unequipped).
+/// The revision sized before the turn was measured was then kept for the slack, because a
+/// young plan could not be replaced by a best effort, and the two passed 71 m apart. A young
+/// plan that would lose the NMAC volume is now replaced like any other.
+#[test]
+fn a_young_plan_that_loses_the_nmac_volume_is_revised() {
+    let cfg = EvalConfig::default();
+    let e = generate(&cfg.model, 2026, 730);
+    let pilot = &cfg.configuration[3];
+    let o = fly(&e, pilot, &cfg.dms, &thresholds(), 2026 ^ 0x5EED, None);
+    assert!(!o.nmac, "{o:?}");
+}

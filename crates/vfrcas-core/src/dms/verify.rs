@@ -200,7 +200,6 @@ impl Dms {
         let reach =
             |st: &AircraftState| (v + st.ground_speed_m_s()) * horizon + volume.horizontal_m;
         let mut threat: Option<Threat> = None;
-        let mut current_margin = f64::INFINITY;
         let mut scratch = std::mem::take(&mut self.path_b);
         for r in reports {
             let st = &intruders[r.index].state;
@@ -212,7 +211,6 @@ impl Dms {
             if straight {
                 let closest = straight_closest_m(own, st, horizon);
                 if closest >= volume.horizontal_m {
-                    current_margin = current_margin.min(closest - volume.horizontal_m);
                     continue;
                 }
             }
@@ -222,7 +220,6 @@ impl Dms {
             }
             let keep = Requirement::new(volume, None, now);
             let p = predict(&path, &tr, &keep);
-            current_margin = current_margin.min(p.margin_m);
             let Some(loss_s) = p.loss_s else { continue };
             if p.margin_m >= -KEEP_TOLERANCE * volume.horizontal_m {
                 continue;
@@ -260,7 +257,11 @@ impl Dms {
         // response delay plus the slack, while a revision within the delay started from the
         // wrong heading; now a revision starts where the pipeline leaves the follower, and
         // the 12.5 s pilot is no longer held to a plan for 18.5 s: 20,000 encounters, NMAC
-        // 17 to 15, the 5 s pilot 1 to 0.)
+        // 17 to 15, the 5 s pilot 1 to 0.) One that would lose it is replaced like any
+        // other, by a best effort too when that is clearly better: it had been kept then, and
+        // intruders that turned or changed their climb just after a plan started met the
+        // ownship on it (20,000 encounters: the 12.5 s pilot's NMACs 8 to 5, the noisy
+        // autonomous 1 to 0).
         let young = planned.is_none()
             && self
                 .state
@@ -293,9 +294,7 @@ impl Dms {
         // every candidate against every intruder that counts, with the buffer, the threat
         // first; the worst margin, or a value below `cutoff` as soon as it is known to be below
         // it (the candidate is then of no use: not kept and not the best)
-        let margin_of = |plan: &Plan, path: &mut Vec<Vec3>, cutoff: f64| {
-            let flown = after_prefix(Some(plan.clone()));
-            own_path(flown.as_ref(), (pos, psi, v, vz), horizon, path);
+        let judge = |path: &[Vec3], cutoff: f64| {
             let threat_first = reports
                 .iter()
                 .filter(|r| r.index == threat.index)
@@ -317,6 +316,23 @@ impl Dms {
                 }
             }
             worst
+        };
+        let margin_of = |plan: &Plan, path: &mut Vec<Vec3>, cutoff: f64| {
+            let flown = after_prefix(Some(plan.clone()));
+            own_path(flown.as_ref(), (pos, psi, v, vz), horizon, path);
+            judge(path, cutoff)
+        };
+        // The plan in progress judged as the candidates are (the buffer, the last-resort
+        // tier), for the comparison that may replace it: judged against the bare volume it
+        // had looked a few hundred metres worse than a candidate that was in fact no better,
+        // and a stand-on's last resort was replaced by a best effort every cycle, alternately
+        // right and left (20,000 encounters behind the 12.5 s pilot, encounter 8007).
+        let current_judged = match (planned, &current) {
+            (None, Some(c)) => {
+                own_path(Some(c), (pos, from_psi, v, vz), horizon, &mut path);
+                Some(judge(&path, f64::NEG_INFINITY))
+            }
+            _ => None,
         };
         // The stand-on aircraft's last resort by the rules first (the right orbit for traffic
         // from the left, the pass-behind turn for traffic from the right): it lets the other
@@ -430,17 +446,10 @@ impl Dms {
                 None => (best?, Rule::BestEffort),
             },
         };
-        // nor by a best effort: a follower cannot fly one new turn after another
-        if young && rule == Rule::BestEffort {
-            return None;
-        }
         // a plan in progress is replaced only by a clearly better one
-        let gain = chosen.margin_m - current_margin;
-        if planned.is_none()
-            && current.is_some()
-            && chosen.margin_m < 0.0
-            && gain < REVISION_GAIN * volume.horizontal_m
-        {
+        if current_judged.is_some_and(|current| {
+            chosen.margin_m < 0.0 && chosen.margin_m - current < REVISION_GAIN * volume.horizontal_m
+        }) {
             return None;
         }
         Some(Choice {
