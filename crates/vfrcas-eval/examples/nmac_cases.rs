@@ -5,7 +5,7 @@
 //!
 //! `cargo run --release -p vfrcas-eval --example nmac_cases -- [CONFIG] [ENCOUNTERS] [SEED] [lowc]`
 //! (CONFIG is a configuration name of the default evaluation, default `autonomous`; the
-//! environment's `ONLY=i` flies encounter `i` alone).
+//! environment's `ONLY=i` flies encounter `i` alone, `FROM=k` starts at encounter `k`).
 
 use vfrcas_core::separation::WellClear;
 use vfrcas_eval::encounter::{generate, Mission};
@@ -33,7 +33,12 @@ fn main() {
     let mut tally = std::collections::BTreeMap::<String, u32>::new();
     // ONLY=i flies that one encounter (for a trace)
     let only: Option<u64> = std::env::var("ONLY").ok().and_then(|s| s.parse().ok());
-    for i in only.map_or(0..n, |i| i..i + 1) {
+    // FROM=k starts the set at encounter k (to split a run over processes)
+    let from: u64 = std::env::var("FROM")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    for i in only.map_or(from..from + n, |i| i..i + 1) {
         let e = generate(&cfg.model, seed, i);
         let o = fly(&e, conf, &cfg.dms, &th, seed ^ 0x5EED, None);
         let hit = if lowc {

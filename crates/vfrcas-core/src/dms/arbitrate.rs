@@ -100,15 +100,25 @@ impl Dms {
         let plan_for =
             |ra: Ra, rule: Rule| plan(ra, rule, top, own, &target.state, &self.cfg, turn_speed);
         let mut plan_now = plan_for(top_ra, top_rule)?;
+        let counts = |r: &IntruderReport| {
+            alerted(r) || r.index == top.index || Some(r.index) == held || forced.is_some()
+        };
+        // An advisory whose manoeuvre is not due yet, with no other intruder that counts, is
+        // given as it is: the check below could only change the plan, which is not flown
+        // (the plan is still made, so that one that cannot be flown is reported now).
+        if !wants_plan && !reports.iter().any(|r| r.index != top.index && counts(r)) {
+            return Ok(Choice {
+                advisory: adv,
+                ..none
+            });
+        }
         let horizon = m.manoeuvre_time_s.min(90.0);
         let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
         // the intruders that count, and their separation if the ownship holds straight
         let mut straight = std::mem::take(&mut self.path_b);
         own_path(None, pos, psi, v, horizon, &mut straight);
         self.near.clear();
-        for r in reports.iter().filter(|r| {
-            alerted(r) || r.index == top.index || Some(r.index) == held || forced.is_some()
-        }) {
+        for r in reports.iter().filter(|r| counts(r)) {
             let st = &intruders[r.index].state;
             // an intruder that cannot come within the clearance in the horizon is left out
             let reach = (v + st.ground_speed_m_s()) * horizon + m.clearance_m;

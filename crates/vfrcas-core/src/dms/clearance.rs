@@ -113,13 +113,19 @@ pub(super) struct Prediction {
 /// step counts when the vertical distance there is inside the volume (grown by its vertical
 /// buffer). The worst of the projections is the prediction.
 pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Prediction {
-    let mut worst = predict_until(path, &intr.state, (0.0, 0.0), req, false);
+    let mut worst = predict_until(path, &intr.state, (0.0, 0.0), req, f64::NEG_INFINITY);
     if intr.turn_rad_s == 0.0 {
         return worst;
     }
     // a turning intruder may roll out at any time: every roll-out must keep the volume
     for hold_s in ROLL_OUTS_S {
-        let p = predict_until(path, &intr.state, (intr.turn_rad_s, hold_s), req, false);
+        let p = predict_until(
+            path,
+            &intr.state,
+            (intr.turn_rad_s, hold_s),
+            req,
+            f64::NEG_INFINITY,
+        );
         worst = Prediction {
             margin_m: worst.margin_m.min(p.margin_m),
             loss_s: match (worst.loss_s, p.loss_s) {
@@ -131,10 +137,26 @@ pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Predict
     worst
 }
 
+/// The margin of [`predict`], or a value below `cutoff` as soon as the margin is known to be
+/// below it (the projections and the path are then flown no further).
+pub(super) fn margin_below(path: &[Vec3], intr: &Track, req: &Requirement, cutoff: f64) -> f64 {
+    let mut worst = predict_until(path, &intr.state, (0.0, 0.0), req, cutoff).margin_m;
+    if intr.turn_rad_s != 0.0 {
+        for hold_s in ROLL_OUTS_S {
+            if worst < cutoff {
+                break;
+            }
+            let p = predict_until(path, &intr.state, (intr.turn_rad_s, hold_s), req, cutoff);
+            worst = worst.min(p.margin_m);
+        }
+    }
+    worst
+}
+
 /// True when `path` keeps `req` from `intr` (see [`predict`]; stops at the first loss).
 pub(super) fn keeps(path: &[Vec3], intr: &Track, req: &Requirement) -> bool {
     let kept = |turn: (f64, f64)| {
-        predict_until(path, &intr.state, turn, req, true)
+        predict_until(path, &intr.state, turn, req, 0.0)
             .loss_s
             .is_none()
     };
@@ -161,13 +183,14 @@ pub(super) struct Track {
 /// ownship that had been sized against no turn and a 90 degree one.
 const ROLL_OUTS_S: [f64; 3] = [10.0, 20.0, 30.0];
 
-/// `path` against `intr` turning at `turn_rad_s` for `hold_s`, then straight.
+/// `path` against `intr` turning at `turn_rad_s` for `hold_s`, then straight; flown no
+/// further once the margin is below `stop_below` (0: at the first loss).
 fn predict_until(
     path: &[Vec3],
     intr: &AircraftState,
     (turn_rad_s, hold_s): (f64, f64),
     req: &Requirement,
-    stop_at_loss: bool,
+    stop_below: f64,
 ) -> Prediction {
     let dt = VERIFY_STEP_S;
     // the intruder's velocity over each step (turned at mid-step while it turns)
@@ -203,7 +226,7 @@ fn predict_until(
     let mut d0 = intr.pos_m - first;
     note(0.0, d0, &mut out);
     for (k, w) in path.windows(2).enumerate() {
-        if stop_at_loss && out.loss_s.is_some() {
+        if out.margin_m < stop_below {
             return out;
         }
         if turn_rad_s != 0.0 && (k as f64) * dt < hold_s {
@@ -295,7 +318,7 @@ mod tests {
         let req = Requirement::new(volume, None, (f64::INFINITY, 0.0));
         // the two ends alone keep the volume (what the check was before)
         let ends = [(0.0, 0.0), (w, 30.0)]
-            .map(|turn| predict_until(&path, &track.state, turn, &req, false).margin_m);
+            .map(|turn| predict_until(&path, &track.state, turn, &req, f64::NEG_INFINITY).margin_m);
         assert!(ends.iter().all(|&m| m > 500.0), "{ends:?}");
         let p = predict(&path, &track, &req);
         assert!(p.margin_m < -550.0, "{p:?}");
@@ -309,6 +332,22 @@ mod tests {
             ..track
         };
         assert!(keeps(&path, &straight, &req));
+        // the margin with a cutoff: the full margin when it is above the cutoff, some value
+        // below the cutoff when it is below (there the flight stops early)
+        for (trk, cutoff) in [
+            (track, -600.0),
+            (track, 0.0),
+            (straight, 0.0),
+            (straight, 1e4),
+        ] {
+            let full = predict(&path, &trk, &req).margin_m;
+            let cut = margin_below(&path, &trk, &req, cutoff);
+            if full >= cutoff {
+                assert_eq!(cut, full, "{cutoff}");
+            } else {
+                assert!(cut < cutoff && cut >= full, "{cut} {full} {cutoff}");
+            }
+        }
     }
 
     /// The vertical buffer: a head-on intruder 40 m below climbing at 2.5 m/s, 60 s away, is

@@ -90,10 +90,7 @@ impl Dms {
         started: bool,
         out: &mut CycleOutput,
     ) {
-        let max_rate = {
-            let v = self.turn_speed_m_s(own);
-            crate::aircraft::max_heading_rate_rad_s(v, self.cfg.ownship.limits.usable_bank_rad(v))
-        };
+        let max_rate = self.performance(self.turn_speed_m_s(own)).1;
         // The feedback compares the commanded heading with the heading the follower will have
         // when this command reaches it: the heading now plus what it still has to fly of the
         // commands published over the last response delay (a Smith predictor,

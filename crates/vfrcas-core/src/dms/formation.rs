@@ -27,7 +27,7 @@
 //! a tow: both are judged as `towing`. The ownship confirmed with such a partner is judged
 //! `towing` too.
 
-use std::collections::{BTreeMap, BTreeSet, HashSet};
+use std::collections::{BTreeMap, BTreeSet};
 
 use serde::{Deserialize, Serialize};
 
@@ -195,14 +195,21 @@ impl Formations {
         self.declared.iter().cloned().collect()
     }
 
+    /// One cycle of the pair `key()` (made only when the pair is or becomes watched).
     fn step(
         &mut self,
-        key: (String, String),
+        key: impl FnOnce() -> (String, String),
         a: &AircraftState,
         b: &AircraftState,
         t_s: f64,
         cfg: &FormationConfig,
     ) -> Option<Pairing> {
+        // no pair watched and this one not matched: nothing to keep (the common cycle, with
+        // no key made)
+        if self.pairs.is_empty() && !matched(a, b, cfg, false) {
+            return None;
+        }
+        let key = key();
         let state = self.pairs.get(&key).copied();
         let confirmed = state.is_some_and(|w| w.pairing == Pairing::Confirmed);
         let inside = matched(a, b, cfg, confirmed);
@@ -255,7 +262,7 @@ impl Formations {
         t_s: f64,
         own: &AircraftState,
         own_category: Category,
-        (picture, ids): (&[Intruder], &HashSet<&str>),
+        (picture, ids): (&[Intruder], &super::tracking::Ids),
         cfg: &FormationConfig,
     ) -> Picture {
         let mut out = Picture {
@@ -278,7 +285,7 @@ impl Formations {
                 .enabled
                 .then(|| {
                     self.step(
-                        (OWNSHIP.into(), intr.id.clone()),
+                        || (OWNSHIP.into(), intr.id.clone()),
                         own,
                         &intr.state,
                         t_s,
@@ -316,7 +323,7 @@ impl Formations {
                         self.pairs.remove(&key);
                         continue;
                     }
-                    let p = self.step(key, &a.state, &b.state, t_s, cfg);
+                    let p = self.step(|| key, &a.state, &b.state, t_s, cfg);
                     if p == Some(Pairing::Confirmed) {
                         out.category[i] = Category::Towing;
                         out.category[j] = Category::Towing;
@@ -354,7 +361,7 @@ mod tests {
         picture: &[Intruder],
         cfg: &FormationConfig,
     ) -> Picture {
-        let ids: HashSet<&str> = picture.iter().map(|i| i.id.as_str()).collect();
+        let ids = crate::dms::tracking::Ids::of(picture);
         f.update(t_s, own, own_category, (picture, &ids), cfg)
     }
 

@@ -9,7 +9,7 @@ use super::advise::{Ra, Rule};
 use super::assess::{Assessment, Encounter, RightOfWay};
 use super::{IntruderReport, Side};
 use crate::traffic::{Category, Intruder};
-use std::collections::{BTreeMap, HashSet};
+use std::collections::BTreeMap;
 
 /// What is kept for one intruder.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,7 +80,7 @@ impl Latches {
     /// picture intruder's.
     pub(super) fn update(
         &mut self,
-        (picture, ids): (&[Intruder], &HashSet<&str>),
+        (picture, ids): (&[Intruder], &super::tracking::Ids),
         seen: usize,
         reports: &[IntruderReport],
         (own, categories): (Category, &[Category]),

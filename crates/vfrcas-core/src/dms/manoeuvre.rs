@@ -320,7 +320,7 @@ impl Plan {
         out: &mut Vec<Vec3>,
     ) {
         out.clear();
-        let (mut p, mut psi) = (start_pos_m, heading_rad);
+        let mut p = start_pos_m;
         let steps = if dt_s > 0.0 {
             (horizon_s / dt_s).ceil().min(10_000.0) as usize
         } else {
@@ -332,7 +332,10 @@ impl Plan {
         let mut seg = segs.next();
         // time left in the current segment
         let mut left = seg.map_or(f64::INFINITY, |s| s.duration_s);
-        let (mut sin, mut cos) = psi.sin_cos();
+        let (mut sin, mut cos) = heading_rad.sin_cos();
+        // the rotation of the last piece turned, by its rate and duration (a run of whole
+        // steps at one rate rotates the heading by the same angle each time)
+        let mut rotation = (f64::NAN, f64::NAN, 0.0, 1.0);
         for _ in 0..steps {
             let mut todo = dt_s;
             while todo > 0.0 {
@@ -345,8 +348,12 @@ impl Plan {
                 if rate == 0.0 {
                     p = p + Vec3::new(cos, sin, 0.0) * (v * tau);
                 } else {
-                    psi += rate * tau;
-                    let (s1, c1) = psi.sin_cos();
+                    if (rotation.0, rotation.1) != (rate, tau) {
+                        let (sd, cd) = (rate * tau).sin_cos();
+                        rotation = (rate, tau, sd, cd);
+                    }
+                    let (sd, cd) = (rotation.2, rotation.3);
+                    let (s1, c1) = (sin * cd + cos * sd, cos * cd - sin * sd);
                     let k = v / rate;
                     p = p + Vec3::new(k * (s1 - sin), -k * (c1 - cos), 0.0);
                     (sin, cos) = (s1, c1);
@@ -401,14 +408,21 @@ pub fn usable_heading_rate_rad_s(
     limits: &AircraftLimits,
 ) -> Result<f64, PlanError> {
     let bank = limits.usable_bank_rad(speed_m_s);
+    can_turn(speed_m_s, bank)?;
+    Ok(max_heading_rate_rad_s(speed_m_s, bank))
+}
+
+/// Refuses a turn at `speed_m_s` with the usable bank `bank_rad` (eq. 6) when there is none:
+/// no speed, or no bank.
+pub(super) fn can_turn(speed_m_s: f64, bank_rad: f64) -> Result<(), PlanError> {
     // written so that a NaN speed or bank also refuses
-    if speed_m_s.is_nan() || speed_m_s <= 0.0 || bank.is_nan() || bank <= 1e-6 {
+    if speed_m_s.is_nan() || speed_m_s <= 0.0 || bank_rad.is_nan() || bank_rad <= 1e-6 {
         return Err(PlanError::CannotTurn {
             speed_m_s,
-            bank_rad: bank,
+            bank_rad,
         });
     }
-    Ok(max_heading_rate_rad_s(speed_m_s, bank))
+    Ok(())
 }
 
 /// Chooses style and rate (Section 5.2.1): the maximum heading rate of eq. 4 at the usable

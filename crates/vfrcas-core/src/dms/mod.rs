@@ -227,6 +227,9 @@ pub struct Dms {
     reports: Vec<IntruderReport>,
     /// The last-resort candidate that kept the volume last cycle (dms/verify.rs).
     last_resort_hint: std::cell::Cell<Option<(Side, usize)>>,
+    /// The turn performance at the last speed asked for: speed, usable bank (eq. 6) and
+    /// maximum heading rate (eq. 4), computed once per speed instead of twice a cycle.
+    performance: std::cell::Cell<(f64, f64, f64)>,
     /// The ownship's airspeed this cycle, when the input gives it (eq. 3-6).
     airspeed_m_s: Option<f64>,
     /// The measured turn rate of each intruder of the picture, rad/s (dms/verify.rs).
@@ -288,6 +291,7 @@ impl Dms {
             picture: Vec::new(),
             reports: Vec::new(),
             last_resort_hint: std::cell::Cell::new(None),
+            performance: std::cell::Cell::new((f64::NAN, 0.0, 0.0)),
             airspeed_m_s: None,
             turns: Vec::new(),
             published: guidance::PublishedRates::default(),
@@ -384,7 +388,7 @@ impl Dms {
             .extend(picture.iter().map(|i| memory.turn_rate_rad_s(&i.id)));
         let cfg = &self.cfg;
         // the picture's ids, for the formations and the latches to forget who has gone
-        let ids: std::collections::HashSet<&str> = picture.iter().map(|i| i.id.as_str()).collect();
+        let ids = tracking::Ids::of(&picture);
         let fp = (self.formations).update(
             t_s,
             own,
@@ -669,6 +673,19 @@ impl Dms {
                 State::Holding
             };
         }
+    }
+
+    /// The usable bank (eq. 6) and the maximum heading rate at it (eq. 4) at `speed_m_s`,
+    /// rad and rad/s.
+    fn performance(&self, speed_m_s: f64) -> (f64, f64) {
+        let (v, bank, rate) = self.performance.get();
+        if v == speed_m_s {
+            return (bank, rate);
+        }
+        let bank = self.cfg.ownship.limits.usable_bank_rad(speed_m_s);
+        let rate = crate::aircraft::max_heading_rate_rad_s(speed_m_s, bank);
+        self.performance.set((speed_m_s, bank, rate));
+        (bank, rate)
     }
 
     /// The speed of the turn performance (eq. 3-6): the airspeed when given, else the ground

@@ -39,6 +39,28 @@ impl TrackingConfig {
     }
 }
 
+/// The ids of a list of intruders, to ask who is in it: by a scan among a few
+/// ([`super::SCAN_IDS_UP_TO`]), by a set among many (nothing is allocated for a small picture).
+pub(super) struct Ids<'a> {
+    list: &'a [Intruder],
+    set: Option<HashSet<&'a str>>,
+}
+
+impl<'a> Ids<'a> {
+    pub(super) fn of(list: &'a [Intruder]) -> Self {
+        let set = (list.len() > super::SCAN_IDS_UP_TO)
+            .then(|| list.iter().map(|i| i.id.as_str()).collect());
+        Self { list, set }
+    }
+
+    pub(super) fn contains(&self, id: &str) -> bool {
+        match &self.set {
+            Some(set) => set.contains(id),
+            None => self.list.iter().any(|i| i.id == id),
+        }
+    }
+}
+
 /// The last state of every intruder seen within the coast time, and when it was seen, by id
 /// (ordered maps: the picture's order of the dead-reckoned intruders is the same on every run).
 #[derive(Clone, Debug, Default)]
@@ -76,13 +98,13 @@ impl Memory {
         cfg: &TrackingConfig,
         out: &mut Vec<Intruder>,
     ) {
-        out.clear();
-        out.extend_from_slice(input);
+        // the buffer's intruders are cloned over (their ids' allocations are reused)
+        input.clone_into(out);
         self.last
             .retain(|_, (_, seen)| t_s - *seen <= cfg.coast_time_s + 1e-9);
-        let input_ids: HashSet<&str> = input.iter().map(|i| i.id.as_str()).collect();
+        let input_ids = Ids::of(input);
         for (id, (intr, seen)) in &self.last {
-            if !input_ids.contains(id.as_str()) {
+            if !input_ids.contains(id) {
                 out.push(Intruder {
                     state: AircraftState {
                         pos_m: intr.state.projected_m(t_s - seen),

@@ -12,7 +12,7 @@
 use super::advise::{Ra, Rule};
 use super::arbitrate::Choice;
 use super::assess::{Encounter, RightOfWay};
-use super::manoeuvre::{escape_plan, usable_heading_rate_rad_s, Plan, Segment, Style, TurnChoice};
+use super::manoeuvre::{can_turn, escape_plan, Plan, Segment, Style, TurnChoice};
 use super::pipeline::{after_pipeline, followed};
 use super::prediction::own_path_every;
 use super::volume::{LastResortKeeps, Volume};
@@ -33,7 +33,7 @@ const HEADING_CHANGES_DEG: [f64; 14] = [
 const ESCAPE_HOLD_S: f64 = 30.0;
 
 pub(super) use super::clearance::VERIFY_STEP_S;
-use super::clearance::{keeps, now_of, predict, Now, Requirement, Track};
+use super::clearance::{keeps, margin_below, now_of, predict, Now, Requirement, Track};
 
 /// The predicted path every [`VERIFY_STEP_S`], climbing at the ownship's vertical speed
 /// `vz_m_s` (the plans are horizontal).
@@ -181,7 +181,7 @@ impl Dms {
             let kept = reports.iter().all(|r| {
                 let tr = self.track_of(intruders, r.index);
                 let req = Requirement::new(volume, None, now_of(&r.relative));
-                predict(&path, &tr, &req).loss_s.is_none()
+                keeps(&path, &tr, &req)
             });
             if kept {
                 self.path_a = path;
@@ -310,7 +310,8 @@ impl Dms {
                     None => Requirement::new(volume, Some(res), now_of(&r.relative)),
                 }
                 .for_speed(intruders[r.index].state.ground_speed_m_s());
-                worst = worst.min(predict(path, &self.track_of(intruders, r.index), &req).margin_m);
+                let track = self.track_of(intruders, r.index);
+                worst = worst.min(margin_below(path, &track, &req, cutoff));
                 if worst < cutoff {
                     break;
                 }
@@ -567,7 +568,7 @@ impl Dms {
         };
         for &tier in tiers {
             let req = self.last_resort_requirement(tier, now);
-            if predict(path, intr, &req).loss_s.is_none() {
+            if keeps(path, intr, &req) {
                 continue;
             }
             // whether a manoeuvre keeps the volume itself: inside it already, the relaxed
@@ -625,7 +626,8 @@ impl Dms {
     /// The turn of the resolution candidates: the double advisory's rate of the exaggerated
     /// style, at the usable bank (eq. 4-6).
     fn escape_turn(&self, speed_m_s: f64) -> Option<TurnChoice> {
-        let max_rate = usable_heading_rate_rad_s(speed_m_s, &self.cfg.ownship.limits).ok()?;
+        let (bank, max_rate) = self.performance(speed_m_s);
+        can_turn(speed_m_s, bank).ok()?;
         Some(TurnChoice {
             style: Style::Exaggerated,
             heading_rate_rad_s: self.cfg.manoeuvre.exaggerated_rate_fraction[1] * max_rate,
