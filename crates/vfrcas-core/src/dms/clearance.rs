@@ -113,19 +113,27 @@ pub(super) struct Prediction {
 /// step counts when the vertical distance there is inside the volume (grown by its vertical
 /// buffer). The worst of the projections is the prediction.
 pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Prediction {
-    let mut worst = predict_until(path, &intr.state, (0.0, 0.0), req, f64::NEG_INFINITY);
+    predict_below(path, intr, req, f64::NEG_INFINITY)
+}
+
+/// The margin of [`predict`], or a value below `cutoff` as soon as the margin is known to be
+/// below it (the projections and the path are then flown no further).
+pub(super) fn margin_below(path: &[Vec3], intr: &Track, req: &Requirement, cutoff: f64) -> f64 {
+    predict_below(path, intr, req, cutoff).margin_m
+}
+
+/// [`predict`], flown no further once the margin is below `cutoff`.
+fn predict_below(path: &[Vec3], intr: &Track, req: &Requirement, cutoff: f64) -> Prediction {
+    let mut worst = predict_until(path, &intr.state, (0.0, 0.0), req, cutoff);
     if intr.turn_rad_s == 0.0 {
         return worst;
     }
     // a turning intruder may roll out at any time: every roll-out must keep the volume
     for hold_s in ROLL_OUTS_S {
-        let p = predict_until(
-            path,
-            &intr.state,
-            (intr.turn_rad_s, hold_s),
-            req,
-            f64::NEG_INFINITY,
-        );
+        if worst.margin_m < cutoff {
+            break;
+        }
+        let p = predict_until(path, &intr.state, (intr.turn_rad_s, hold_s), req, cutoff);
         worst = Prediction {
             margin_m: worst.margin_m.min(p.margin_m),
             loss_s: match (worst.loss_s, p.loss_s) {
@@ -133,22 +141,6 @@ pub(super) fn predict(path: &[Vec3], intr: &Track, req: &Requirement) -> Predict
                 (a, b) => a.or(b),
             },
         };
-    }
-    worst
-}
-
-/// The margin of [`predict`], or a value below `cutoff` as soon as the margin is known to be
-/// below it (the projections and the path are then flown no further).
-pub(super) fn margin_below(path: &[Vec3], intr: &Track, req: &Requirement, cutoff: f64) -> f64 {
-    let mut worst = predict_until(path, &intr.state, (0.0, 0.0), req, cutoff).margin_m;
-    if intr.turn_rad_s != 0.0 {
-        for hold_s in ROLL_OUTS_S {
-            if worst < cutoff {
-                break;
-            }
-            let p = predict_until(path, &intr.state, (intr.turn_rad_s, hold_s), req, cutoff);
-            worst = worst.min(p.margin_m);
-        }
     }
     worst
 }

@@ -81,8 +81,8 @@ pub(super) fn heading_gain_1_s(nominal_gain_1_s: f64, response_delay_s: f64) -> 
 /// their integral: each rate is flown by a model of the follower (the configured
 /// `ownship.limits`: the bank for the rate, eq. 4 inverted, within the usable bank, reached
 /// through the first-order lag and the roll-rate limit of [`crate::aircraft::bank_step`],
-/// then eq. 4 at that bank), fed with the commands as published. A short turn (a revision of 20 degrees at 23
-/// deg/s is a 1 s pulse) is flown short by the bank lag: the pure integral would call it done,
+/// then eq. 4 at that bank), fed with the commands as published. A short turn (a revision of
+/// 20 degrees at 23 deg/s is a 1 s pulse) is flown short by the bank lag: the pure integral would call it done,
 /// and the shortfall would be corrected a delay later. The model's heading at the start of
 /// every cycle is kept with its command; between two it is interpolated linearly.
 #[derive(Clone, Debug, Default)]

@@ -323,18 +323,6 @@ impl Dms {
             own_path(flown.as_ref(), (pos, psi, v, vz), horizon, path);
             judge(path, cutoff)
         };
-        // The plan in progress judged as the candidates are (the buffer, the last-resort
-        // tier), for the comparison that may replace it: judged against the bare volume it
-        // had looked a few hundred metres worse than a candidate that was in fact no better,
-        // and a stand-on's last resort was replaced by a best effort every cycle, alternately
-        // right and left (20,000 encounters behind the 12.5 s pilot, encounter 8007).
-        let current_judged = match (planned, &current) {
-            (None, Some(c)) => {
-                own_path(Some(c), (pos, from_psi, v, vz), horizon, &mut path);
-                Some(judge(&path, f64::NEG_INFINITY))
-            }
-            _ => None,
-        };
         // The stand-on aircraft's last resort by the rules first (the right orbit for traffic
         // from the left, the pass-behind turn for traffic from the right): it lets the other
         // pass and comes back to the heading flown, where a heading change alone may leave the
@@ -366,6 +354,18 @@ impl Dms {
                 }
             }
         }
+        // The plan in progress judged as the candidates are (the buffer, the last-resort
+        // tier), for the comparison that may replace it: judged against the bare volume it
+        // had looked a few hundred metres worse than a candidate that was in fact no better,
+        // and a stand-on's last resort was replaced by a best effort every cycle, alternately
+        // right and left (20,000 encounters behind the 12.5 s pilot, encounter 8007).
+        let current_judged = match (planned, &current) {
+            (None, Some(c)) => {
+                own_path(Some(c), (pos, from_psi, v, vz), horizon, &mut path);
+                Some(judge(&path, f64::NEG_INFINITY))
+            }
+            _ => None,
+        };
         let mut best: Option<Candidate> = None;
         let mut first_ok: [Option<Candidate>; 2] = [None, None];
         for (k, side) in [Side::Right, Side::Left].into_iter().enumerate() {
