@@ -139,7 +139,7 @@ const LEVELS: [AlertLevel; 4] = [
     AlertLevel::Resolution,
     AlertLevel::LastResort,
 ];
-const RULES: [Rule; 14] = [
+const RULES: [Rule; 15] = [
     Rule::NoConflict,
     Rule::HeadOnRight,
     Rule::HeadOnOffset,
@@ -153,6 +153,7 @@ const RULES: [Rule; 14] = [
     Rule::OppositeSide,
     Rule::Separation,
     Rule::BestEffort,
+    Rule::Vertical,
     Rule::Hover,
 ];
 const ENCOUNTERS: [Encounter; 6] = [
@@ -191,7 +192,7 @@ fn code<T: PartialEq>(all: &[T], x: &T) -> f64 {
 }
 
 /// Columns of one batch element's output row.
-const OUTPUT_COLUMNS: usize = 10;
+const OUTPUT_COLUMNS: usize = 11;
 
 /// Float64 values from native-endian bytes; `what` names the array in errors.
 fn floats(bytes: &[u8], want: usize, what: &str) -> PyResult<Vec<f64>> {
@@ -293,6 +294,7 @@ impl Element {
             row[7] = c.guidance_rate_rad_s;
             row[8] = c.heading_rate_rad_s;
             row[9] = c.cross_track_m;
+            row[10] = c.vertical_speed_m_s.unwrap_or(f64::NAN);
         }
         None
     }
@@ -350,7 +352,7 @@ impl Batch {
     /// `intruders` (n x slots x 6, a NaN position for an empty slot), `categories` (n x slots
     /// uint8 codes), on `threads` threads; `ids` names the slots (the same aircraft in every
     /// element's slot j; default `"0"`, `"1"`, ... for the batch's `slots`). Returns the output
-    /// rows (n x 10 float64, as bytes) and the errors (`element i: ...`) of the elements that
+    /// rows (n x 11 float64, as bytes) and the errors (`element i: ...`) of the elements that
     /// did not step.
     #[pyo3(signature = (t_s, own, intruders, categories, threads=1, ids=None))]
     #[allow(clippy::too_many_arguments)]

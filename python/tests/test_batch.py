@@ -73,6 +73,11 @@ def test_each_element_answers_as_its_own_dms():
                 assert close(out.commanded_heading_rate_rad_s[i], m["commanded_heading_rate_rad_s"])
                 assert close(out.plan_heading_rate_rad_s[i], m["plan_heading_rate_rad_s"])
                 assert close(out.cross_track_m[i], m["cross_track_m"])
+                vs = m.get("commanded_vertical_speed_m_s")
+                if vs is None:
+                    assert math.isnan(out.commanded_vertical_speed_m_s[i])
+                else:
+                    assert close(out.commanded_vertical_speed_m_s[i], vs)
             seen.add(adv["ra"])
     # the set exercises turns and holds, not only quiet skies
     assert {"right_right", "hold"} <= seen, seen

@@ -122,7 +122,9 @@ class Dms:
         with flags, encounter, range, closure rate, time to collision), ``advisory`` (``ra``,
         ``rule``, ``encounter``, ``alert_level``, the served ``intruder``) and ``manoeuvre``
         (``commanded_heading_rad``, ``commanded_heading_rate_rad_s`` for a rate follower,
-        ``plan_heading_rate_rad_s``, ``cross_track_m``; ``None`` when none is flown).
+        ``plan_heading_rate_rad_s``, ``cross_track_m``, ``commanded_vertical_speed_m_s`` of a
+        vertical escape or ``None``; ``None`` when none is flown). ``advisory["vertical"]`` is
+        ``"climb"``, ``"descend"`` or ``None``.
         """
         line = {
             "t_s": _jsonable(t_s),
@@ -169,6 +171,7 @@ class BatchOutput:
         "commanded_heading_rate_rad_s",
         "plan_heading_rate_rad_s",
         "cross_track_m",
+        "commanded_vertical_speed_m_s",
         "errors",
     )
 
@@ -187,6 +190,8 @@ class BatchOutput:
         self.commanded_heading_rate_rad_s = rows[:, 7].copy()
         self.plan_heading_rate_rad_s = rows[:, 8].copy()
         self.cross_track_m = rows[:, 9].copy()
+        #: a vertical escape's climb (+) or descent (-), m/s; NaN without one
+        self.commanded_vertical_speed_m_s = rows[:, 10].copy()
         self.errors = errors
 
     def names(self, column: str) -> List[Optional[str]]:

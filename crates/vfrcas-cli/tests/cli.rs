@@ -878,3 +878,67 @@ fn an_aircraft_json_log_replays() {
         "{first}"
     );
 }
+
+/// Head-on 300 m away, 20 m apart vertically: no turn keeps out of the NMAC volume in the 3 s
+/// left, and the best one is flown with a descent away from the traffic above (a climb from
+/// traffic below), said as the rule `vertical` with the sense and the commanded vertical
+/// speed; the escape goes on in the next cycles. With `vertical_speed_m_s = 0` it is the bare
+/// best effort.
+#[test]
+fn advise_flies_a_vertical_escape_when_no_turn_avoids_the_near_collision() {
+    let dir = tmp("vertical");
+    let cfg = |rate: f64| {
+        let p = dir.path().join(format!("v{rate}.toml"));
+        std::fs::write(&p, format!("[resolution]\nvertical_speed_m_s = {rate}\n")).unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    let lines = |dz: f64| {
+        (0..3)
+            .map(|k| {
+                let t = 0.2 * k as f64;
+                format!(
+                    r#"{{"t_s": {t}, "ownship": {{"pos_m": [{}, 0, 1000], "vel_m_s": [50, 0, 0]}}, "intruders": [{{"id": "T", "pos_m": [{}, 0, {}], "vel_m_s": [-50, 0, 0]}}]}}"#,
+                    50.0 * t,
+                    300.0 - 50.0 * t,
+                    1000.0 + dz
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let answers = |config: &str, dz: f64| -> Vec<serde_json::Value> {
+        let out = vfrcas(&["advise", "--config", config], &lines(dz));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect()
+    };
+    for (dz, sense, rate) in [(20.0, "descend", -5.0), (-20.0, "climb", 5.0)] {
+        let a = answers(&cfg(5.0), dz);
+        assert_eq!(a.len(), 3);
+        for line in &a {
+            let adv = &line["advisory"];
+            assert_eq!(adv["rule"], "vertical", "{line}");
+            assert_eq!(adv["vertical"], sense, "{line}");
+            assert_eq!(adv["alert_level"], "last_resort", "{line}");
+            assert_eq!(
+                line["manoeuvre"]["commanded_vertical_speed_m_s"], rate,
+                "{line}"
+            );
+        }
+    }
+    for line in answers(&cfg(0.0), 20.0) {
+        assert_eq!(line["advisory"]["rule"], "best_effort", "{line}");
+        assert!(line["advisory"]["vertical"].is_null(), "{line}");
+        assert!(
+            line["manoeuvre"]["commanded_vertical_speed_m_s"].is_null(),
+            "{line}"
+        );
+    }
+}

@@ -249,7 +249,12 @@ impl Body {
                 }
             },
         };
-        self.ac.step(limits, psi_ref, rate_ff, self.vz_target, DT_S);
+        // a vertical escape's climb or descent while it is commanded, then the mission's
+        let vz_target = self
+            .active
+            .and_then(|(c, _)| c.vertical_speed_m_s)
+            .unwrap_or(self.vz_target);
+        self.ac.step(limits, psi_ref, rate_ff, vz_target, DT_S);
     }
 }
 

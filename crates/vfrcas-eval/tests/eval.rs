@@ -477,3 +477,25 @@ fn a_young_plan_that_loses_the_nmac_volume_is_revised() {
     let o = fly(&e, pilot, &cfg.dms, &thresholds(), 2026 ^ 0x5EED, None);
     assert!(!o.nmac, "{o:?}");
 }
+
+/// An overtaken aircraft behind the 12.5 s pilot whose overtaker (41 against 34 m/s, 55 m
+/// above) turns 30 degrees the way the last resort went (encounter 12139 of seed 2026, 209 m
+/// apart unequipped). From 290 m no turn keeps the volume any more, and the best one, flown
+/// 12.5 s late, still let it close to 94 m at 26 m vertically: an NMAC. The vertical escape
+/// flies that turn with a 2.5 m/s descent, away from the traffic above, and the two pass
+/// outside the NMAC volume. Without it (`vertical_speed_m_s = 0`) the NMAC is still there.
+#[test]
+fn a_vertical_escape_takes_the_best_effort_out_of_the_nmac_volume() {
+    let cfg = EvalConfig::default();
+    let e = generate(&cfg.model, 2026, 12139);
+    let pilot = &cfg.configuration[3];
+    assert_eq!(pilot.name, "pilot_12.5s");
+    let o = fly(&e, pilot, &cfg.dms, &thresholds(), 2026 ^ 0x5EED, None);
+    assert!(!o.nmac, "{o:?}");
+    // it descended away from the traffic above
+    assert!(o.vertical_at_min_m > 30.5, "{o:?}");
+    let mut flat = cfg.dms.clone();
+    flat.resolution.vertical_speed_m_s = 0.0;
+    let o = fly(&e, pilot, &flat, &thresholds(), 2026 ^ 0x5EED, None);
+    assert!(o.nmac, "without the vertical escape: {o:?}");
+}

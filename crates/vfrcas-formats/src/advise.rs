@@ -3,7 +3,7 @@
 
 use serde_json::{json, Map, Value};
 use vfrcas_core::dms::hover::SideFrom;
-use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig, DmsError, Guidance, Side};
+use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig, DmsError, Guidance, Sense, Side};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 
 /// Version of the contract this program speaks, reported by `vfrcas --version` and in `hello`.
@@ -227,6 +227,12 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
         "encounter": adv.encounter.name(),
         "rule": adv.rule.name(),
         "alert_level": out.alert_level().name(),
+        // a vertical escape's sense (dms/vertical.rs): null without one
+        "vertical": out
+            .command
+            .and_then(|c| c.vertical_speed_m_s)
+            .and_then(Sense::of)
+            .map(Sense::name),
     });
     let manoeuvre = match (out.command, dms.plan()) {
         (Some(c), Some(p)) => json!({
@@ -245,6 +251,7 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
             "plan_heading_rate_rad_s": c.heading_rate_rad_s,
             "commanded_heading_rate_rad_s": c.guidance_rate_rad_s,
             "commanded_heading_rad": c.heading_rad,
+            "commanded_vertical_speed_m_s": c.vertical_speed_m_s,
             "cross_track_m": c.cross_track_m,
         }),
         (Some(c), None) => json!({

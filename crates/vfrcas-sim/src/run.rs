@@ -282,7 +282,12 @@ fn fly(b: &mut Body, t: f64, dt: f64) {
     };
     // the sample is the state at the step's start with the bank and heading rate it flies
     let (pos, psi, vz) = (b.ac.pos, b.ac.psi, b.ac.vz);
-    let step = b.ac.step(lim, psi_ref, rate_ff, b.vz_target, dt);
+    // a vertical escape's climb or descent while it is commanded, then its own vertical speed
+    let vz_target = b
+        .cmd
+        .and_then(|(c, _)| c.vertical_speed_m_s)
+        .unwrap_or(b.vz_target);
+    let step = b.ac.step(lim, psi_ref, rate_ff, vz_target, dt);
     b.samples.push(Sample {
         t_s: t,
         pos_m: pos,

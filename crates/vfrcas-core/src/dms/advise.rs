@@ -116,6 +116,9 @@ pub enum Rule {
     /// No manoeuvre keeps the protection volume: the one with the largest predicted
     /// separation.
     BestEffort,
+    /// No turn keeps the protection volume, and the best one flown with a climb or a descent
+    /// (`vertical` in the output, dms/vertical.rs) does clearly better than without.
+    Vertical,
     /// A hovering ownship (dms/hover.rs) moves out of the way: it has no course to stand on,
     /// so it gives way to everyone, by the smallest verified move.
     Hover,
@@ -138,6 +141,7 @@ impl Rule {
             Rule::OppositeSide => "opposite_side",
             Rule::Separation => "separation",
             Rule::BestEffort => "best_effort",
+            Rule::Vertical => "vertical",
             Rule::Hover => "hover",
         }
     }

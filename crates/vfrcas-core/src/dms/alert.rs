@@ -63,8 +63,10 @@ impl CycleOutput {
                 Keeps::WellClear => AlertLevel::Resolution,
             };
         }
-        if matches!(self.advisory.rule, Rule::LastResort | Rule::BestEffort)
-            && self.advisory.ra != Ra::Hold
+        if matches!(
+            self.advisory.rule,
+            Rule::LastResort | Rule::BestEffort | Rule::Vertical
+        ) && self.advisory.ra != Ra::Hold
         {
             AlertLevel::LastResort
         } else if collision || flying {

@@ -31,6 +31,14 @@ pub(super) struct Requirement {
     /// The horizontal distance now when the intruder is inside the volume now (both planes),
     /// m: the path must then open it; infinity otherwise (the volume itself is needed).
     pub now_m: f64,
+    /// When `now_m` was measured, s ahead (0: now).
+    pub now_at_s: f64,
+    /// Only from this time ahead on does the path count, s (0: all of it); see
+    /// [`Requirement::from`].
+    pub from_s: f64,
+    /// A loss counts no worse than the vertical distance short of the volume's half-height,
+    /// scaled to its radius; see [`Requirement::graded`].
+    pub graded: bool,
 }
 
 /// The horizontal and vertical distances to an intruder now, m.
@@ -71,6 +79,9 @@ impl Requirement {
             vertical_growth_m_s,
             vertical_cap_m,
             now_m,
+            now_at_s: 0.0,
+            from_s: 0.0,
+            graded: false,
         }
     }
 
@@ -85,6 +96,29 @@ impl Requirement {
         self
     }
 
+    /// Counts the path from `from_s` ahead on only. Behind a response delay every candidate
+    /// begins with the same pipeline of commands already published (dms/pipeline.rs), and
+    /// what it meets there no candidate can change: judged over it, a loss within the delay
+    /// makes every candidate's margin the same (a vertical escape looked no better than the
+    /// turn it was flown with, and an overtaker closed from 290 to 90 m on the 12.5 s pilot).
+    /// Inside the volume at `from_s`, the distance to open is the one there.
+    pub(super) fn from(mut self, from_s: f64) -> Self {
+        self.from_s = from_s;
+        self
+    }
+
+    /// Grades a loss by the vertical distance too (how far the path is from leaving the volume
+    /// through its top or bottom, scaled to its radius), so that of two paths that both lose
+    /// it, the one further apart vertically counts as the better: a vertical escape is judged
+    /// by how far it comes into the NMAC volume. Not for the protection volume's margin: its
+    /// best efforts, ranked by it, kept well clear less often (20,000 encounters: small-UAS
+    /// losses of well clear 40 % more, its vertical buffer rewarding distances that do not
+    /// keep well clear).
+    pub(super) fn graded(mut self) -> Self {
+        self.graded = true;
+        self
+    }
+
     /// The vertical distance needed `t_s` ahead, m: the volume's half-height and the buffer of
     /// the intruder's vertical rate error.
     pub(super) fn vertical_needed_m(&self, t_s: f64) -> f64 {
@@ -94,14 +128,28 @@ impl Requirement {
     /// The horizontal distance needed `t_s` ahead, m.
     pub(super) fn needed_m(&self, t_s: f64) -> f64 {
         let buffered = self.volume.horizontal_m + (self.growth_m_s * t_s).min(self.cap_m);
-        buffered.min(self.now_m + RECOVERY_RATE_M_S * t_s)
+        buffered.min(self.now_m + RECOVERY_RATE_M_S * (t_s - self.now_at_s))
+    }
+
+    /// The requirement from `t_s` ahead on, where the distances are `(h_m, v_m)`: inside the
+    /// volume there, the path must open the horizontal distance from there (as
+    /// [`Requirement::new`] from now).
+    fn opening_from(mut self, t_s: f64, (h_m, v_m): Now) -> Self {
+        self.now_m = if v_m.abs() < self.volume.vertical_m {
+            h_m
+        } else {
+            f64::INFINITY
+        };
+        self.now_at_s = t_s;
+        self
     }
 }
 
 /// A path against one intruder.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Prediction {
-    /// The worst of `distance - needed` over the horizon, m (positive: kept).
+    /// The worst of `distance - needed` over the horizon, m (positive: kept); graded by the
+    /// vertical distance for a [`Requirement::graded`].
     pub margin_m: f64,
     /// When the requirement is first not met, s ahead.
     pub loss_s: Option<f64>,
@@ -195,9 +243,19 @@ fn predict_until(
         margin_m: f64::INFINITY,
         loss_s: None,
     };
-    let note = |t: f64, d: Vec3, out: &mut Prediction| {
-        if d.z.abs() < req.vertical_needed_m(t) {
-            let m = (d.x * d.x + d.y * d.y).sqrt() - req.needed_m(t);
+    let mut req = *req;
+    // counted from `from_s` on, the distance to open is the one there (where every candidate
+    // is alike)
+    let mut rebased = req.from_s <= 0.0;
+    let note = |t: f64, d: Vec3, out: &mut Prediction, req: &Requirement| {
+        let vertical_m = req.vertical_needed_m(t);
+        if d.z.abs() < vertical_m && t >= req.from_s {
+            let needed_m = req.needed_m(t);
+            let mut m = (d.x * d.x + d.y * d.y).sqrt() - needed_m;
+            if m < 0.0 && req.graded {
+                // a loss, graded by the vertical distance too (see `Requirement::graded`)
+                m = m.max((d.z.abs() - vertical_m) * needed_m / vertical_m);
+            }
             out.margin_m = out.margin_m.min(m);
             if m < 0.0 && out.loss_s.is_none() {
                 out.loss_s = Some(t);
@@ -208,15 +266,12 @@ fn predict_until(
         return out;
     };
     // vertically apart over the whole path: nothing to check
-    // (the own path climbs at a constant rate, see `own_path`)
-    let dz0 = intr.pos_m.z - first.z;
     let span = (path.len() - 1) as f64 * dt;
-    let own_dz = path.last().map_or(0.0, |l| l.z - first.z);
-    if dz0.abs() - (intr.vel_m_s.z * span - own_dz).abs() >= req.vertical_needed_m(span) {
+    if vertically_apart(path, intr, req.vertical_needed_m(span)) {
         return out;
     }
     let mut d0 = intr.pos_m - first;
-    note(0.0, d0, &mut out);
+    note(0.0, d0, &mut out, &req);
     for (k, w) in path.windows(2).enumerate() {
         if out.margin_m < stop_below {
             return out;
@@ -232,12 +287,34 @@ fn predict_until(
         let s = horizontal_closest_s(d0, dd, 1.0);
         let t0 = k as f64 * dt;
         if s > 0.0 && s < 1.0 {
-            note(t0 + s * dt, d0 + dd * s, &mut out);
+            note(t0 + s * dt, d0 + dd * s, &mut out, &req);
         }
-        note(t0 + dt, d1, &mut out);
+        if !rebased && t0 + dt >= req.from_s {
+            rebased = true;
+            req = req.opening_from(t0 + dt, (d1.x.hypot(d1.y), d1.z));
+        }
+        note(t0 + dt, d1, &mut out, &req);
         d0 = d1;
     }
     out
+}
+
+/// True when `intr`, climbing straight, is at least `needed_m` above or below `path` (samples
+/// every [`VERIFY_STEP_S`]) all along: at every sample, and on one side of it throughout (the
+/// vertical distance is linear between samples, so it can only come closer than at both ends
+/// by changing sides). The path may climb at any profile (a vertical escape begins after the
+/// response delay).
+fn vertically_apart(path: &[Vec3], intr: &AircraftState, needed_m: f64) -> bool {
+    let (z0, vz) = (intr.pos_m.z, intr.vel_m_s.z * VERIFY_STEP_S);
+    let mut above = None;
+    for (k, p) in path.iter().enumerate() {
+        let dz = z0 + vz * k as f64 - p.z;
+        if dz.abs() < needed_m || above.is_some_and(|a| a != (dz > 0.0)) {
+            return false;
+        }
+        above = Some(dz > 0.0);
+    }
+    true
 }
 
 #[cfg(test)]
@@ -248,6 +325,86 @@ mod tests {
     /// The default protection volume, 2000 ft and 250 ft.
     fn small_uas() -> Volume {
         WellClearDefinition::SmallUas.volume(500.0)
+    }
+
+    /// A path every [`VERIFY_STEP_S`] north at 50 m/s from the origin at `z(t)`.
+    fn north_path(n: usize, z: impl Fn(f64) -> f64) -> Vec<Vec3> {
+        (0..n)
+            .map(|k| {
+                let t = k as f64 * VERIFY_STEP_S;
+                Vec3::new(50.0 * t, 0.0, z(t))
+            })
+            .collect()
+    }
+
+    /// A path that ends as far below a level intruder as it began, but climbs to it on the way
+    /// (a vertical escape reversed), is checked all along: judged by its ends alone it had
+    /// been vertically apart.
+    #[test]
+    fn a_path_that_climbs_and_descends_is_checked_all_along() {
+        // head-on from 4 km, 200 m above the path's ends; the path is at 1180 m from 30 to 50 s
+        let intr = AircraftState::new([4000.0, 0.0, 1200.0], [-50.0, 0.0, 0.0]);
+        let hump =
+            |t: f64| 1000.0 + 180.0 * (1.0 - ((t - 40.0).abs() / 10.0 - 1.0).max(0.0)).min(1.0);
+        let path = north_path(46, |t| {
+            if (20.0..=60.0).contains(&t) {
+                hump(t)
+            } else {
+                1000.0
+            }
+        });
+        assert_eq!(path[0].z, path[45].z);
+        let req = Requirement::new(small_uas(), None, (f64::INFINITY, 0.0));
+        let track = Track {
+            state: intr,
+            turn_rad_s: 0.0,
+        };
+        let p = predict(&path, &track, &req);
+        assert!(p.loss_s.is_some_and(|t| t < 40.0), "{p:?}");
+        assert!(!vertically_apart(&path, &intr, 76.2));
+        // level all along, the same intruder is apart
+        assert!(vertically_apart(&north_path(46, |_| 1000.0), &intr, 76.2));
+    }
+
+    /// Counted from 10 s on, a loss before then is not seen, and inside the volume there the
+    /// distance to open is the one there; graded, a loss 60 m apart vertically counts for less
+    /// than one at the same height.
+    #[test]
+    fn a_requirement_from_later_on_and_one_graded_by_the_vertical() {
+        let volume = Volume {
+            horizontal_m: 600.0,
+            vertical_m: 100.0,
+        };
+        // an intruder 300 m east, flying north beside the path: 300 m all along
+        let beside = Track {
+            state: AircraftState::new([0.0, 300.0, 1000.0], [50.0, 0.0, 0.0]),
+            turn_rad_s: 0.0,
+        };
+        let path = north_path(31, |_| 1000.0);
+        let plain = Requirement::new(volume, None, (f64::INFINITY, 0.0));
+        assert!((predict(&path, &beside, &plain).margin_m + 300.0).abs() < 1e-9);
+        // inside now (300 m, level): it must open at 3 m/s from 300 m; from 10 s on, from the
+        // 300 m there, so that at 60 s it lacks 150 m, not 180 m
+        let inside = Requirement::new(volume, None, (300.0, 0.0));
+        let now = predict(&path, &beside, &inside).margin_m;
+        assert!((now + 180.0).abs() < 1e-9, "{now}");
+        let later = predict(&path, &beside, &inside.from(10.0));
+        assert!((later.margin_m + 150.0).abs() < 1e-9, "{later:?}");
+        assert!(later.loss_s.is_some_and(|t| t >= 10.0), "{later:?}");
+        // 60 m above: the loss graded by the 40 m it lacks vertically, scaled by 6
+        let above = Track {
+            state: AircraftState::new([0.0, 300.0, 1060.0], [50.0, 0.0, 0.0]),
+            turn_rad_s: 0.0,
+        };
+        let graded = predict(&path, &above, &plain.graded()).margin_m;
+        assert!((graded + 240.0).abs() < 1e-9, "{graded}");
+        assert!((predict(&path, &above, &plain).margin_m + 300.0).abs() < 1e-9);
+        // graded or not, a path that keeps the volume keeps it
+        let far = Track {
+            state: AircraftState::new([0.0, 900.0, 1060.0], [50.0, 0.0, 0.0]),
+            turn_rad_s: 0.0,
+        };
+        assert!(predict(&path, &far, &plain.graded()).margin_m > 0.0);
     }
 
     /// The buffer covers a 3 degree error of a fast intruder's heading: 20 s ahead, a 120 m/s

@@ -35,6 +35,10 @@ pub struct Command {
     /// What the command is: a plan's segment, the parallel hold before the return, or the
     /// capture of the original track after it.
     pub guidance: Guidance,
+    /// The vertical speed to fly with the plan (a vertical escape, dms/vertical.rs), m/s,
+    /// positive up; `None`: no vertical command (the aircraft flies its own vertical profile,
+    /// and levels off after a vertical escape).
+    pub vertical_speed_m_s: Option<f64>,
 }
 
 impl Command {
@@ -57,6 +61,7 @@ impl Command {
             track_heading_rad,
             cross_track_m,
             guidance,
+            vertical_speed_m_s: None,
         }
     }
 }
@@ -146,6 +151,7 @@ impl Dms {
                 track_heading_rad: track_heading,
                 cross_track_m: (own.pos_m - origin).dot(right_unit(track_heading)),
                 guidance: Guidance::Plan,
+                vertical_speed_m_s: a.plan.vertical.map(|v| v.rate_m_s),
             });
         } else if let (State::AwaitingReturn, Some((origin, track_heading))) =
             (&self.state, self.track)

@@ -422,6 +422,7 @@ impl DmsConfig {
                 r.last_resort_slack_s,
                 60.0,
             ),
+            ("resolution.vertical_speed_m_s", r.vertical_speed_m_s, 50.0),
         ] {
             if !(v.is_finite() && (0.0..=hi).contains(&v)) {
                 return bad(f, &format!("must be in [0, {hi}], got {v}"));
@@ -615,6 +616,11 @@ mod tests {
         assert!(m.starts_with("input.max_time_s:"), "{m}");
         let m = config_error(|c| c.assessment.converging_horizon_s = -5.0);
         assert!(m.starts_with("assessment.converging_horizon_s:"), "{m}");
+        let m = config_error(|c| c.resolution.vertical_speed_m_s = -2.5);
+        assert!(
+            m.starts_with("resolution.vertical_speed_m_s: must be in [0, 50]"),
+            "{m}"
+        );
         // the bounds themselves are allowed
         let mut c = DmsConfig::default();
         c.manoeuvre.manoeuvre_time_s = MAX_PLAN_TIME_S;

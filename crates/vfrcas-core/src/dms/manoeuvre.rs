@@ -260,6 +260,9 @@ pub struct Plan {
     pub segments: Vec<Segment>,
     /// Eq. 8 / eq. 10 numbers, for the approach manoeuvres.
     pub approach: Option<ApproachGeometry>,
+    /// The climb or descent flown with it (a vertical escape, dms/vertical.rs), if any.
+    #[serde(default)]
+    pub vertical: Option<super::vertical::Vertical>,
 }
 
 impl Plan {
@@ -505,6 +508,7 @@ pub fn head_on_plan(
             Segment::until_resolved(t4, max_wait_s),
         ],
         approach: None,
+        vertical: None,
     })
 }
 
@@ -543,6 +547,7 @@ pub fn escape_plan(
         manoeuvre_time_s: wait_s + t1 + hold_s,
         segments,
         approach: None,
+        vertical: None,
     }
 }
 
@@ -672,6 +677,7 @@ pub fn approach_plan(
         manoeuvre_time_s: total,
         segments,
         approach: Some(g),
+        vertical: None,
     }
 }
 
@@ -711,6 +717,7 @@ pub fn circle_plan(
             Segment::until_resolved(t4, cfg.max_resolve_wait_s),
         ],
         approach: Some(g),
+        vertical: None,
     }
 }
 

@@ -22,9 +22,11 @@ mod prediction;
 pub mod prioritise;
 pub mod profile;
 mod progress;
+mod score;
 mod side;
 pub mod tracking;
 pub mod verify;
+pub mod vertical;
 pub mod volume;
 
 pub use alert::AlertLevel;
@@ -38,6 +40,7 @@ pub use formation::FormationConfig;
 use prediction::{min_sep_along, own_path};
 use progress::advance;
 pub use side::Side;
+pub use vertical::{Sense, Vertical};
 pub use volume::{LastResortKeeps, ResolutionConfig, Volume, WellClearDefinition};
 
 use crate::geometry::{right_unit, wrap_pi, Vec3};

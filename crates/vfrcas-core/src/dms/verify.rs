@@ -15,6 +15,7 @@ use super::assess::{Encounter, RightOfWay};
 use super::manoeuvre::{can_turn, escape_plan, Plan, Segment, Style, TurnChoice};
 use super::pipeline::{after_pipeline, followed};
 use super::prediction::own_path_every;
+use super::vertical::{set_altitudes, Sense, Vertical};
 use super::volume::{LastResortKeeps, Volume};
 use super::{Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{horizontal_closest_s, wrap_pi, Vec3};
@@ -34,20 +35,23 @@ const ESCAPE_HOLD_S: f64 = 30.0;
 
 pub(super) use super::clearance::VERIFY_STEP_S;
 use super::clearance::{keeps, margin_below, now_of, predict, Now, Requirement, Track};
+use super::score::{Score, REVISION_GAIN};
 
 /// The predicted path every [`VERIFY_STEP_S`], climbing at the ownship's vertical speed
-/// `vz_m_s` (the plans are horizontal).
+/// `vz_m_s` (the plans are horizontal), or with the plan's vertical escape from when the
+/// follower flies it (`clock`: the time now and the response delay, s; see
+/// [`set_altitudes`]).
 fn own_path(
     plan: Option<&Plan>,
     (pos, heading, speed, vz_m_s): (Vec3, f64, f64, f64),
-    horizon_s: f64,
+    (clock, horizon_s): ((f64, f64), f64),
     out: &mut Vec<Vec3>,
 ) {
     own_path_every(VERIFY_STEP_S, plan, pos, heading, speed, horizon_s, out);
-    if vz_m_s != 0.0 {
-        for (k, p) in out.iter_mut().enumerate() {
-            p.z += vz_m_s * VERIFY_STEP_S * k as f64;
-        }
+    let vertical = plan.and_then(|p| p.vertical);
+    if vz_m_s != 0.0 || vertical.is_some() {
+        let climb = vertical.map(|v| (v, clock.0, clock.1));
+        set_altitudes(out, VERIFY_STEP_S, (pos.z, vz_m_s), climb);
     }
 }
 
@@ -81,10 +85,6 @@ const RIGHT_PREFERENCE_RAD: f64 = std::f64::consts::FRAC_PI_4;
 /// volume's radius: a plan sized to the volume exactly meets it within the sampling error.
 const KEEP_TOLERANCE: f64 = 0.03;
 
-/// A revision replaces the path flown only when it improves the worst margin by at least this
-/// fraction of the volume's radius (or keeps the volume).
-const REVISION_GAIN: f64 = 0.1;
-
 /// The closest horizontal approach within `horizon_s` of two aircraft flying straight, m
 /// (infinity when they stay vertically apart by the widest volume, 500 ft, all along).
 fn straight_closest_m(own: &AircraftState, intr: &AircraftState, horizon_s: f64) -> f64 {
@@ -102,8 +102,7 @@ fn straight_closest_m(own: &AircraftState, intr: &AircraftState, horizon_s: f64)
 struct Candidate {
     plan: Plan,
     side: Side,
-    /// Worst margin against every intruder that counts, m.
-    margin_m: f64,
+    score: Score,
 }
 
 /// Which intruder needs a resolution, and why.
@@ -143,6 +142,7 @@ impl Dms {
         let volume = self.volume();
         let delay = self.cfg.ownship.response_delay_s;
         let due_s = res.alerting_time_s + delay + self.cfg.well_clear.alerting_time_s();
+        let clock = (t_s, delay);
         // Behind a delay the follower first flies what it still has of the commands published
         // (the pipeline), and anything new starts from the heading that leaves it on.
         let mut prefix = std::mem::take(&mut self.pipeline);
@@ -177,7 +177,12 @@ impl Dms {
                     .map(|(_, track)| turn_onto(track, ahead_psi, turn, v, 0.0, horizon)),
                 _ => None,
             });
-            own_path(without.as_ref(), (pos, psi, v, vz), horizon, &mut path);
+            own_path(
+                without.as_ref(),
+                (pos, psi, v, vz),
+                (clock, horizon),
+                &mut path,
+            );
             let kept = reports.iter().all(|r| {
                 let tr = self.track_of(intruders, r.index);
                 let req = Requirement::new(volume, None, now_of(&r.relative));
@@ -215,7 +220,12 @@ impl Dms {
                 }
             }
             if !built {
-                own_path(current.as_ref(), (pos, from_psi, v, vz), horizon, &mut path);
+                own_path(
+                    current.as_ref(),
+                    (pos, from_psi, v, vz),
+                    (clock, horizon),
+                    &mut path,
+                );
                 built = true;
             }
             let keep = Requirement::new(volume, None, now);
@@ -318,11 +328,45 @@ impl Dms {
             }
             worst
         };
-        let margin_of = |plan: &Plan, path: &mut Vec<Vec3>, cutoff: f64| {
-            let flown = after_prefix(Some(plan.clone()));
-            own_path(flown.as_ref(), (pos, psi, v, vz), horizon, path);
-            judge(path, cutoff)
+        // How far a path that does not keep the volume comes into the NMAC volume, from the
+        // end of the pipeline on and graded by the vertical distance: what a vertical escape is
+        // judged by. Its margin from the protection volume does not tell: behind a delay its
+        // worst is often where every path is alike (a pass inside the volume already, within
+        // the pipeline), and a climb or descent counts there only once it leaves the volume's
+        // buffered half-height (150 m).
+        let near_miss = |path: &[Vec3]| {
+            let mut worst = f64::INFINITY;
+            for r in reports {
+                if r.relative.horizontal_range_m > reach(&intruders[r.index].state) {
+                    continue;
+                }
+                let nmac = Volume::nmac_with_margin(0.0);
+                let req = Requirement::new(nmac, None, now_of(&r.relative))
+                    .from(delay)
+                    .graded();
+                let track = self.track_of(intruders, r.index);
+                worst = worst.min(predict(path, &track, &req).margin_m);
+            }
+            worst.min(0.0)
         };
+        // the score of a path: its margin, or a value below `cutoff` once known to be below
+        // it; with `near`, how far it comes into the NMAC volume when it does not keep
+        let score_of =
+            |plan: Option<&Plan>, heading: f64, path: &mut Vec<Vec3>, cutoff: f64, near: bool| {
+                own_path(plan, (pos, heading, v, vz), (clock, horizon), path);
+                let margin_m = judge(path, cutoff);
+                let shortfall_m = if near && margin_m < 0.0 {
+                    near_miss(path)
+                } else {
+                    0.0
+                };
+                Score {
+                    margin_m,
+                    shortfall_m,
+                }
+            };
+        let flown = |plan: &Plan| after_prefix(Some(plan.clone()));
+        let gain_m = REVISION_GAIN * volume.horizontal_m;
         // The stand-on aircraft's last resort by the rules first (the right orbit for traffic
         // from the left, the pass-behind turn for traffic from the right): it lets the other
         // pass and comes back to the heading flown, where a heading change alone may leave the
@@ -338,9 +382,16 @@ impl Dms {
                 &self.cfg,
                 self.turn_speed_m_s(own),
             ) {
-                let m = margin_of(&p, &mut path, f64::NEG_INFINITY);
+                own_path(
+                    flown(&p).as_ref(),
+                    (pos, psi, v, vz),
+                    (clock, horizon),
+                    &mut path,
+                );
+                let m = judge(&path, f64::NEG_INFINITY);
                 if m >= 0.0 {
                     self.path_a = path;
+                    self.pipeline = prefix;
                     return Some(Choice {
                         advisory: Advisory {
                             intruder: Some(threat.index),
@@ -360,17 +411,22 @@ impl Dms {
         // and a stand-on's last resort was replaced by a best effort every cycle, alternately
         // right and left (20,000 encounters behind the 12.5 s pilot, encounter 8007).
         let current_judged = match (planned, &current) {
-            (None, Some(c)) => {
-                own_path(Some(c), (pos, from_psi, v, vz), horizon, &mut path);
-                Some(judge(&path, f64::NEG_INFINITY))
-            }
+            (None, Some(c)) => Some(score_of(
+                Some(c),
+                from_psi,
+                &mut path,
+                f64::NEG_INFINITY,
+                res.vertical_speed_m_s > 0.0,
+            )),
             _ => None,
         };
+        // a vertical escape in progress goes on with whatever turn replaces its own
+        let sticky = self.state.active().and_then(|a| a.plan.vertical);
         let mut best: Option<Candidate> = None;
         let mut first_ok: [Option<Candidate>; 2] = [None, None];
         for (k, side) in [Side::Right, Side::Left].into_iter().enumerate() {
             for deg in HEADING_CHANGES_DEG {
-                let plan = escape_plan(
+                let mut plan = escape_plan(
                     side.sign(),
                     deg.to_radians(),
                     turn,
@@ -379,28 +435,23 @@ impl Dms {
                     ESCAPE_HOLD_S,
                     self.cfg.manoeuvre.max_resolve_wait_s,
                 );
+                plan.vertical = sticky;
                 // judged as flown: the pipeline of the response delay first; of use only
                 // when kept (0) or better than the best so far
                 let cutoff = best
                     .as_ref()
-                    .map_or(f64::NEG_INFINITY, |b| b.margin_m.min(0.0));
-                let margin = margin_of(&plan, &mut path, cutoff);
-                let c = Candidate {
-                    plan,
-                    side,
-                    margin_m: margin,
-                };
-                if best.as_ref().is_none_or(|b| margin > b.margin_m) {
+                    .map_or(f64::NEG_INFINITY, |b| b.score.margin_m.min(0.0));
+                let score = score_of(flown(&plan).as_ref(), psi, &mut path, cutoff, false);
+                let c = Candidate { plan, side, score };
+                if best.as_ref().is_none_or(|b| score.better_than(&b.score)) {
                     best = Some(c.clone());
                 }
-                if margin >= 0.0 {
+                if score.keeps() {
                     first_ok[k] = Some(c);
                     break;
                 }
             }
         }
-        self.path_a = path;
-        self.pipeline = prefix;
         let [right, left] = first_ok;
         // where no rule applies, the right turn (the rules' habit: head-on and overtaking pass
         // right) unless the left one is smaller by more than RIGHT_PREFERENCE_RAD; otherwise
@@ -430,26 +481,80 @@ impl Dms {
         } else {
             Rule::OppositeSide
         };
-        let (chosen, rule) = match preferred {
+        let picked = match preferred {
             Some(Side::Right) => match (right, left) {
-                (Some(c), _) => (c, rule),
-                (None, Some(c)) => (c, other_side),
-                (None, None) => (best?, Rule::BestEffort),
+                (Some(c), _) => Some((c, rule)),
+                (None, Some(c)) => Some((c, other_side)),
+                (None, None) => best.map(|c| (c, Rule::BestEffort)),
             },
             Some(Side::Left) => match (left, right) {
-                (Some(c), _) => (c, rule),
-                (None, Some(c)) => (c, other_side),
-                (None, None) => (best?, Rule::BestEffort),
+                (Some(c), _) => Some((c, rule)),
+                (None, Some(c)) => Some((c, other_side)),
+                (None, None) => best.map(|c| (c, Rule::BestEffort)),
             },
             // right first: a tie goes to the right
             None => match by_size(right, left) {
-                Some(c) => (c, rule),
-                None => (best?, Rule::BestEffort),
+                Some(c) => Some((c, rule)),
+                None => best.map(|c| (c, Rule::BestEffort)),
             },
         };
-        // a plan in progress is replaced only by a clearly better one
+        // No turn keeps the volume: the best one with a climb or a descent, begun after the
+        // response delay, when that is clearly better (the sense that does better; on a tie,
+        // away from the threat). One already flown goes on: its turn was judged with it.
+        let picked = picked.map(|(c, rule)| match (rule, sticky) {
+            (Rule::BestEffort, Some(_)) => (c, Rule::Vertical),
+            (Rule::BestEffort, None) if res.vertical_speed_m_s > 0.0 => {
+                let first = Sense::away_from(top.relative.relative_altitude_m);
+                let c = Candidate {
+                    score: score_of(
+                        flown(&c.plan).as_ref(),
+                        psi,
+                        &mut path,
+                        f64::NEG_INFINITY,
+                        true,
+                    ),
+                    ..c
+                };
+                let mut escape: Option<Candidate> = None;
+                for sense in [first, first.opposite()] {
+                    let mut plan = c.plan.clone();
+                    plan.vertical = Some(Vertical {
+                        rate_m_s: sense.sign() * res.vertical_speed_m_s,
+                        since_t_s: t_s,
+                    });
+                    let score = score_of(
+                        flown(&plan).as_ref(),
+                        psi,
+                        &mut path,
+                        f64::NEG_INFINITY,
+                        true,
+                    );
+                    if escape
+                        .as_ref()
+                        .is_none_or(|e| score.nearer_miss_than(&e.score))
+                    {
+                        escape = Some(Candidate { plan, score, ..c });
+                    }
+                }
+                match escape.filter(|e| e.score.clearly_nearer_miss_than(&c.score, gain_m)) {
+                    Some(e) => (e, Rule::Vertical),
+                    None => (c, rule),
+                }
+            }
+            _ => (c, rule),
+        });
+        self.path_a = path;
+        self.pipeline = prefix;
+        let (chosen, rule) = picked?;
+        // a plan in progress is replaced only by a clearly better one (by a vertical escape
+        // begun now, when it leaves a clearly nearer miss)
+        let new_escape = sticky.is_none() && chosen.plan.vertical.is_some();
         if current_judged.is_some_and(|current| {
-            chosen.margin_m < 0.0 && chosen.margin_m - current < REVISION_GAIN * volume.horizontal_m
+            if new_escape {
+                !chosen.score.clearly_nearer_miss_than(&current, gain_m)
+            } else {
+                !chosen.score.clearly_better_than(&current, gain_m)
+            }
         }) {
             return None;
         }
@@ -461,7 +566,7 @@ impl Dms {
                 encounter: top.assessment.encounter,
             },
             plan: Some(chosen.plan),
-            worst_m: chosen.margin_m,
+            worst_m: chosen.score.margin_m,
         })
     }
 
@@ -496,8 +601,9 @@ impl Dms {
         let on = after_pipeline(&prefix, None, turn, v, horizon);
         self.pipeline = prefix;
         let mut path = std::mem::take(&mut self.path_b);
+        let clock = (t_s, self.cfg.ownship.response_delay_s);
         let worst = |plan: Option<&Plan>, path: &mut Vec<Vec3>| {
-            own_path(plan, (pos, psi, v, own.vel_m_s.z), horizon, path);
+            own_path(plan, (pos, psi, v, own.vel_m_s.z), (clock, horizon), path);
             reports
                 .iter()
                 .map(|r| {
@@ -602,10 +708,11 @@ impl Dms {
         let mut try_one = |(side, k): (Side, usize)| {
             let deg = HEADING_CHANGES_DEG[k];
             let plan = escape_plan(side.sign(), deg.to_radians(), turn, v, wait_s, horizon, 0.0);
+            // an escape plan flies no vertical: the clock is of no use
             own_path(
                 Some(&plan),
                 (pos, psi, v, own.vel_m_s.z),
-                horizon + wait_s,
+                ((0.0, 0.0), horizon + wait_s),
                 path,
             );
             keeps(path, intr, req)

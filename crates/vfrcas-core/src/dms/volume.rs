@@ -149,6 +149,11 @@ pub struct ResolutionConfig {
     pub last_resort_slack_s: f64,
     /// How far ahead every path is checked, s.
     pub horizon_s: f64,
+    /// The climb or descent of a vertical escape, m/s (0: none). When no turn keeps the
+    /// volume, the best one is tried with a climb and with a descent at this rate, begun after
+    /// the response delay, and flown when that is clearly better (rule `vertical`). 2.5 m/s,
+    /// about 500 ft/min, is what a light aircraft or a small UAV climbs and descends.
+    pub vertical_speed_m_s: f64,
 }
 
 impl Default for ResolutionConfig {
@@ -166,6 +171,7 @@ impl Default for ResolutionConfig {
             last_resort_margin_m: 150.0,
             last_resort_slack_s: 6.0,
             horizon_s: 75.0,
+            vertical_speed_m_s: 2.5,
         }
     }
 }

@@ -139,8 +139,11 @@ pub fn guidance(
     Some(guidance_target(
         here.origin(),
         own,
-        c.heading_rad,
-        c.guidance_rate_rad_s,
+        (
+            c.heading_rad,
+            c.guidance_rate_rad_s,
+            c.vertical_speed_m_s.unwrap_or(0.0),
+        ),
         lead_s,
         time_boot_ms,
         target,
@@ -149,15 +152,15 @@ pub fn guidance(
 
 /// The guidance-mode setpoint (SET_POSITION_TARGET_GLOBAL_INT, MAV_FRAME_GLOBAL_INT) for an
 /// autopilot in guided mode that follows position, velocity and yaw-rate targets: the point
-/// `lead_s` ahead of the ownship along the commanded heading at its present ground speed and
-/// altitude; the velocity along that heading at the same speed with no climb (the manoeuvres
-/// are horizontal); and the commanded heading rate as the yaw rate. Acceleration and yaw are
-/// marked ignored ([`mavlink::GUIDANCE_TYPE_MASK`]).
+/// `lead_s` ahead of the ownship along the commanded heading at its present ground speed, and
+/// at its altitude plus what the commanded vertical speed climbs in `lead_s` (0 without a
+/// vertical escape: the altitude held); the velocity along that heading at the same speed,
+/// with that vertical speed; and the commanded heading rate as the yaw rate. Acceleration and
+/// yaw are marked ignored ([`mavlink::GUIDANCE_TYPE_MASK`]).
 pub fn guidance_target(
     reference: Geodetic,
     own: &AircraftState,
-    heading_rad: f64,
-    heading_rate_rad_s: f64,
+    (heading_rad, heading_rate_rad_s, vertical_speed_m_s): (f64, f64, f64),
     lead_s: f64,
     time_boot_ms: u32,
     (target_system, target_component): (u8, u8),
@@ -175,8 +178,9 @@ pub fn guidance_target(
         time_boot_ms,
         lat_deg: ahead.lat_deg,
         lon_deg: ahead.lon_deg,
-        alt_m: reference.alt_m,
-        vel_ned_m_s: [u.x * speed, u.y * speed, 0.0],
+        alt_m: reference.alt_m + vertical_speed_m_s * lead_s,
+        // north, east, down
+        vel_ned_m_s: [u.x * speed, u.y * speed, -vertical_speed_m_s],
         yaw_rate_rad_s: heading_rate_rad_s,
         type_mask: mavlink::GUIDANCE_TYPE_MASK,
         target_system,
@@ -285,8 +289,7 @@ mod tests {
         let t = guidance_target(
             reference,
             &own,
-            std::f64::consts::FRAC_PI_2,
-            0.2,
+            (std::f64::consts::FRAC_PI_2, 0.2, 0.0),
             10.0,
             5,
             (1, 1),
@@ -300,6 +303,9 @@ mod tests {
         );
         assert!(t.vel_ned_m_s[0].abs() < 1e-9 && (t.vel_ned_m_s[1] - 50.0).abs() < 1e-9);
         assert_eq!((t.yaw_rate_rad_s, t.alt_m, t.frame), (0.2, 1000.0, 5));
+        // a vertical escape's descent: down in NED, the target 25 m lower
+        let d = guidance_target(reference, &own, (0.0, 0.0, -2.5), 10.0, 5, (1, 1));
+        assert_eq!((d.vel_ned_m_s[2], d.alt_m), (2.5, 975.0));
     }
 
     /// No command, no setpoint; a command gives the setpoint on its heading.

@@ -1,0 +1,135 @@
+//! The vertical escape: when no turn keeps the protection volume, the best turn is flown with
+//! a climb or a descent (rule `vertical`). The command is published with the plan
+//! (`Command::vertical_speed_m_s`); behind a response delay the follower begins it once the
+//! delay has passed, and a revision of the turn keeps it, so that the aircraft is not told to
+//! climb, then to level off, then to climb again. It ends with the manoeuvre: the aircraft then
+//! levels off at the altitude it has reached (the return is horizontal).
+
+use serde::{Deserialize, Serialize};
+
+/// A climb or descent flown with a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Vertical {
+    /// The vertical speed commanded, m/s, positive up.
+    pub rate_m_s: f64,
+    /// When it was first published, s (DMS time): a revision of the turn keeps it, and the
+    /// follower behind a response delay flies it from this time plus the delay.
+    pub since_t_s: f64,
+}
+
+/// Which way a vertical escape goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sense {
+    /// Up.
+    Climb,
+    /// Down.
+    Descend,
+}
+
+impl Sense {
+    /// The name used on the wire.
+    pub fn name(self) -> &'static str {
+        match self {
+            Sense::Climb => "climb",
+            Sense::Descend => "descend",
+        }
+    }
+
+    /// The sense of a vertical speed (`None` for 0).
+    pub fn of(rate_m_s: f64) -> Option<Self> {
+        if rate_m_s > 0.0 {
+            Some(Sense::Climb)
+        } else if rate_m_s < 0.0 {
+            Some(Sense::Descend)
+        } else {
+            None
+        }
+    }
+
+    /// The other sense.
+    pub fn opposite(self) -> Self {
+        match self {
+            Sense::Climb => Sense::Descend,
+            Sense::Descend => Sense::Climb,
+        }
+    }
+
+    /// +1 up, -1 down.
+    pub fn sign(self) -> f64 {
+        match self {
+            Sense::Climb => 1.0,
+            Sense::Descend => -1.0,
+        }
+    }
+
+    /// The sense that moves away from traffic `relative_altitude_m` above (negative: below):
+    /// down from traffic above, up from traffic below or level.
+    pub fn away_from(relative_altitude_m: f64) -> Self {
+        if relative_altitude_m > 0.0 {
+            Sense::Descend
+        } else {
+            Sense::Climb
+        }
+    }
+}
+
+/// Sets the altitudes of a predicted path (`path[k]` at `k * step_s` ahead, from `z0_m`): the
+/// vertical speed now, `vz_m_s`, and with `vertical`, its rate from the time the follower
+/// flies it (`since + delay`, at `t_s` now) on. The change of vertical speed is taken as
+/// immediate (the follower's vertical acceleration, 2 m/s^2 in the simulations, reaches
+/// 2.5 m/s in 1.25 s).
+pub(super) fn set_altitudes(
+    path: &mut [crate::geometry::Vec3],
+    step_s: f64,
+    (z0_m, vz_m_s): (f64, f64),
+    vertical: Option<(Vertical, f64, f64)>,
+) {
+    let (after_s, rate) = match vertical {
+        Some((v, t_s, delay_s)) => ((v.since_t_s + delay_s - t_s).max(0.0), v.rate_m_s),
+        None => (f64::INFINITY, vz_m_s),
+    };
+    for (k, p) in path.iter_mut().enumerate() {
+        let t = k as f64 * step_s;
+        p.z = z0_m + vz_m_s * t.min(after_s) + rate * (t - after_s).max(0.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Vec3;
+
+    #[test]
+    fn a_climb_begins_after_the_delay_from_its_first_publication() {
+        let mut path = vec![Vec3::new(0.0, 0.0, 0.0); 11];
+        // published at 100 s, now 104 s, 12.5 s delay: flown from 8.5 s ahead
+        let v = Vertical {
+            rate_m_s: 2.5,
+            since_t_s: 100.0,
+        };
+        set_altitudes(&mut path, 1.0, (1000.0, -1.0), Some((v, 104.0, 12.5)));
+        assert_eq!(path[0].z, 1000.0);
+        assert!((path[8].z - 992.0).abs() < 1e-9);
+        // 8.5 s down at 1 m/s, then 1.5 s up at 2.5 m/s
+        assert!((path[10].z - (1000.0 - 8.5 + 2.5 * 1.5)).abs() < 1e-9);
+        // long flown already: the rate from now
+        set_altitudes(&mut path, 1.0, (1000.0, 0.0), Some((v, 200.0, 12.5)));
+        assert!((path[4].z - 1010.0).abs() < 1e-9);
+        // without one, the vertical speed now
+        set_altitudes(&mut path, 2.0, (1000.0, 1.5), None);
+        assert!((path[10].z - 1030.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_senses() {
+        assert_eq!(Sense::away_from(40.0), Sense::Descend);
+        assert_eq!(Sense::away_from(-40.0), Sense::Climb);
+        assert_eq!(Sense::away_from(0.0), Sense::Climb);
+        assert_eq!(Sense::of(-2.5), Some(Sense::Descend));
+        assert_eq!(Sense::of(0.0), None);
+        assert_eq!(Sense::Climb.name(), "climb");
+        assert_eq!(Sense::Descend.sign(), -1.0);
+        assert_eq!(Sense::Climb.opposite(), Sense::Descend);
+    }
+}
