@@ -129,6 +129,8 @@ pub struct Outcome {
     /// The ownship was given a resolution (not only traffic information): see
     /// [`vfrcas_core::dms::AlertLevel`].
     pub resolution: bool,
+    /// The ownship was commanded a vertical escape (`vfrcas_core::dms::vertical`).
+    pub vertical_escape: bool,
     /// The ownship's first advisory, judged by the independent [`crate::rules`] classifier
     /// from the true states of that cycle.
     pub first: Option<FirstAdvisory>,
@@ -582,6 +584,7 @@ pub fn fly(
                     last_ra = adv.ra;
                 }
                 o.manoeuvred |= out.command.is_some_and(|c| c.started);
+                o.vertical_escape |= out.command.is_some_and(|c| c.vertical_speed_m_s.is_some());
             }
             me.queue.push_back((t, out.command));
         }

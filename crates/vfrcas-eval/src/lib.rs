@@ -192,6 +192,9 @@ pub struct Tally {
     /// ... and the ones whose first advisory was the stand-on aircraft's last resort.
     #[serde(default)]
     pub stand_on_first_last_resort: u64,
+    /// Encounters in which the ownship was commanded a vertical escape.
+    #[serde(default)]
+    pub vertical_escapes: u64,
 }
 
 impl Tally {
@@ -222,6 +225,7 @@ impl Tally {
         t[1] += u64::from(o.nmac);
         t[2] += u64::from(o.loss_of_well_clear);
         self.resolutions += u64::from(o.resolution);
+        self.vertical_escapes += u64::from(o.vertical_escape);
         if let Some(f) = o.first {
             let right = matches!(f.ra, Ra::Right | Ra::RightRight);
             if f.judged.gives_way() {
@@ -278,6 +282,7 @@ impl Tally {
         self.stand_on_first += o.stand_on_first;
         self.stand_on_first_hold += o.stand_on_first_hold;
         self.stand_on_first_last_resort += o.stand_on_first_last_resort;
+        self.vertical_escapes += o.vertical_escapes;
     }
 }
 
@@ -493,6 +498,7 @@ pub fn report_json(cfg_names: &[String], r: &Results, seed: u64, meta: Value) ->
                 "advisories": t.advisories,
                 "rules_of_the_air_compliance": if t.advisories > 0 { Some(t.compliant as f64 / t.advisories as f64) } else { None },
                 "resolution_rate": t.resolutions as f64 / n,
+                "vertical_escapes": t.vertical_escapes,
                 "rules_judged": {
                     "give_way_first": t.give_way_first,
                     "give_way_first_right": t.give_way_first_right,

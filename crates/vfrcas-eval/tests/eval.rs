@@ -493,9 +493,12 @@ fn a_vertical_escape_takes_the_best_effort_out_of_the_nmac_volume() {
     let o = fly(&e, pilot, &cfg.dms, &thresholds(), 2026 ^ 0x5EED, None);
     assert!(!o.nmac, "{o:?}");
     // it descended away from the traffic above
-    assert!(o.vertical_at_min_m > 30.5, "{o:?}");
+    assert!(o.vertical_escape && o.vertical_at_min_m > 30.5, "{o:?}");
     let mut flat = cfg.dms.clone();
     flat.resolution.vertical_speed_m_s = 0.0;
     let o = fly(&e, pilot, &flat, &thresholds(), 2026 ^ 0x5EED, None);
-    assert!(o.nmac, "without the vertical escape: {o:?}");
+    assert!(
+        o.nmac && !o.vertical_escape,
+        "without the vertical escape: {o:?}"
+    );
 }
