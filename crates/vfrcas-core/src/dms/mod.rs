@@ -621,6 +621,13 @@ impl Dms {
                 choice = Some(c);
             }
         }
+        // a vertical escape in progress goes on with any plan that replaces its own
+        // (dms/vertical.rs), and is verified with it
+        if let (Some(p), State::Avoiding(a)) =
+            (choice.as_mut().and_then(|c| c.plan.as_mut()), &self.state)
+        {
+            p.vertical = p.vertical.or(a.plan.vertical);
+        }
         // The path to be flown, verified against every intruder with the named volume: a
         // resolution sized by verification replaces it when the volume would be lost.
         if let Some(c) = self.verify(t_s, own, intruders, reports, choice.as_ref()) {
