@@ -1085,7 +1085,15 @@ fn robustness_property(
         match result {
             Ok(()) => {
                 output_finite(&buf)?;
-                if buf.plan_error.is_some() {
+                if buf.plan_error.is_some() && buf.advisory.rule == Rule::Vertical {
+                    // an ownship that cannot turn holds its heading and climbs or descends
+                    prop_assert_eq!(buf.advisory.ra, Ra::Hold);
+                    prop_assert!(
+                        dms.plan().is_some_and(|p| p.vertical.is_some()),
+                        "{:?}",
+                        dms.plan()
+                    );
+                } else if buf.plan_error.is_some() {
                     // the advisory stands: the highest-priority intruder that has one
                     let top = buf.intruders.iter().find(|r| r.ra != Ra::None);
                     prop_assert_eq!(buf.advisory.intruder, top.map(|r| r.index));
@@ -1796,8 +1804,10 @@ fn stall_config() -> DmsConfig {
 }
 
 /// A manoeuvre that cannot be planned (the ownship below its turn stall speed) used to fail the
-/// cycle after the cycle time and `out` were updated. Now the cycle succeeds, the advisory
-/// stands and the plan error is reported.
+/// cycle after the cycle time and `out` were updated. Now the cycle succeeds and the plan error
+/// is reported; without a vertical escape (`resolution.vertical_speed_m_s = 0`) the advisory
+/// stands, and with one the ownship holds its heading and climbs or descends
+/// (dms/climb_only.rs).
 #[test]
 fn plan_error_keeps_the_advisory() {
     let head_on = Intruder {
@@ -1806,14 +1816,30 @@ fn plan_error_keeps_the_advisory() {
         category: Category::Powered,
     };
     let slow = AircraftState::new([0.0, 0.0, 1000.0], [20.0, 0.0, 0.0]);
-    let mut dms = Dms::new(stall_config()).unwrap();
-    let out = dms.step(10.0, &slow, &[head_on]).expect("a valid cycle");
+    let mut flat = stall_config();
+    flat.resolution.vertical_speed_m_s = 0.0;
+    let mut dms = Dms::new(flat).unwrap();
+    let out = dms
+        .step(10.0, &slow, std::slice::from_ref(&head_on))
+        .expect("a valid cycle");
     assert!(out.plan_error.is_some(), "{:?}", out.plan_error);
     assert_eq!(
         (out.advisory.ra, out.advisory.rule, out.advisory.intruder),
         (Ra::RightRight, Rule::HeadOnRight, Some(0))
     );
     assert!(dms.plan().is_none() && out.command.is_none());
+    let mut dms = Dms::new(stall_config()).unwrap();
+    let out = dms.step(10.0, &slow, &[head_on]).expect("a valid cycle");
+    assert!(out.plan_error.is_some(), "{:?}", out.plan_error);
+    assert_eq!(
+        (out.advisory.ra, out.advisory.rule, out.advisory.intruder),
+        (Ra::Hold, Rule::Vertical, Some(0))
+    );
+    let c = out.command.expect("the climb or descent is commanded");
+    assert_eq!(
+        (c.heading_rate_rad_s, c.vertical_speed_m_s),
+        (0.0, Some(2.5))
+    );
 }
 
 /// The Euler heading (eq. 13) of a head-on plan at 30 m/s used to end 0.113 rad off (the signal

@@ -1,6 +1,7 @@
 //! Issue 11: a taxiing glider at 3.5 kt was given a turn at 7 rad/s with a 0.26 m radius and
 //! no `manoeuvre_error`, because the stall speed defaulted to 0. Below the default stall speed
-//! (a small fixed-wing UAS) no coordinated turn is planned, and the output says why.
+//! (a small fixed-wing UAS) no coordinated turn is planned, and the output says why; the only
+//! resolution is then a climb or descent on the heading held (dms/climb_only.rs).
 
 use vfrcas_core::aircraft::DEFAULT_STALL_SPEED_M_S;
 use vfrcas_core::dms::{Dms, DmsConfig};
@@ -10,7 +11,9 @@ use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 fn no_turn_is_planned_below_the_stall_speed() {
     let v = 3.5 * 0.514_444;
     assert!(v < DEFAULT_STALL_SPEED_M_S);
-    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let mut flat = DmsConfig::default();
+    flat.resolution.vertical_speed_m_s = 0.0;
+    let mut dms = Dms::new(flat).unwrap();
     let own = AircraftState::new([0.0, 0.0, 300.0], [v, 0.0, 0.0]);
     let traffic = [Intruder {
         id: "H".into(),
@@ -24,6 +27,19 @@ fn no_turn_is_planned_below_the_stall_speed() {
         .plan_error
         .expect("the output says why no manoeuvre is flown");
     assert!(e.to_string().contains("bank"), "{e}");
+    // with the vertical escape, no turn either: the heading held, a climb
+    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    let out = dms.step(0.0, &own, &traffic).unwrap();
+    assert!(out.plan_error.is_some());
+    let c = out.command.expect("the climb is commanded");
+    assert_eq!(
+        (
+            c.heading_rate_rad_s,
+            c.guidance_rate_rad_s,
+            c.vertical_speed_m_s
+        ),
+        (0.0, 0.0, Some(2.5))
+    );
     // above it, the same encounter is flown
     let mut dms = Dms::new(DmsConfig::default()).unwrap();
     let own = AircraftState::new([0.0, 0.0, 300.0], [30.0, 0.0, 0.0]);

@@ -204,7 +204,7 @@ impl Segment {
 
     /// The final leg `T_4`: straight, parallel to the track, until RF, at most `max_wait_s`
     /// longer than planned.
-    fn until_resolved(duration_s: f64, max_wait_s: f64) -> Self {
+    pub(super) fn until_resolved(duration_s: f64, max_wait_s: f64) -> Self {
         Self {
             heading_rate_rad_s: 0.0,
             duration_s,

@@ -7,6 +7,7 @@ pub mod alert;
 mod arbitrate;
 pub mod assess;
 mod clearance;
+mod climb_only;
 mod command;
 mod config;
 pub mod detect;

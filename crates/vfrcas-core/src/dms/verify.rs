@@ -137,7 +137,10 @@ impl Dms {
             own.ground_speed_m_s(),
             own.vel_m_s.z,
         );
-        let turn = self.escape_turn(self.turn_speed_m_s(own))?;
+        // an ownship that cannot turn climbs or descends (dms/climb_only.rs)
+        let Some(turn) = self.escape_turn(self.turn_speed_m_s(own)) else {
+            return self.climb_only(t_s, own, intruders, reports);
+        };
         let horizon = res.horizon_s;
         let volume = self.volume();
         let delay = self.cfg.ownship.response_delay_s;
@@ -743,7 +746,7 @@ impl Dms {
     }
 
     /// Intruder `i` of the picture as the verification projects it (with its measured turn).
-    fn track_of(&self, intruders: &[Intruder], i: usize) -> Track {
+    pub(super) fn track_of(&self, intruders: &[Intruder], i: usize) -> Track {
         Track {
             state: intruders[i].state,
             turn_rad_s: self.turns.get(i).copied().unwrap_or(0.0),
