@@ -17,8 +17,11 @@ struct Flown {
     min_vertical_in_radius_m: f64,
     /// A heading rate was ever commanded.
     turned: bool,
-    /// The vertical escape's first cycle: its rule, advisory and commanded vertical speed.
+    /// The vertical escape's first cycle: its rule, advisory, commanded vertical speed and the
+    /// range then.
     first: Option<(Rule, Ra, f64, f64)>,
+    /// Changes of the commanded sense (climb to descend or back).
+    reversals: u32,
 }
 
 /// A balloon at 5 m/s heading north at 1000 m against `intruder` (flying straight), 0.2 s
@@ -72,7 +75,7 @@ fn a_balloon_descends_from_head_on_traffic_above_and_climbs_from_traffic_below()
     for (dz, want) in [(10.0, -2.5), (-10.0, 2.5)] {
         let intr = AircraftState::new([2500.0, 0.0, 1000.0 + dz], [-50.0, 0.0, 0.0]);
         let f = fly(intr, DmsConfig::default(), 60.0);
-        assert!(!f.nmac && !f.turned, "{f:?}");
+        assert!(!f.nmac && !f.turned && f.reversals == 0, "{f:?}");
         let (rule, ra, vz, _) = f.first.expect("a vertical escape");
         assert_eq!((rule, ra, vz), (Rule::Vertical, Ra::Hold, want), "{f:?}");
         assert!(f.min_vertical_in_radius_m > NMAC_VERTICAL_M, "{f:?}");
@@ -96,7 +99,7 @@ fn a_balloon_standing_on_holds_until_its_last_resort() {
     // above
     let intr = AircraftState::new([600.0, 4800.0, 1015.0], [0.0, -60.0, 0.0]);
     let f = fly(intr, DmsConfig::default(), 110.0);
-    assert!(!f.nmac && !f.turned, "{f:?}");
+    assert!(!f.nmac && !f.turned && f.reversals == 0, "{f:?}");
     let (rule, ra, vz, range_m) = f.first.expect("a vertical escape");
     assert_eq!((rule, ra, vz), (Rule::Vertical, Ra::Hold, -2.5), "{f:?}");
     // held some 35 s, then acted about 42-48 s (2.5-2.9 km) before the crossing

@@ -84,8 +84,8 @@ impl Dms {
         );
         let mut path = std::mem::take(&mut self.path_a);
         let mut later = std::mem::take(&mut self.path_b);
-        // One flown already is checked again every cycle, and reversed only when the other
-        // sense, begun now, leaves a clearly nearer miss.
+        // One flown already is checked again every cycle, and reversed only when it would
+        // lose the volume and the other sense, begun now, leaves a clearly nearer miss.
         if let Some((flown, target)) = self
             .state
             .active()
@@ -101,7 +101,7 @@ impl Dms {
             let top = reports
                 .iter()
                 .find(|r| intruders[r.index].id == target)
-                .filter(|_| reversed.clearly_nearer_miss_than(&kept, gain_m));
+                .filter(|_| !kept.keeps() && reversed.clearly_nearer_miss_than(&kept, gain_m));
             self.path_a = path;
             self.path_b = later;
             let top = top?;
