@@ -77,6 +77,17 @@ impl Dms {
             rate_m_s: sense.sign() * rate,
             since_t_s,
         };
+        let max_wait_s = self.cfg.manoeuvre.max_resolve_wait_s;
+        let choice = |top: &IntruderReport, vertical: Vertical, score: Score| Choice {
+            advisory: Advisory {
+                intruder: Some(top.index),
+                ra: Ra::Hold,
+                rule: Rule::Vertical,
+                encounter: top.assessment.encounter,
+            },
+            plan: Some(hold_plan(v, max_wait_s, vertical)),
+            worst_m: score.margin_m,
+        };
         let tier = Requirement::new(
             Volume::nmac_with_margin(res.last_resort_margin_m),
             None,
@@ -105,16 +116,7 @@ impl Dms {
             self.path_a = path;
             self.path_b = later;
             let top = top?;
-            return Some(Choice {
-                advisory: Advisory {
-                    intruder: Some(top.index),
-                    ra: Ra::Hold,
-                    rule: Rule::Vertical,
-                    encounter: top.assessment.encounter,
-                },
-                plan: Some(hold_plan(v, self.cfg.manoeuvre.max_resolve_wait_s, other)),
-                worst_m: reversed.margin_m,
-            });
+            return Some(choice(top, other, reversed));
         }
         path_of(None, &mut path);
         let mut threat: Option<(&IntruderReport, f64)> = None;
@@ -144,34 +146,24 @@ impl Dms {
         let chosen = threat.map(|(top, _)| {
             // the sense that does better against every intruder; on a tie, away from the threat
             let first = Sense::away_from(top.relative.relative_altitude_m);
-            let mut best: Option<(Vertical, Score)> = None;
-            for sense in [first, first.opposite()] {
+            let [away, toward] = [first, first.opposite()].map(|sense| {
                 let vertical = escape(sense, t_s);
                 path_of(Some(vertical), &mut path);
-                let score = self.climb_score(&path, intruders, reports);
-                if best.is_none_or(|(_, b)| score.nearer_miss_than(&b)) {
-                    best = Some((vertical, score));
-                }
-            }
-            (top, best.expect("two senses tried"))
+                (vertical, self.climb_score(&path, intruders, reports))
+            });
+            (
+                top,
+                if toward.1.nearer_miss_than(&away.1) {
+                    toward
+                } else {
+                    away
+                },
+            )
         });
         self.path_a = path;
         self.path_b = later;
         let (top, (vertical, score)) = chosen?;
-        Some(Choice {
-            advisory: Advisory {
-                intruder: Some(top.index),
-                ra: Ra::Hold,
-                rule: Rule::Vertical,
-                encounter: top.assessment.encounter,
-            },
-            plan: Some(hold_plan(
-                v,
-                self.cfg.manoeuvre.max_resolve_wait_s,
-                vertical,
-            )),
-            worst_m: score.margin_m,
-        })
+        Some(choice(top, vertical, score))
     }
 
     /// How a climbing or descending `path` does against every intruder: its margin from the
