@@ -7,7 +7,8 @@ Importing this module registers the method: `RESO VFRCAS` then selects it in any
 session; copied into BlueSky's plugin folder it is a plugin (`PLUGIN LOAD VFRCAS`). Each aircraft runs its own DMS (one element of a
 `vfrcas.Batch`) against every other aircraft; a DMS that flies a manoeuvre hands its
 `commanded_heading_rad` to BlueSky's autopilot as the ASAS track (BlueSky turns at its own bank,
-25 degrees by default, which the DMS is configured with), and the aircraft is back on its own
+25 degrees by default, which the DMS is configured with), and a vertical escape's
+`commanded_vertical_speed_m_s` as the ASAS vertical speed; the aircraft is back on its own
 autopilot once the DMS has captured its original track again.
 
 The aircraft: BlueSky's OpenAP performance has no light aircraft (its C172 is an E190, with a
@@ -104,8 +105,12 @@ class Vfrcas(ConflictResolution):
         self.active[:] = cmd
         self.trk = np.where(cmd, np.degrees(out.commanded_heading_rad) % 360.0, ownship.ap.trk)
         self.tas = ownship.ap.tas.copy()
-        self.vs = ownship.ap.vs.copy()
-        self.alt = ownship.ap.alt.copy()
+        # a vertical escape's climb or descent (NaN without one), towards an altitude a minute
+        # of it away, for as long as it is commanded
+        vz = out.commanded_vertical_speed_m_s
+        climb = cmd & ~np.isnan(vz)
+        self.vs = np.where(climb, vz, ownship.ap.vs)
+        self.alt = np.where(climb, ownship.alt + np.nan_to_num(vz) * 60.0, ownship.ap.alt)
         ras, rules, encs = out.names("ra"), out.names("rule"), out.names("encounter")
         for i in np.nonzero(cmd)[0]:
             if ids[i] not in self.first_turn:
