@@ -67,7 +67,7 @@ impl Dms {
         let delay = self.cfg.ownship.response_delay_s;
         let horizon = res.horizon_s;
         let volume = self.volume();
-        let due_s = res.alerting_time_s + delay + self.cfg.well_clear.alerting_time_s();
+        let due_s = self.resolution_due_s();
         let path_of = |vertical: Option<Vertical>, out: &mut Vec<Vec3>| {
             own_path_every(VERIFY_STEP_S, None, pos, psi, v, horizon, out);
             let climb = vertical.map(|x| (x, t_s, delay));
@@ -176,22 +176,21 @@ impl Dms {
         reports: &[IntruderReport],
     ) -> Score {
         let res = &self.cfg.resolution;
-        let delay = self.cfg.ownship.response_delay_s;
-        let (mut margin_m, mut shortfall_m) = (f64::INFINITY, 0.0f64);
-        for r in reports {
-            let tr = self.track_of(intruders, r.index);
-            let now = now_of(&r.relative);
-            let req = Requirement::new(self.volume(), Some(res), now)
-                .for_speed(intruders[r.index].state.ground_speed_m_s());
-            margin_m = margin_m.min(predict(path, &tr, &req).margin_m);
-            let near = Requirement::new(Volume::nmac_with_margin(0.0), None, now)
-                .from(delay)
-                .graded();
-            shortfall_m = shortfall_m.min(predict(path, &tr, &near).margin_m);
-        }
+        let margin_m = reports
+            .iter()
+            .map(|r| {
+                let req = Requirement::new(self.volume(), Some(res), now_of(&r.relative))
+                    .for_speed(intruders[r.index].state.ground_speed_m_s());
+                predict(path, &self.track_of(intruders, r.index), &req).margin_m
+            })
+            .fold(f64::INFINITY, f64::min);
         Score {
             margin_m,
-            shortfall_m: if margin_m < 0.0 { shortfall_m } else { 0.0 },
+            shortfall_m: if margin_m < 0.0 {
+                self.near_miss_m(path, intruders, reports.iter())
+            } else {
+                0.0
+            },
         }
     }
 }

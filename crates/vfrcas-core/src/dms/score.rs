@@ -2,6 +2,37 @@
 //! that counts, and when one is better than another: by its margin from what must be kept, and
 //! for a vertical escape (dms/vertical.rs) by how far it comes into the NMAC volume.
 
+use super::clearance::{now_of, predict, Requirement};
+use super::volume::Volume;
+use super::{Dms, IntruderReport};
+use crate::geometry::Vec3;
+use crate::traffic::Intruder;
+
+impl Dms {
+    /// How far `path` (every `VERIFY_STEP_S`) comes into the NMAC volume at worst against
+    /// `reports`, m: 0 when it keeps out of it. Counted from the end of the response delay's
+    /// pipeline (which every candidate flies alike) and graded by the vertical distance, so
+    /// that a climb or descent counts for how far it takes the path from the NMAC volume's
+    /// top or bottom (see `Requirement::from` and `Requirement::graded`).
+    pub(super) fn near_miss_m<'a>(
+        &self,
+        path: &[Vec3],
+        intruders: &[Intruder],
+        reports: impl Iterator<Item = &'a IntruderReport>,
+    ) -> f64 {
+        let delay = self.cfg.ownship.response_delay_s;
+        let mut worst = f64::INFINITY;
+        for r in reports {
+            let req = Requirement::new(Volume::nmac_with_margin(0.0), None, now_of(&r.relative))
+                .from(delay)
+                .graded();
+            let track = self.track_of(intruders, r.index);
+            worst = worst.min(predict(path, &track, &req).margin_m);
+        }
+        worst.min(0.0)
+    }
+}
+
 /// How a path does against every intruder that counts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Score {
@@ -9,8 +40,7 @@ pub(super) struct Score {
     /// unless the path was known to do worse than the best so far (then some value below 0).
     pub margin_m: f64,
     /// Not kept, and asked for: how far the path comes into the NMAC volume at worst, m (0 or
-    /// less; 0 when it keeps out of it, or when not asked for; see `near_miss` in
-    /// `Dms::verify`).
+    /// less; 0 when it keeps out of it, or when not asked for; see [`Dms::near_miss_m`]).
     pub shortfall_m: f64,
 }
 

@@ -144,7 +144,7 @@ impl Dms {
         let horizon = res.horizon_s;
         let volume = self.volume();
         let delay = self.cfg.ownship.response_delay_s;
-        let due_s = res.alerting_time_s + delay + self.cfg.well_clear.alerting_time_s();
+        let due_s = self.resolution_due_s();
         let clock = (t_s, delay);
         // Behind a delay the follower first flies what it still has of the commands published
         // (the pipeline), and anything new starts from the heading that leaves it on.
@@ -331,35 +331,21 @@ impl Dms {
             }
             worst
         };
-        // How far a path that does not keep the volume comes into the NMAC volume, from the
-        // end of the pipeline on and graded by the vertical distance: what a vertical escape is
-        // judged by. Its margin from the protection volume does not tell: behind a delay its
-        // worst is often where every path is alike (a pass inside the volume already, within
-        // the pipeline), and a climb or descent counts there only once it leaves the volume's
-        // buffered half-height (150 m).
-        let near_miss = |path: &[Vec3]| {
-            let mut worst = f64::INFINITY;
-            for r in reports {
-                if r.relative.horizontal_range_m > reach(&intruders[r.index].state) {
-                    continue;
-                }
-                let nmac = Volume::nmac_with_margin(0.0);
-                let req = Requirement::new(nmac, None, now_of(&r.relative))
-                    .from(delay)
-                    .graded();
-                let track = self.track_of(intruders, r.index);
-                worst = worst.min(predict(path, &track, &req).margin_m);
-            }
-            worst.min(0.0)
-        };
-        // the score of a path: its margin, or a value below `cutoff` once known to be below
-        // it; with `near`, how far it comes into the NMAC volume when it does not keep
+        // The score of a path: its margin, or a value below `cutoff` once known to be below
+        // it; with `near`, when it does not keep the volume, how far it comes into the NMAC
+        // volume (`Dms::near_miss_m`): what a vertical escape is judged by. Its margin from the
+        // protection volume does not tell: behind a delay its worst is often where every path
+        // is alike (a pass inside the volume already, within the pipeline), and a climb or
+        // descent counts there only once it leaves the volume's buffered half-height (150 m).
         let score_of =
             |plan: Option<&Plan>, heading: f64, path: &mut Vec<Vec3>, cutoff: f64, near: bool| {
                 own_path(plan, (pos, heading, v, vz), (clock, horizon), path);
                 let margin_m = judge(path, cutoff);
                 let shortfall_m = if near && margin_m < 0.0 {
-                    near_miss(path)
+                    let in_reach = reports.iter().filter(|r| {
+                        r.relative.horizontal_range_m <= reach(&intruders[r.index].state)
+                    });
+                    self.near_miss_m(path, intruders, in_reach)
                 } else {
                     0.0
                 };
@@ -413,16 +399,11 @@ impl Dms {
         // had looked a few hundred metres worse than a candidate that was in fact no better,
         // and a stand-on's last resort was replaced by a best effort every cycle, alternately
         // right and left (20,000 encounters behind the 12.5 s pilot, encounter 8007).
-        let current_judged = match (planned, &current) {
-            (None, Some(c)) => Some(score_of(
-                Some(c),
-                from_psi,
-                &mut path,
-                f64::NEG_INFINITY,
-                res.vertical_speed_m_s > 0.0,
-            )),
+        let current_judged = |near: bool, path: &mut Vec<Vec3>| match (planned, &current) {
+            (None, Some(c)) => Some(score_of(Some(c), from_psi, path, f64::NEG_INFINITY, near)),
             _ => None,
         };
+        let current_score = current_judged(false, &mut path);
         // a vertical escape in progress goes on with whatever turn replaces its own
         let sticky = self.state.active().and_then(|a| a.plan.vertical);
         let mut best: Option<Candidate> = None;
@@ -546,13 +527,21 @@ impl Dms {
             }
             _ => (c, rule),
         });
+        // a plan in progress is replaced only by a clearly better one (by a vertical escape
+        // begun now, when it leaves a clearly nearer miss: only then is the plan's near miss
+        // flown)
+        let new_escape = picked
+            .as_ref()
+            .is_some_and(|(c, _)| sticky.is_none() && c.plan.vertical.is_some());
+        let current_score = if new_escape {
+            current_judged(true, &mut path)
+        } else {
+            current_score
+        };
         self.path_a = path;
         self.pipeline = prefix;
         let (chosen, rule) = picked?;
-        // a plan in progress is replaced only by a clearly better one (by a vertical escape
-        // begun now, when it leaves a clearly nearer miss)
-        let new_escape = sticky.is_none() && chosen.plan.vertical.is_some();
-        if current_judged.is_some_and(|current| {
+        if current_score.is_some_and(|current| {
             if new_escape {
                 !chosen.score.clearly_nearer_miss_than(&current, gain_m)
             } else {
@@ -751,6 +740,14 @@ impl Dms {
             state: intruders[i].state,
             turn_rad_s: self.turns.get(i).copied().unwrap_or(0.0),
         }
+    }
+
+    /// A resolution is due when the volume would be lost within this, s: the alerting time,
+    /// the response delay and the named volume's own alerting time.
+    pub(super) fn resolution_due_s(&self) -> f64 {
+        self.cfg.resolution.alerting_time_s
+            + self.cfg.ownship.response_delay_s
+            + self.cfg.well_clear.alerting_time_s()
     }
 
     /// The protection volume of the configuration.
