@@ -51,7 +51,8 @@ def test_the_contract_example_has_the_clis_numbers():
     assert (i["range_m"], i["closure_rate_m_s"], i["time_to_collision_s"]) == (3000.0, 100.0, 30.0)
     assert a["advisory"] == {"intruder": "N123", "intruder_coasting": False, "ra": "right_right",
                              "encounter": "head_on", "rule": "head_on_right",
-                             "alert_level": "resolution", "vertical": None}
+                             "alert_level": "resolution", "vertical": None,
+                             "vertical_reason": None}
 
 
 def test_numpy_values_are_accepted():

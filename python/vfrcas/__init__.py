@@ -124,7 +124,8 @@ class Dms:
         (``commanded_heading_rad``, ``commanded_heading_rate_rad_s`` for a rate follower,
         ``plan_heading_rate_rad_s``, ``cross_track_m``, ``commanded_vertical_speed_m_s`` of a
         vertical escape or ``None``; ``None`` when none is flown). ``advisory["vertical"]`` is
-        ``"climb"``, ``"descend"`` or ``None``.
+        ``"climb"``, ``"descend"`` or ``None``, and ``advisory["vertical_reason"]`` why
+        (``"no_turn_keeps"``, ``"late_turn"``, ``"cannot_turn"`` or ``None``).
         """
         line = {
             "t_s": _jsonable(t_s),

@@ -879,6 +879,71 @@ fn an_aircraft_json_log_replays() {
     );
 }
 
+/// Traffic from the right at 100 m/s, 10 m above, on a collision course 60 s ahead: the
+/// ownship gives way to the right. Behind the 12.5 s pilot a turn of the traffic begun in the
+/// last 20-odd seconds could not be answered in time, and the right turn is flown with a
+/// descent away from it (`vertical_reason` `late_turn`, the rule still `give_way_right`, a
+/// resolution, not a last resort); an autonomous ownship answers such a turn, and flies the
+/// right turn alone.
+#[test]
+fn advise_adds_a_descent_to_a_turn_the_delayed_pilot_could_not_revise_in_time() {
+    let dir = tmp("late_turn");
+    let cfg = |delay: f64| {
+        let p = dir.path().join(format!("d{delay}.toml"));
+        std::fs::write(&p, format!("[ownship]\nresponse_delay_s = {delay}\n")).unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    let lines = (0..30)
+        .map(|k| {
+            let t = k as f64;
+            format!(
+                r#"{{"t_s": {t}, "ownship": {{"pos_m": [{}, 0, 1000], "vel_m_s": [50, 0, 0]}}, "intruders": [{{"id": "T", "pos_m": [3000, {}, 1010], "vel_m_s": [0, -100, 0]}}]}}"#,
+                50.0 * t,
+                6000.0 - 100.0 * t
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let answers = |config: &str| -> Vec<serde_json::Value> {
+        let out = vfrcas(&["advise", "--config", config], &lines);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect()
+    };
+    let delayed = answers(&cfg(12.5));
+    assert_eq!(delayed.len(), 30);
+    let flown: Vec<_> = delayed
+        .iter()
+        .filter(|l| !l["manoeuvre"].is_null())
+        .collect();
+    assert!(flown.len() >= 20, "{}", flown.len());
+    for line in flown {
+        let adv = &line["advisory"];
+        assert_eq!(adv["rule"], "give_way_right", "{line}");
+        assert_eq!(adv["alert_level"], "resolution", "{line}");
+        assert_eq!(adv["vertical"], "descend", "{line}");
+        assert_eq!(adv["vertical_reason"], "late_turn", "{line}");
+        assert_eq!(
+            line["manoeuvre"]["commanded_vertical_speed_m_s"], -2.5,
+            "{line}"
+        );
+    }
+    let autonomous = answers(&cfg(0.0));
+    assert!(autonomous
+        .iter()
+        .any(|l| l["advisory"]["rule"] == "give_way_right" && !l["manoeuvre"].is_null()));
+    for line in &autonomous {
+        assert!(line["advisory"]["vertical"].is_null(), "{line}");
+    }
+}
+
 /// Head-on 300 m away, 20 m apart vertically: no turn keeps out of the NMAC volume in the 3 s
 /// left, and the best one is flown with a descent away from the traffic above (a climb from
 /// traffic below), said as the rule `vertical` with the sense and the commanded vertical
@@ -927,6 +992,7 @@ fn advise_flies_a_vertical_escape_when_no_turn_avoids_the_near_collision() {
             assert_eq!(adv["rule"], "vertical", "{line}");
             assert_eq!(adv["vertical"], sense, "{line}");
             assert_eq!(adv["alert_level"], "last_resort", "{line}");
+            assert_eq!(adv["vertical_reason"], "no_turn_keeps", "{line}");
             assert_eq!(
                 line["manoeuvre"]["commanded_vertical_speed_m_s"], rate,
                 "{line}"
@@ -936,6 +1002,7 @@ fn advise_flies_a_vertical_escape_when_no_turn_avoids_the_near_collision() {
     for line in answers(&cfg(0.0), 20.0) {
         assert_eq!(line["advisory"]["rule"], "best_effort", "{line}");
         assert!(line["advisory"]["vertical"].is_null(), "{line}");
+        assert!(line["advisory"]["vertical_reason"].is_null(), "{line}");
         assert!(
             line["manoeuvre"]["commanded_vertical_speed_m_s"].is_null(),
             "{line}"

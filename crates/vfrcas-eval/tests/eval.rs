@@ -478,6 +478,36 @@ fn a_young_plan_that_loses_the_nmac_volume_is_revised() {
     assert!(!o.nmac, "{o:?}");
 }
 
+/// Behind the 12.5 s pilot, intruders that turn 20-30 s before the closest approach, after
+/// the ownship has acted, and meet it where flying straight it would have missed them
+/// (seed 2026: 94655, a stand-on aircraft's last resort against traffic from the left that
+/// turns 51 degrees towards it, 253 m apart unequipped, then 7 m; 8007, an overtaken one;
+/// 87634, a give-way turn to the right against traffic that turns 61 degrees). The turn is
+/// measured and the revision flown too late to keep them out of the NMAC volume; guarded
+/// against such a turn (`resolution.late_turn_vertical`), the plan was flown with a climb or
+/// descent from its start, and they pass outside it. Without the guard, the NMACs again,
+/// all induced.
+#[test]
+fn a_late_turn_of_the_intruder_is_guarded_by_a_climb_or_descent() {
+    let cfg = EvalConfig::default();
+    let pilot = &cfg.configuration[3];
+    assert_eq!(pilot.name, "pilot_12.5s");
+    let unequipped = &cfg.configuration[0];
+    let mut unguarded = cfg.dms.clone();
+    unguarded.resolution.late_turn_vertical = false;
+    for index in [94655, 8007, 87634] {
+        let e = generate(&cfg.model, 2026, index);
+        let fly_with = |c: &Configuration, dms: &DmsConfig| {
+            fly(&e, c, dms, &thresholds(), 2026 ^ 0x5EED, None)
+        };
+        assert!(!fly_with(unequipped, &cfg.dms).nmac, "{index}");
+        let o = fly_with(pilot, &cfg.dms);
+        assert!(!o.nmac && o.vertical_escape, "{index}: {o:?}");
+        let o = fly_with(pilot, &unguarded);
+        assert!(o.nmac && !o.vertical_escape, "{index} unguarded: {o:?}");
+    }
+}
+
 /// An overtaken aircraft behind the 12.5 s pilot whose overtaker (41 against 34 m/s, 55 m
 /// above) turns 30 degrees the way the last resort went (encounter 12139 of seed 2026, 209 m
 /// apart unequipped). From 290 m no turn keeps the volume any more, and the best one, flown

@@ -233,6 +233,13 @@ pub fn output_json(input: &CycleInput, out: &CycleOutput, dms: &Dms) -> Value {
             .and_then(|c| c.vertical_speed_m_s)
             .and_then(Sense::of)
             .map(Sense::name),
+        // and why (`no_turn_keeps`, `late_turn`, `cannot_turn`): null without one
+        "vertical_reason": out
+            .command
+            .filter(|c| c.vertical_speed_m_s.is_some())
+            .and(dms.plan())
+            .and_then(|p| p.vertical)
+            .map(|v| v.reason.name()),
     });
     let manoeuvre = match (out.command, dms.plan()) {
         (Some(c), Some(p)) => json!({

@@ -14,7 +14,7 @@ use super::clearance::{keeps, now_of, predict, Requirement, VERIFY_STEP_S};
 use super::manoeuvre::{ManoeuvreKind, Plan, Segment, Style};
 use super::prediction::own_path_every;
 use super::score::{Score, REVISION_GAIN};
-use super::vertical::{set_altitudes, Sense, Vertical};
+use super::vertical::{set_altitudes, Sense, Vertical, VerticalReason};
 use super::volume::Volume;
 use super::{Advisory, Dms, IntruderReport};
 use crate::geometry::Vec3;
@@ -76,6 +76,7 @@ impl Dms {
         let escape = |sense: Sense, since_t_s: f64| Vertical {
             rate_m_s: sense.sign() * rate,
             since_t_s,
+            reason: VerticalReason::CannotTurn,
         };
         let max_wait_s = self.cfg.manoeuvre.max_resolve_wait_s;
         let choice = |top: &IntruderReport, vertical: Vertical, score: Score| Choice {

@@ -26,6 +26,7 @@ mod progress;
 mod score;
 mod side;
 pub mod tracking;
+mod turn_exposure;
 pub mod verify;
 pub mod vertical;
 pub mod volume;
@@ -41,7 +42,7 @@ pub use formation::FormationConfig;
 use prediction::{min_sep_along, own_path};
 use progress::advance;
 pub use side::Side;
-pub use vertical::{Sense, Vertical};
+pub use vertical::{Sense, Vertical, VerticalReason};
 pub use volume::{LastResortKeeps, ResolutionConfig, Volume, WellClearDefinition};
 
 use crate::geometry::{right_unit, wrap_pi, Vec3};
@@ -634,6 +635,11 @@ impl Dms {
         if let Some(c) = self.verify(t_s, own, intruders, reports, choice.as_ref()) {
             out.advisory = c.advisory;
             choice = Some(c);
+        }
+        // a plan about to start is guarded against a late turn of its target that its
+        // follower could not answer in time (dms/turn_exposure.rs)
+        if let Some(c) = choice.as_mut().filter(|c| c.plan.is_some()) {
+            self.guard_blind_turn(t_s, own, intruders, reports, c);
         }
         match choice {
             Some(arbitrate::Choice {

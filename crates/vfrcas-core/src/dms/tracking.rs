@@ -81,7 +81,7 @@ struct Anchor {
 
 /// The turn rate is measured over at least this baseline, s: long enough that sensor noise on
 /// the velocity (2 m/s on 50 m/s, 0.04 rad) makes less than 0.02 rad/s.
-const TURN_BASELINE_S: f64 = 4.0;
+pub(super) const TURN_BASELINE_S: f64 = 4.0;
 /// Measured turn rates below this are taken as straight flight, rad/s (0.9 deg/s).
 const TURN_DEADBAND_RAD_S: f64 = 0.03;
 /// And above this as implausible for the traffic of this system, rad/s (6 deg/s).

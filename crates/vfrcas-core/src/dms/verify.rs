@@ -15,7 +15,7 @@ use super::assess::{Encounter, RightOfWay};
 use super::manoeuvre::{can_turn, escape_plan, Plan, Segment, Style, TurnChoice};
 use super::pipeline::{after_pipeline, followed};
 use super::prediction::own_path_every;
-use super::vertical::{set_altitudes, Sense, Vertical};
+use super::vertical::{set_altitudes, Sense, Vertical, VerticalReason};
 use super::volume::{LastResortKeeps, Volume};
 use super::{Advisory, Dms, IntruderReport, Side, State};
 use crate::geometry::{horizontal_closest_s, wrap_pi, Vec3};
@@ -41,7 +41,7 @@ use super::score::{Score, REVISION_GAIN};
 /// `vz_m_s` (the plans are horizontal), or with the plan's vertical escape from when the
 /// follower flies it (`clock`: the time now and the response delay, s; see
 /// [`set_altitudes`]).
-fn own_path(
+pub(super) fn own_path(
     plan: Option<&Plan>,
     (pos, heading, speed, vz_m_s): (Vec3, f64, f64, f64),
     (clock, horizon_s): ((f64, f64), f64),
@@ -505,6 +505,7 @@ impl Dms {
                     plan.vertical = Some(Vertical {
                         rate_m_s: sense.sign() * res.vertical_speed_m_s,
                         since_t_s: t_s,
+                        reason: VerticalReason::NoTurnKeeps,
                     });
                     let score = score_of(
                         flown(&plan).as_ref(),
@@ -617,7 +618,7 @@ impl Dms {
     /// Fills `prefix` with the pipeline of published commands that the follower,
     /// `response_delay_s` behind, still flies from `t_s`, and returns the heading it leaves the
     /// follower on from `psi`.
-    fn fill_pipeline(&self, t_s: f64, psi: f64, prefix: &mut Vec<Segment>) -> f64 {
+    pub(super) fn fill_pipeline(&self, t_s: f64, psi: f64, prefix: &mut Vec<Segment>) -> f64 {
         let delay = self.cfg.ownship.response_delay_s;
         self.published.pipeline(t_s, delay, t_s, prefix);
         let turned: f64 = prefix
@@ -724,7 +725,7 @@ impl Dms {
 
     /// The turn of the resolution candidates: the double advisory's rate of the exaggerated
     /// style, at the usable bank (eq. 4-6).
-    fn escape_turn(&self, speed_m_s: f64) -> Option<TurnChoice> {
+    pub(super) fn escape_turn(&self, speed_m_s: f64) -> Option<TurnChoice> {
         let (bank, max_rate) = self.performance(speed_m_s);
         can_turn(speed_m_s, bank).ok()?;
         Some(TurnChoice {

@@ -16,6 +16,36 @@ pub struct Vertical {
     /// When it was first published, s (DMS time): a revision of the turn keeps it, and the
     /// follower behind a response delay flies it from this time plus the delay.
     pub since_t_s: f64,
+    /// Why it is flown.
+    #[serde(default)]
+    pub reason: VerticalReason,
+}
+
+/// Why a climb or descent is flown with a plan.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VerticalReason {
+    /// No turn keeps the protection volume: the best one is flown with it (rule `vertical`,
+    /// dms/verify.rs).
+    #[default]
+    NoTurnKeeps,
+    /// The turn keeps the volume, but a turn of its target begun too late for the follower to
+    /// answer would bring it into the NMAC volume (dms/turn_exposure.rs); the rule is the
+    /// turn's.
+    LateTurn,
+    /// The ownship cannot turn (dms/climb_only.rs).
+    CannotTurn,
+}
+
+impl VerticalReason {
+    /// The name used on the wire.
+    pub fn name(self) -> &'static str {
+        match self {
+            VerticalReason::NoTurnKeeps => "no_turn_keeps",
+            VerticalReason::LateTurn => "late_turn",
+            VerticalReason::CannotTurn => "cannot_turn",
+        }
+    }
 }
 
 /// Which way a vertical escape goes.
@@ -108,6 +138,7 @@ mod tests {
         let v = Vertical {
             rate_m_s: 2.5,
             since_t_s: 100.0,
+            reason: VerticalReason::NoTurnKeeps,
         };
         set_altitudes(&mut path, 1.0, (1000.0, -1.0), Some((v, 104.0, 12.5)));
         assert_eq!(path[0].z, 1000.0);
@@ -132,5 +163,6 @@ mod tests {
         assert_eq!(Sense::Climb.name(), "climb");
         assert_eq!(Sense::Descend.sign(), -1.0);
         assert_eq!(Sense::Climb.opposite(), Sense::Descend);
+        assert_eq!(VerticalReason::LateTurn.name(), "late_turn");
     }
 }

@@ -154,6 +154,12 @@ pub struct ResolutionConfig {
     /// the response delay, and flown when that is clearly better (rule `vertical`). 2.5 m/s,
     /// about 500 ft/min, is what a light aircraft or a small UAV climbs and descends.
     pub vertical_speed_m_s: f64,
+    /// Guards a resolution against a turn of its target begun too late for the follower to
+    /// answer (the tracking baseline, the response delay and the turn away before the closest
+    /// approach): when such a turn would bring the plan into the NMAC volume, it is flown with
+    /// a climb or descent at `vertical_speed_m_s` that keeps it out, or clearly less far in
+    /// (dms/turn_exposure.rs). Behind the 12.5 s pilot, where that window is 20-odd seconds.
+    pub late_turn_vertical: bool,
 }
 
 impl Default for ResolutionConfig {
@@ -172,6 +178,7 @@ impl Default for ResolutionConfig {
             last_resort_slack_s: 6.0,
             horizon_s: 75.0,
             vertical_speed_m_s: 2.5,
+            late_turn_vertical: true,
         }
     }
 }
