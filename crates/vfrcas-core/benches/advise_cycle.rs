@@ -4,6 +4,11 @@
 //! Two traffic pictures: "spread", intruders anywhere within 20 km (a few alerted), and
 //! "alerted", every intruder inside AF1 and closing, so the multi-intruder turn check runs;
 //! "hover", the alerted picture about a hovering multirotor, whose moves are searched.
+//! "flown" is the alerted picture flown: the ownship follows the commanded heading rate and
+//! climb, the intruders fly on, and after 30 s (150 cycles, before any intruder's closest
+//! approach) the encounter starts again with a new system. In the still pictures nothing moves while the clock runs, so a plan is dropped
+//! as not flown and made again every few cycles; the flown one is what a system on board
+//! does (plans verified while they are flown, against traffic that closes and passes).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use vfrcas_core::dms::{CycleOutput, Dms, DmsConfig};
@@ -107,6 +112,43 @@ fn bench(c: &mut Criterion) {
                 )
                 .expect("valid input");
                 black_box(&out);
+            })
+        });
+    }
+    // the alerted picture flown in closed loop (5 Hz, 30 s per encounter: every intruder is
+    // still closing, its closest approach 30-60 s from the start)
+    const CYCLES: usize = 150;
+    const DT_S: f64 = 0.2;
+    for n in [1usize, 10, 100] {
+        let start = traffic(n, true, 7 + n as u64);
+        let mut out = CycleOutput::default();
+        group.bench_with_input(BenchmarkId::new("flown", n), &start, |b, start| {
+            let cfg = DmsConfig::default();
+            let mut dms = Dms::new(cfg.clone()).expect("default configuration");
+            let (mut me, mut traffic, mut k) = (own, start.clone(), 0usize);
+            b.iter(|| {
+                if k == CYCLES {
+                    dms = Dms::new(cfg.clone()).expect("default configuration");
+                    (me, k) = (own, 0);
+                    traffic.clone_from(start);
+                }
+                let t = k as f64 * DT_S;
+                dms.step_into(black_box(t), black_box(&me), black_box(&traffic), &mut out)
+                    .expect("valid input");
+                black_box(&out);
+                // the ownship flies the command, the intruders fly on
+                let (rate, vz) = out.command.map_or((0.0, 0.0), |c| {
+                    (c.guidance_rate_rad_s, c.vertical_speed_m_s.unwrap_or(0.0))
+                });
+                let (s, c) = (rate * DT_S).sin_cos();
+                let v = me.vel_m_s;
+                me.vel_m_s =
+                    vfrcas_core::geometry::Vec3::new(v.x * c - v.y * s, v.x * s + v.y * c, vz);
+                me.pos_m = me.pos_m + me.vel_m_s * DT_S;
+                for i in &mut traffic {
+                    i.state.pos_m = i.state.pos_m + i.state.vel_m_s * DT_S;
+                }
+                k += 1;
             })
         });
     }
