@@ -146,7 +146,7 @@ impl Dms {
         }
         let chosen = threat.map(|(top, _)| {
             // the sense that does better against every intruder; on a tie, away from the threat
-            let first = Sense::away_from(top.relative.relative_altitude_m);
+            let first = Sense::away_from_traffic(top.relative.dp_m);
             let [away, toward] = [first, first.opposite()].map(|sense| {
                 let vertical = escape(sense, t_s);
                 path_of(Some(vertical), &mut path);

@@ -141,7 +141,7 @@ impl Dms {
         let (exposed_m, _) = score(plan, &mut path, false);
         if exposed_m < 0.0 {
             let (_, flying_on_m) = score(plan, &mut path, true);
-            let first = Sense::away_from(intr.pos_m.z - pos.z);
+            let first = Sense::away_from_traffic(intr.pos_m - pos);
             let mut best: Option<(f64, Vertical)> = None;
             for sense in [first, first.opposite()] {
                 let mut p = plan.clone();

@@ -488,7 +488,7 @@ impl Dms {
         let picked = picked.map(|(c, rule)| match (rule, sticky) {
             (Rule::BestEffort, Some(_)) => (c, Rule::Vertical),
             (Rule::BestEffort, None) if res.vertical_speed_m_s > 0.0 => {
-                let first = Sense::away_from(top.relative.relative_altitude_m);
+                let first = Sense::away_from_traffic(top.relative.dp_m);
                 let c = Candidate {
                     score: score_of(
                         flown(&c.plan).as_ref(),

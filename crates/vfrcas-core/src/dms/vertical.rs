@@ -6,6 +6,7 @@
 //! told to climb, then to level off, then to climb again. It ends with the avoidance: the
 //! aircraft then levels off at the altitude it has reached (the return is horizontal).
 
+use crate::geometry::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// A climb or descent flown with a plan.
@@ -103,7 +104,33 @@ impl Sense {
             Sense::Climb
         }
     }
+
+    /// The sense that moves away from traffic at `offset_m` (its position less the ownship's):
+    /// [`Sense::away_from`] its altitude, and for traffic level within [`LEVEL_TIE_M`], a
+    /// sense the other aircraft, running the same rule on the opposite offset, takes the other
+    /// way: up when the traffic is north of the ownship (east, when it is further east or west
+    /// than north or south), down otherwise. Two equipped aircraft at one level then do not
+    /// both climb.
+    pub fn away_from_traffic(offset_m: Vec3) -> Self {
+        if offset_m.z.abs() >= LEVEL_TIE_M {
+            return Self::away_from(offset_m.z);
+        }
+        let along = if offset_m.x.abs() >= offset_m.y.abs() {
+            offset_m.x
+        } else {
+            offset_m.y
+        };
+        if along > 0.0 {
+            Sense::Climb
+        } else {
+            Sense::Descend
+        }
+    }
 }
+
+/// Traffic within this of the ownship's altitude is level with it for the choice of a sense,
+/// m.
+pub const LEVEL_TIE_M: f64 = 1.0;
 
 /// Sets the altitudes of a predicted path (`path[k]` at `k * step_s` ahead, from `z0_m`): the
 /// vertical speed now, `vz_m_s`, and with `vertical`, its rate from the time the follower
@@ -129,7 +156,6 @@ pub(super) fn set_altitudes(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Vec3;
 
     #[test]
     fn a_climb_begins_after_the_delay_from_its_first_publication() {
@@ -164,5 +190,30 @@ mod tests {
         assert_eq!(Sense::Descend.sign(), -1.0);
         assert_eq!(Sense::Climb.opposite(), Sense::Descend);
         assert_eq!(VerticalReason::LateTurn.name(), "late_turn");
+        // level traffic: the two aircraft take opposite senses
+        for offset in [
+            Vec3::new(3000.0, 10.0, 0.0),
+            Vec3::new(-20.0, 2500.0, 0.5),
+            Vec3::new(1000.0, -1000.0, 0.0),
+        ] {
+            let (mine, theirs) = (
+                Sense::away_from_traffic(offset),
+                Sense::away_from_traffic(-offset),
+            );
+            assert_eq!(mine, theirs.opposite(), "{offset:?}");
+        }
+        assert_eq!(
+            Sense::away_from_traffic(Vec3::new(3000.0, 0.0, 0.0)),
+            Sense::Climb
+        );
+        // not level: away from it, both ways
+        assert_eq!(
+            Sense::away_from_traffic(Vec3::new(3000.0, 0.0, 20.0)),
+            Sense::Descend
+        );
+        assert_eq!(
+            Sense::away_from_traffic(Vec3::new(-3000.0, 0.0, -20.0)),
+            Sense::Climb
+        );
     }
 }
