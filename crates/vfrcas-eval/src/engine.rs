@@ -12,7 +12,7 @@ use std::collections::VecDeque;
 use vfrcas_core::aircraft::AircraftLimits;
 use vfrcas_core::dms::advise::{side_allowed, Ra, Rule};
 use vfrcas_core::dms::assess::Encounter as Kind;
-use vfrcas_core::dms::{AlertLevel, Command, CycleOutput, Dms, DmsConfig};
+use vfrcas_core::dms::{AlertLevel, Command, CycleOutput, Dms, DmsConfig, VerticalReason};
 use vfrcas_core::geometry::{heading_unit, Vec3};
 use vfrcas_core::pointmass::{step_rk4, PmState, PointMassParams};
 use vfrcas_core::separation::{is_nmac, WellClear};
@@ -131,6 +131,9 @@ pub struct Outcome {
     pub resolution: bool,
     /// The ownship was commanded a vertical escape (`vfrcas_core::dms::vertical`).
     pub vertical_escape: bool,
+    /// ... of those, one that guarded a turn against a late turn of the traffic
+    /// (`VerticalReason::LateTurn`).
+    pub late_turn_vertical: bool,
     /// The ownship's first advisory, judged by the independent [`crate::rules`] classifier
     /// from the true states of that cycle.
     pub first: Option<FirstAdvisory>,
@@ -584,7 +587,13 @@ pub fn fly(
                     last_ra = adv.ra;
                 }
                 o.manoeuvred |= out.command.is_some_and(|c| c.started);
-                o.vertical_escape |= out.command.is_some_and(|c| c.vertical_speed_m_s.is_some());
+                let vertical = out.command.is_some_and(|c| c.vertical_speed_m_s.is_some());
+                o.vertical_escape |= vertical;
+                o.late_turn_vertical |= vertical
+                    && dms
+                        .plan()
+                        .and_then(|p| p.vertical)
+                        .is_some_and(|v| v.reason == VerticalReason::LateTurn);
             }
             me.queue.push_back((t, out.command));
         }

@@ -195,6 +195,10 @@ pub struct Tally {
     /// Encounters in which the ownship was commanded a vertical escape.
     #[serde(default)]
     pub vertical_escapes: u64,
+    /// ... of those, with a climb or descent that guarded a turn against a late turn of the
+    /// traffic (`vertical_reason` `late_turn`).
+    #[serde(default)]
+    pub late_turn_verticals: u64,
 }
 
 impl Tally {
@@ -226,6 +230,7 @@ impl Tally {
         t[2] += u64::from(o.loss_of_well_clear);
         self.resolutions += u64::from(o.resolution);
         self.vertical_escapes += u64::from(o.vertical_escape);
+        self.late_turn_verticals += u64::from(o.late_turn_vertical);
         if let Some(f) = o.first {
             let right = matches!(f.ra, Ra::Right | Ra::RightRight);
             if f.judged.gives_way() {
@@ -283,6 +288,7 @@ impl Tally {
         self.stand_on_first_hold += o.stand_on_first_hold;
         self.stand_on_first_last_resort += o.stand_on_first_last_resort;
         self.vertical_escapes += o.vertical_escapes;
+        self.late_turn_verticals += o.late_turn_verticals;
     }
 }
 
@@ -499,6 +505,7 @@ pub fn report_json(cfg_names: &[String], r: &Results, seed: u64, meta: Value) ->
                 "rules_of_the_air_compliance": if t.advisories > 0 { Some(t.compliant as f64 / t.advisories as f64) } else { None },
                 "resolution_rate": t.resolutions as f64 / n,
                 "vertical_escapes": t.vertical_escapes,
+                "late_turn_verticals": t.late_turn_verticals,
                 "rules_judged": {
                     "give_way_first": t.give_way_first,
                     "give_way_first_right": t.give_way_first_right,

@@ -502,7 +502,10 @@ fn a_late_turn_of_the_intruder_is_guarded_by_a_climb_or_descent() {
         };
         assert!(!fly_with(unequipped, &cfg.dms).nmac, "{index}");
         let o = fly_with(pilot, &cfg.dms);
-        assert!(!o.nmac && o.vertical_escape, "{index}: {o:?}");
+        assert!(
+            !o.nmac && o.vertical_escape && o.late_turn_vertical,
+            "{index}: {o:?}"
+        );
         let o = fly_with(pilot, &unguarded);
         assert!(o.nmac && !o.vertical_escape, "{index} unguarded: {o:?}");
     }
