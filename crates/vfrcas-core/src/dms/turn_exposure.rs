@@ -60,7 +60,8 @@ fn blind_turn_margin_m(path: &[Vec3], intr: &AircraftState, blind_s: f64) -> f64
             d(a).total_cmp(&d(b))
         })
         .unwrap_or(0);
-    let window = (blind_s / dt).ceil() as usize;
+    // (a window longer than the path, or not finite, is the whole path)
+    let window = (blind_s / dt).ceil().min(path.len() as f64) as usize;
     let k0 = closest.saturating_sub(window);
     let req = Requirement::new(Volume::nmac_with_margin(0.0), None, (f64::INFINITY, 0.0)).graded();
     // a turn begun at any time within the window: every START_EVERY_STEPS steps of it
@@ -76,7 +77,7 @@ fn blind_turn_margin_m(path: &[Vec3], intr: &AircraftState, blind_s: f64) -> f64
                 turn_rad_s,
             };
             // what comes after the window can be answered by a revision
-            let end = (k + window + 1).min(path.len());
+            let end = k.saturating_add(window + 1).min(path.len());
             predict(&path[k..end], &track, &req).margin_m
         })
         .fold(f64::INFINITY, f64::min)
@@ -85,7 +86,8 @@ fn blind_turn_margin_m(path: &[Vec3], intr: &AircraftState, blind_s: f64) -> f64
 impl Dms {
     /// Adds a climb or descent to the plan about to start in `choice` when its target's turn
     /// within the blind window (the tracking baseline, the response delay and the turn away)
-    /// would bring it into the NMAC volume and the climb or descent keeps it out, or clearly less far in.
+    /// would bring it into the NMAC volume, and the climb or descent keeps it out, or clearly
+    /// less far in.
     pub(super) fn guard_blind_turn(
         &mut self,
         t_s: f64,
@@ -198,6 +200,9 @@ mod tests {
         // 268 m (a left turn swings the westbound traffic south, onto the ownship's path)
         let exposed = blind_turn_margin_m(&path, &intr, 16.5);
         assert!(exposed < -50.0, "{exposed}");
+        // a window without end (an ownship that cannot turn away) is the whole path
+        assert!(blind_turn_margin_m(&path, &intr, f64::INFINITY) <= exposed);
+        assert!(blind_turn_margin_m(&path, &intr, f64::NAN).is_finite());
         // a climb of 2.5 m/s from 12.5 s takes the path out of the NMAC volume's height
         let climbing = north(2.5, 12.5);
         assert!(blind_turn_margin_m(&climbing, &intr, 16.5) >= 0.0);

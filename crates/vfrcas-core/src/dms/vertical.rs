@@ -1,6 +1,8 @@
 //! The vertical escape: when no turn keeps the protection volume, the best turn is flown with
 //! a climb or a descent (rule `vertical`, dms/verify.rs); an ownship that cannot turn has only
-//! the climb or descent (dms/climb_only.rs). The command is published with the plan
+//! the climb or descent (dms/climb_only.rs); a turn that a late turn of its target could bring
+//! into the NMAC volume is flown with one too (dms/turn_exposure.rs). [`VerticalReason`] says
+//! which. The command is published with the plan
 //! (`Command::vertical_speed_m_s`); behind a response delay the follower begins it once the
 //! delay has passed, and any plan that replaces its own keeps it, so that the aircraft is not
 //! told to climb, then to level off, then to climb again. It ends with the avoidance: the

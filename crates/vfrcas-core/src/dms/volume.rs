@@ -158,7 +158,8 @@ pub struct ResolutionConfig {
     /// answer (the tracking baseline, the response delay and the turn away before the closest
     /// approach): when such a turn would bring the plan into the NMAC volume, it is flown with
     /// a climb or descent at `vertical_speed_m_s` that keeps it out, or clearly less far in
-    /// (dms/turn_exposure.rs). Behind the 12.5 s pilot, where that window is 20-odd seconds.
+    /// (dms/turn_exposure.rs). It matters behind a long response delay: behind the 12.5 s
+    /// pilot that window is about 24 s.
     pub late_turn_vertical: bool,
 }
 
