@@ -119,7 +119,7 @@ impl Category {
 }
 
 /// One intruder as the decision-making system sees it.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Intruder {
     /// Identifier (ICAO address, call sign, simulator name).
     pub id: String,
@@ -127,6 +127,25 @@ pub struct Intruder {
     pub state: AircraftState,
     /// Its category.
     pub category: Category,
+}
+
+impl Clone for Intruder {
+    fn clone(&self) -> Self {
+        Intruder {
+            id: self.id.clone(),
+            state: self.state,
+            category: self.category,
+        }
+    }
+
+    /// Reuses the id's buffer: the decision cycle copies its input into buffers it keeps, and
+    /// the derived `clone_from` allocated a new id (and freed the old) for every intruder
+    /// every cycle.
+    fn clone_from(&mut self, source: &Self) {
+        self.id.clone_from(&source.id);
+        self.state = source.state;
+        self.category = source.category;
+    }
 }
 
 /// The geometry of one intruder relative to the ownship, from which every layer works.
@@ -221,6 +240,22 @@ impl Relative {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_intruder_copied_over_another_keeps_its_id_buffer() {
+        let at = |id: &str, x: f64, category| Intruder {
+            id: id.into(),
+            state: AircraftState::new([x, 0.0, 0.0], [0.0, 50.0, 0.0]),
+            category,
+        };
+        let mut kept = at("N12345", 0.0, Category::Powered);
+        let buffer = kept.id.as_ptr();
+        let other = at("D-KXYZ", 900.0, Category::Glider);
+        kept.clone_from(&other);
+        assert_eq!(kept, other);
+        assert_eq!(kept.id.as_ptr(), buffer);
+        assert_eq!(other.clone(), other);
+    }
 
     #[test]
     fn head_on_geometry() {

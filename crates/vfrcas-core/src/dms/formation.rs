@@ -256,7 +256,8 @@ impl Formations {
         next.map(|w| w.pairing)
     }
 
-    /// Takes the cycle's picture (with the set of its ids) in and says who is whose partner.
+    /// Takes the cycle's picture (with the set of its ids) in and says who is whose partner,
+    /// in `out` (its buffers reused from cycle to cycle).
     pub(super) fn update(
         &mut self,
         t_s: f64,
@@ -264,16 +265,19 @@ impl Formations {
         own_category: Category,
         (picture, ids): (&[Intruder], &super::tracking::Ids),
         cfg: &FormationConfig,
-    ) -> Picture {
-        let mut out = Picture {
-            partner: vec![false; picture.len()],
-            matching: vec![false; picture.len()],
-            category: picture.iter().map(|i| i.category).collect(),
-            ownship_category: own_category,
-        };
+        out: &mut Picture,
+    ) {
+        let n = picture.len();
+        out.partner.clear();
+        out.partner.resize(n, false);
+        out.matching.clear();
+        out.matching.resize(n, false);
+        out.category.clear();
+        out.category.extend(picture.iter().map(|i| i.category));
+        out.ownship_category = own_category;
         if !cfg.enabled && self.declared.is_empty() {
             self.pairs.clear();
-            return out;
+            return;
         }
         // forget the pairs of aircraft no longer in the picture
         self.pairs.retain(|(a, b), _| {
@@ -331,7 +335,6 @@ impl Formations {
                 }
             }
         }
-        out
     }
 }
 
@@ -362,7 +365,9 @@ mod tests {
         cfg: &FormationConfig,
     ) -> Picture {
         let ids = crate::dms::tracking::Ids::of(picture);
-        f.update(t_s, own, own_category, (picture, &ids), cfg)
+        let mut out = Picture::default();
+        f.update(t_s, own, own_category, (picture, &ids), cfg, &mut out);
+        out
     }
 
     fn at(id: &str, x: f64, v: f64, category: Category) -> Intruder {

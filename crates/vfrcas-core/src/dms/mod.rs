@@ -255,6 +255,8 @@ pub struct Dms {
     follow: following::FollowCheck,
     /// Formation partners and tows (dms/formation.rs).
     formations: formation::Formations,
+    /// The cycle's formation picture (its buffers kept from cycle to cycle).
+    formation_picture: formation::Picture,
 }
 
 impl Dms {
@@ -306,6 +308,7 @@ impl Dms {
             hover_resume_m_s: None,
             follow: following::FollowCheck::default(),
             formations: formation::Formations::default(),
+            formation_picture: formation::Picture::default(),
         })
     }
 
@@ -394,12 +397,14 @@ impl Dms {
         let cfg = &self.cfg;
         // the picture's ids, for the formations and the latches to forget who has gone
         let ids = tracking::Ids::of(&picture);
-        let fp = (self.formations).update(
+        let mut fp = std::mem::take(&mut self.formation_picture);
+        (self.formations).update(
             t_s,
             own,
             cfg.ownship.category,
             (&picture, &ids),
             &cfg.formation,
+            &mut fp,
         );
         self.det.clear();
         self.rel.clear();
@@ -458,6 +463,7 @@ impl Dms {
             &reports,
             (fp.ownship_category, &fp.category),
         );
+        self.formation_picture = fp;
         // the output reports the input's intruders only (their indices are the input's)
         out.intruders.clear();
         out.intruders
