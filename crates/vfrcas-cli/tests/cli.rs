@@ -879,6 +879,21 @@ fn an_aircraft_json_log_replays() {
     );
 }
 
+/// `vfrcas advise --config CONFIG` on `input`: its output lines, parsed (it must succeed).
+fn advise_with(config: &str, input: &str) -> Vec<serde_json::Value> {
+    let out = vfrcas(&["advise", "--config", config], input);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 /// Traffic from the right at 100 m/s, 10 m above, on a collision course 60 s ahead: the
 /// ownship gives way to the right. Behind the 12.5 s pilot a turn of the traffic begun in the
 /// last 20-odd seconds could not be answered in time, and the right turn is flown with a
@@ -904,19 +919,7 @@ fn advise_adds_a_descent_to_a_turn_the_delayed_pilot_could_not_revise_in_time() 
         })
         .collect::<Vec<_>>()
         .join("\n");
-    let answers = |config: &str| -> Vec<serde_json::Value> {
-        let out = vfrcas(&["advise", "--config", config], &lines);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect()
-    };
+    let answers = |config: &str| advise_with(config, &lines);
     let delayed = answers(&cfg(12.5));
     assert_eq!(delayed.len(), 30);
     let flown: Vec<_> = delayed
@@ -971,19 +974,7 @@ fn advise_flies_a_vertical_escape_when_no_turn_avoids_the_near_collision() {
             .collect::<Vec<_>>()
             .join("\n")
     };
-    let answers = |config: &str, dz: f64| -> Vec<serde_json::Value> {
-        let out = vfrcas(&["advise", "--config", config], &lines(dz));
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect()
-    };
+    let answers = |config: &str, dz: f64| advise_with(config, &lines(dz));
     for (dz, sense, rate) in [(20.0, "descend", -5.0), (-20.0, "climb", 5.0)] {
         let a = answers(&cfg(5.0), dz);
         assert_eq!(a.len(), 3);
