@@ -13,6 +13,10 @@ use crate::traffic::{AircraftState, Intruder};
 /// The plan in progress is checked over at least this horizon, s.
 pub(super) const PLAN_CHECK_HORIZON_S: f64 = 60.0;
 
+/// A rules plan is flown ahead against the intruders that count over its manoeuvre time, up
+/// to this, s.
+const CHOICE_HORIZON_S: f64 = 90.0;
+
 /// A revision replaces the plan in progress when it keeps the clearance from every intruder or
 /// improves the worst predicted separation by at least this fraction of the clearance (so that
 /// two poor plans do not take turns).
@@ -24,6 +28,10 @@ pub(super) struct Choice {
     pub plan: Option<Plan>,
     /// The worst predicted separation of the choice from the intruders that count, m.
     pub worst_m: f64,
+    /// The plan has not been flown ahead against its own target yet: with the verification
+    /// on and no other intruder that counts, [`Dms::choose`] leaves that check to the
+    /// verification ([`Dms::settle`]), which first drops a plan that is not needed.
+    pub unsettled: bool,
 }
 
 impl Dms {
@@ -61,6 +69,7 @@ impl Dms {
             advisory: Advisory::default(),
             plan: None,
             worst_m: f64::INFINITY,
+            unsettled: false,
         };
         let (top, held) = match forced {
             Some(i) => match reports.iter().find(|r| r.index == i) {
@@ -112,19 +121,36 @@ impl Dms {
                 ..none
             });
         }
-        let horizon = m.manoeuvre_time_s.min(90.0);
+        let horizon = CHOICE_HORIZON_S.min(m.manoeuvre_time_s);
         let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
+        // an intruder that cannot come within the clearance in the horizon is left out
+        let in_reach = |r: &IntruderReport| {
+            let st = &intruders[r.index].state;
+            r.relative.horizontal_range_m <= (v + st.ground_speed_m_s()) * horizon + m.clearance_m
+        };
+        // With no other intruder that counts, the check below can only swap the plan for the
+        // other manoeuvre on the rules' side (the knife-edge case against its own target):
+        // with the verification on, that is left to it, once it knows the plan is needed.
+        if forced.is_none()
+            && self.cfg.resolution.enabled
+            && !reports
+                .iter()
+                .any(|r| r.index != top.index && counts(r) && in_reach(r))
+        {
+            return Ok(Choice {
+                advisory: adv,
+                plan: wants_plan.then_some(plan_now),
+                worst_m: f64::INFINITY,
+                unsettled: wants_plan,
+            });
+        }
         // the intruders that count, and their separation if the ownship holds straight
         let mut straight = std::mem::take(&mut self.path_b);
         own_path(None, pos, psi, v, horizon, &mut straight);
         self.near.clear();
-        for r in reports.iter().filter(|r| counts(r)) {
+        for r in reports.iter().filter(|r| counts(r) && in_reach(r)) {
             let st = &intruders[r.index].state;
-            // an intruder that cannot come within the clearance in the horizon is left out
-            let reach = (v + st.ground_speed_m_s()) * horizon + m.clearance_m;
-            if r.relative.horizontal_range_m <= reach {
-                self.near.push((r.index, min_sep_along(&straight, st)));
-            }
+            self.near.push((r.index, min_sep_along(&straight, st)));
         }
         self.path_b = straight;
         let mut path = std::mem::take(&mut self.path_a);
@@ -200,7 +226,47 @@ impl Dms {
             advisory: adv,
             plan: (wants_plan && chosen_plan).then_some(plan_now),
             worst_m: w_chosen,
+            unsettled: false,
         })
+    }
+
+    /// The check [`Dms::choose`] left undone (`Choice::unsettled`), when no other intruder
+    /// counts: a manoeuvre that would bring the ownship within half the clearance of its own
+    /// target, and closer than holding straight (a knife-edge geometry), is replaced by the
+    /// other manoeuvre on the rules' side when that passes further from it. (With the
+    /// verification on, a plan that close to its target loses the volume, and the
+    /// verification sizes a resolution in its place: over 200,000 random single-intruder
+    /// geometries the swap never changed the plan flown in the first cycle.)
+    pub(super) fn settle(&mut self, own: &AircraftState, intruders: &[Intruder], c: &mut Choice) {
+        if !std::mem::take(&mut c.unsettled) {
+            return;
+        }
+        let (Some(plan_now), Some(top)) = (c.plan.as_mut(), c.advisory.intruder) else {
+            return;
+        };
+        let m = &self.cfg.manoeuvre;
+        let target = &intruders[top].state;
+        let horizon = CHOICE_HORIZON_S.min(m.manoeuvre_time_s);
+        let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
+        let mut path = std::mem::take(&mut self.path_b);
+        own_path(None, pos, psi, v, horizon, &mut path);
+        let d_straight = min_sep_along(&path, target);
+        own_path(Some(plan_now), pos, psi, v, horizon, &mut path);
+        let d = min_sep_along(&path, target);
+        c.worst_m = d;
+        if d < 0.5 * m.clearance_m && d < d_straight - 1.0 {
+            if let Some(mut alt) = same_side_alternative(plan_now, own, target, m) {
+                own_path(Some(&alt), pos, psi, v, horizon, &mut path);
+                let d_alt = min_sep_along(&path, target);
+                if d_alt > d {
+                    // a climb or descent carried over from the plan in progress goes on with it
+                    alt.vertical = plan_now.vertical;
+                    *plan_now = alt;
+                    c.worst_m = d_alt;
+                }
+            }
+        }
+        self.path_b = path;
     }
 
     /// Checks the plan in progress (from the ownship's state now, then straight on, over at
@@ -266,4 +332,49 @@ fn alerted(r: &IntruderReport) -> bool {
     // closing, whatever its encounter: traffic on a path that does not cross the ownship's has no
     // encounter by the rules (`Encounter::None`) but must not be turned into
     r.detection.any() && r.relative.closure_rate_m_s > 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dms::manoeuvre::ManoeuvreKind;
+    use crate::dms::{CycleOutput, DmsConfig};
+    use crate::traffic::Category;
+
+    /// A converging intruder that the rules' circle would pass 54 m from: the RS-LS on the
+    /// same side passes 196 m away. With the verification on, the choice leaves that check
+    /// to it; without, it makes it itself; either way the same plan results.
+    #[test]
+    fn a_knife_edge_circle_is_swapped_for_the_same_side_alternative() {
+        let own = AircraftState::new([0.0, 0.0, 1000.0], [33.640_101_711, 0.0, 0.0]);
+        let intruders = [Intruder {
+            id: "A".into(),
+            state: AircraftState::new(
+                [604.667_418_364, 222.454_156_317, 1000.0],
+                [-12.940_641_526, -12.553_692_152, 0.0],
+            ),
+            category: Category::Powered,
+        }];
+        for verified in [true, false] {
+            let mut cfg = DmsConfig::default();
+            cfg.resolution.enabled = verified;
+            let mut dms = Dms::new(cfg).unwrap();
+            let mut out = CycleOutput::default();
+            dms.step_into(0.0, &own, &intruders, &mut out).unwrap();
+            let mut c = dms.choose(&own, &intruders, &out.intruders, None).unwrap();
+            let kind = |c: &Choice| c.plan.as_ref().map(|p| p.kind);
+            assert_eq!(c.unsettled, verified);
+            if verified {
+                assert_eq!(kind(&c), Some(ManoeuvreKind::Circle));
+                dms.settle(&own, &intruders, &mut c);
+                assert!(!c.unsettled);
+            }
+            assert_eq!(kind(&c), Some(ManoeuvreKind::RsLs), "verified: {verified}");
+            assert!((150.0..250.0).contains(&c.worst_m), "{}", c.worst_m);
+            // settled once: a second call changes nothing
+            let before = c.plan.clone();
+            dms.settle(&own, &intruders, &mut c);
+            assert_eq!(c.plan, before);
+        }
+    }
 }

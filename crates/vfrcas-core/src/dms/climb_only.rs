@@ -88,6 +88,7 @@ impl Dms {
             },
             plan: Some(hold_plan(v, max_wait_s, vertical)),
             worst_m: score.margin_m,
+            unsettled: false,
         };
         let tier = Requirement::new(
             Volume::nmac_with_margin(res.last_resort_margin_m),

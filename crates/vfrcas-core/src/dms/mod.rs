@@ -614,6 +614,7 @@ impl Dms {
                         advisory,
                         plan: None,
                         worst_m: f64::INFINITY,
+                        unsettled: false,
                     }
                 }
             };
@@ -638,7 +639,7 @@ impl Dms {
         }
         // The path to be flown, verified against every intruder with the named volume: a
         // resolution sized by verification replaces it when the volume would be lost.
-        if let Some(c) = self.verify(t_s, own, intruders, reports, choice.as_ref()) {
+        if let Some(c) = self.verify(t_s, own, intruders, reports, choice.as_mut()) {
             out.advisory = c.advisory;
             choice = Some(c);
         }

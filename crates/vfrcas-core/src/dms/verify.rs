@@ -125,7 +125,7 @@ impl Dms {
         own: &AircraftState,
         intruders: &[Intruder],
         reports: &[IntruderReport],
-        choice: Option<&Choice>,
+        mut choice: Option<&mut Choice>,
     ) -> Option<Choice> {
         let res = &self.cfg.resolution;
         if !res.enabled || !self.cfg.manoeuvre.enabled {
@@ -139,6 +139,9 @@ impl Dms {
         );
         // an ownship that cannot turn climbs or descends (dms/climb_only.rs)
         let Some(turn) = self.escape_turn(self.turn_speed_m_s(own)) else {
+            if let Some(c) = choice {
+                self.settle(own, intruders, c);
+            }
             return self.climb_only(t_s, own, intruders, reports);
         };
         let horizon = res.horizon_s;
@@ -151,29 +154,11 @@ impl Dms {
         let mut prefix = std::mem::take(&mut self.pipeline);
         let ahead_psi = self.fill_pipeline(t_s, psi, &mut prefix);
         let after_prefix = |plan: Option<Plan>| after_pipeline(&prefix, plan, turn, v, horizon);
-        // the path to be flown
-        let planned = choice.and_then(|c| c.plan.as_ref());
-        // a plan in progress is flown ahead from the heading it says the aircraft has now: the
-        // guidance makes up the lag of the roll-in
-        let mut from_psi = psi;
-        let current: Option<Plan> = match (planned, &self.state) {
-            (Some(p), _) => after_prefix(Some(p.clone())),
-            (None, State::Avoiding(a) | State::Returning(a)) => {
-                let (plan, heading) = followed(a, (t_s, delay), (psi, v), &self.published);
-                from_psi = heading;
-                Some(plan)
-            }
-            (None, State::AwaitingReturn | State::Capturing) => after_prefix(
-                self.track
-                    .map(|(_, track)| turn_onto(track, ahead_psi, turn, v, 0.0, horizon)),
-            ),
-            (None, State::Idle | State::Holding) => after_prefix(None),
-        };
         let mut path = std::mem::take(&mut self.path_a);
         // A rules plan starts only against a predicted loss of the volume: when the path flown
         // without it (straight, or the parallel leg) keeps the volume from every intruder, the
         // advisory stands as it is and no manoeuvre is flown.
-        if let Some(c) = choice.filter(|c| c.plan.is_some()) {
+        if let Some(c) = choice.as_deref().filter(|c| c.plan.is_some()) {
             let without = after_prefix(match &self.state {
                 State::AwaitingReturn | State::Capturing => self
                     .track
@@ -198,9 +183,33 @@ impl Dms {
                     advisory: c.advisory,
                     plan: None,
                     worst_m: c.worst_m,
+                    unsettled: false,
                 });
             }
         }
+        // the plan is needed: the check against its own target that the choice left undone
+        if let Some(c) = choice.as_deref_mut() {
+            self.settle(own, intruders, c);
+        }
+        let res = &self.cfg.resolution;
+        // the path to be flown
+        let planned = choice.as_deref().and_then(|c| c.plan.as_ref());
+        // a plan in progress is flown ahead from the heading it says the aircraft has now: the
+        // guidance makes up the lag of the roll-in
+        let mut from_psi = psi;
+        let current: Option<Plan> = match (planned, &self.state) {
+            (Some(p), _) => after_prefix(Some(p.clone())),
+            (None, State::Avoiding(a) | State::Returning(a)) => {
+                let (plan, heading) = followed(a, (t_s, delay), (psi, v), &self.published);
+                from_psi = heading;
+                Some(plan)
+            }
+            (None, State::AwaitingReturn | State::Capturing) => after_prefix(
+                self.track
+                    .map(|(_, track)| turn_onto(track, ahead_psi, turn, v, 0.0, horizon)),
+            ),
+            (None, State::Idle | State::Holding) => after_prefix(None),
+        };
         // flying straight, the closest approach of the two straight lines bounds the margin:
         // the path is built only for an intruder that may come within the volume
         let straight = current.is_none();
@@ -390,6 +399,7 @@ impl Dms {
                         },
                         plan: Some(p),
                         worst_m: m,
+                        unsettled: false,
                     });
                 }
             }
@@ -560,6 +570,7 @@ impl Dms {
             },
             plan: Some(chosen.plan),
             worst_m: chosen.score.margin_m,
+            unsettled: false,
         })
     }
 
