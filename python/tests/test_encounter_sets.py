@@ -82,7 +82,7 @@ def test_turning_intruders_make_the_conflict_by_their_turn(tmp_path):
         rates = [wrap(b[4] - a[4]) for a, b in zip(intr, intr[1:])]
         turning = [k for k, r in enumerate(rates) if abs(r) > 1e-6]
         assert turning, p.name
-        start, end = turning[0], turning[-1] + 1
+        end = turning[-1] + 1
         # one turn, one way, at 1.5-3 deg/s, of 30-120 degrees
         assert all(abs(r) <= math.radians(3.0) + 3e-4 for r in rates), p.name  # trk has 4 decimals
         assert len({math.copysign(1, rates[k]) for k in turning}) == 1
