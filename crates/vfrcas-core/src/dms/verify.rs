@@ -118,7 +118,8 @@ impl Dms {
     /// The verification of this cycle: `choice` is what the rules decided (a plan about to
     /// start, or none). Returns a replacement when the path to be flown would lose the
     /// protection volume within the alerting time from an intruder that the ownship must avoid
-    /// now (or, standing on, at its last-resort point), and a better path exists.
+    /// now (or, standing on, at its last-resort point), and a better path exists. A plan
+    /// the choice left unsettled (`Choice::unsettled`) is settled here once it is needed.
     pub(super) fn verify(
         &mut self,
         t_s: f64,
