@@ -31,23 +31,38 @@ def row(name, t, e, n, z, trk, gs):
         name, e / FT, n / FT, z / FT, trk % (2 * math.pi), gs / FT, t)
 
 
+def velocities(rng):
+    """The two aircraft's speeds and headings, and their velocities (east, north), m/s; `None`
+    when they close at under 3 m/s."""
+    vo, vi = rng.uniform(30, 70), rng.uniform(20, 100)
+    ho, hi = rng.uniform(0, 2 * math.pi), rng.uniform(0, 2 * math.pi)
+    own = (vo, ho, vo * math.sin(ho), vo * math.cos(ho))
+    intr = (vi, hi, vi * math.sin(hi), vi * math.cos(hi))
+    if math.hypot(intr[2] - own[2], intr[3] - own[3]) < 3.0:
+        return None
+    return own, intr
+
+
+def meeting(rng, own, intr, t_cpa, max_miss_m):
+    """Where the intruder is at the closest approach (east, north, m): `miss` across the
+    relative velocity from the ownship; with the vertical miss and the ownship's altitude, m."""
+    miss = rng.uniform(0, max_miss_m) * rng.choice((-1, 1))
+    dz = rng.uniform(-90, 90)
+    z0 = rng.uniform(300, 900)
+    re, rn = intr[2] - own[2], intr[3] - own[3]
+    vr = math.hypot(re, rn)
+    return (own[2] * t_cpa + miss * rn / vr, own[3] * t_cpa - miss * re / vr), dz, z0
+
+
 def straight(rng):
     """(ownship rows, intruder rows, duration) of one straight encounter: rows as functions
     of t giving (east, north, alt, trk, gs) in m, rad, m/s."""
-    vo, vi = rng.uniform(30, 70), rng.uniform(20, 100)
-    ho, hi = rng.uniform(0, 2 * math.pi), rng.uniform(0, 2 * math.pi)
-    oe, on = vo * math.sin(ho), vo * math.cos(ho)
-    ie, in_ = vi * math.sin(hi), vi * math.cos(hi)
-    re, rn = ie - oe, in_ - on
-    vr = math.hypot(re, rn)
-    if vr < 3.0:
+    pair = velocities(rng)
+    if pair is None:
         return None
+    (vo, ho, oe, on), (vi, hi, ie, in_) = pair
     t_cpa = rng.uniform(45, 90)
-    miss = rng.uniform(0, 600) * rng.choice((-1, 1))
-    dz = rng.uniform(-90, 90)
-    z0 = rng.uniform(300, 900)
-    # at the closest approach the intruder is `miss` across the relative velocity
-    pe, pn = oe * t_cpa + miss * rn / vr, on * t_cpa - miss * re / vr
+    (pe, pn), dz, z0 = meeting(rng, pair[0], pair[1], t_cpa, 600)
 
     def own(t):
         return oe * t, on * t, z0, ho, vo
@@ -61,14 +76,10 @@ def straight(rng):
 def turning(rng):
     """One encounter whose intruder turns onto its final leg 15-60 s before the closest
     approach."""
-    vo, vi = rng.uniform(30, 70), rng.uniform(20, 100)
-    ho, hf = rng.uniform(0, 2 * math.pi), rng.uniform(0, 2 * math.pi)
-    oe, on = vo * math.sin(ho), vo * math.cos(ho)
-    ie, in_ = vi * math.sin(hf), vi * math.cos(hf)
-    re, rn = ie - oe, in_ - on
-    vr = math.hypot(re, rn)
-    if vr < 3.0:
+    pair = velocities(rng)
+    if pair is None:
         return None
+    (vo, ho, oe, on), (vi, hf, ie, in_) = pair
     t_cpa = rng.uniform(60, 100)
     final_s = rng.uniform(15, 60)
     rate = math.radians(rng.uniform(1.5, 3.0)) * rng.choice((-1, 1))
@@ -78,10 +89,7 @@ def turning(rng):
     t_start = t_end - turn_s
     if t_start < 5.0:
         return None
-    miss = rng.uniform(0, 300) * rng.choice((-1, 1))
-    dz = rng.uniform(-90, 90)
-    z0 = rng.uniform(300, 900)
-    pe, pn = oe * t_cpa + miss * rn / vr, on * t_cpa - miss * re / vr
+    (pe, pn), dz, z0 = meeting(rng, pair[0], pair[1], t_cpa, 300)
     # the end of the turn, and the turn's centre (heading rate `rate`, clockwise positive)
     ee, en = pe - ie * final_s, pn - in_ * final_s
     radius = vi / abs(rate)
