@@ -11,8 +11,8 @@ trk in rad clockwise from north; gs and vs in ft/s; time in s), both aircraft le
   horizontal miss of 0-600 m and a vertical one of -90 to +90 m, from any relative course.
 - turning: the intruder flies another heading first and turns (1.5-3 deg/s, 30-120 degrees,
   either way) onto a straight leg that passes 0-300 m from the ownship; the turn ends
-  15-60 s before the closest approach, which comes 60-100 s after the start, and until it
-  ends the two are at least 1 km apart (the conflict is made by the turn).
+  15-60 s before the closest approach, which comes 60-100 s after the start, and at every
+  1 s row until it ends the two are at least 1 km apart (the conflict is made by the turn).
 
 The ownship flies 30-70 m/s, the intruder 20-100 m/s; each file runs 30 s past the closest
 approach. Only the standard library is used, and a seed gives the same files everywhere.
@@ -33,7 +33,7 @@ def row(name, t, e, n, z, trk, gs):
 
 def velocities(rng):
     """The two aircraft's speeds and headings, and their velocities (east, north), m/s; `None`
-    when they close at under 3 m/s."""
+    when their relative speed is under 3 m/s."""
     vo, vi = rng.uniform(30, 70), rng.uniform(20, 100)
     ho, hi = rng.uniform(0, 2 * math.pi), rng.uniform(0, 2 * math.pi)
     own = (vo, ho, vo * math.sin(ho), vo * math.cos(ho))
@@ -103,7 +103,7 @@ def turning(rng):
         return ce - side * radius * math.cos(h), cn + side * radius * math.sin(h), h
 
     se, sn, _ = on_turn(t_start)
-    # the conflict is made by the turn: before it ends the two are at least 1 km apart
+    # the conflict is made by the turn: at the rows before it ends the two are 1 km apart
     for t in range(int(t_end) + 1):
         if t >= t_start:
             e, n, _ = on_turn(t)

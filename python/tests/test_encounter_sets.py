@@ -44,14 +44,21 @@ def closest(own, intr, sub=20):
     return best[1], best[0], best[2]
 
 
-def steps_match_speed_and_track(track):
-    for a, b in zip(track, track[1:]):
-        step = math.hypot(b[1] - a[1], b[2] - a[2])
-        assert abs(step - a[5]) < 0.02 * a[5] + 0.01, (a, b)
-
-
 def wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def steps_match_speed_and_track(track):
+    """Each 1 s step is as long as the ground speed and goes the way of its rows' tracks: the
+    mean of the two (the chord of a turn), within half their difference (a step the turn
+    begins or ends in), at one altitude."""
+    for a, b in zip(track, track[1:]):
+        de, dn = b[1] - a[1], b[2] - a[2]
+        assert abs(math.hypot(de, dn) - a[5]) < 0.02 * a[5] + 0.01, (a, b)
+        turn = wrap(b[4] - a[4])
+        mean = a[4] + 0.5 * turn
+        assert abs(wrap(math.atan2(de, dn) - mean)) < 0.5 * abs(turn) + 1e-3, (a, b)
+        assert b[3] == a[3], (a, b)
 
 
 def test_straight_encounters_meet_within_600_m_45_to_90_s_after_the_start(tmp_path):
@@ -62,7 +69,7 @@ def test_straight_encounters_meet_within_600_m_45_to_90_s_after_the_start(tmp_pa
         own, intr = rows(p)
         steps_match_speed_and_track(own)
         steps_match_speed_and_track(intr)
-        # both straight and level
+        # both straight (and level: steps_match_speed_and_track)
         assert len({round(r[4], 6) for r in own}) == 1 and len({round(r[4], 6) for r in intr}) == 1
         t, miss, dz = closest(own, intr)
         assert 44.9 <= t <= 90.1, (p.name, t)
@@ -76,23 +83,29 @@ def test_straight_encounters_meet_within_600_m_45_to_90_s_after_the_start(tmp_pa
 
 def test_turning_intruders_make_the_conflict_by_their_turn(tmp_path):
     files = write("turning", tmp_path)
+    assert len(files) == 40
     for p in files:
         own, intr = rows(p)
+        steps_match_speed_and_track(own)
         steps_match_speed_and_track(intr)
         rates = [wrap(b[4] - a[4]) for a, b in zip(intr, intr[1:])]
         turning = [k for k, r in enumerate(rates) if abs(r) > 1e-6]
         assert turning, p.name
         end = turning[-1] + 1
-        # one turn, one way, at 1.5-3 deg/s, of 30-120 degrees
-        assert all(abs(r) <= math.radians(3.0) + 3e-4 for r in rates), p.name  # trk has 4 decimals
+        # one turn (the steps between its first and last turn all the way), one way, at
+        # 1.5-3 deg/s (trk has 4 decimals), of 30-120 degrees
+        assert turning == list(range(turning[0], end)), p.name
+        assert all(abs(r) <= math.radians(3.0) + 3e-4 for r in rates), p.name
+        assert all(abs(r) >= math.radians(1.5) - 3e-4 for r in rates[turning[0] + 1:end - 1]), p.name
         assert len({math.copysign(1, rates[k]) for k in turning}) == 1
         change = abs(sum(rates))
         assert math.radians(29.0) <= change <= math.radians(121.0), (p.name, math.degrees(change))
         t, miss, dz = closest(own, intr)
         assert miss <= 300.5 and dz <= 90.0 + 1e-6, (p.name, miss)
+        assert 59.9 <= t <= 100.1, (p.name, t)
         # the turn ends 15-60 s before the closest approach (rows every 1 s)
         assert 14.0 <= t - intr[end][0] <= 61.0, (p.name, t, intr[end][0])
-        # until it ends the two are 1 km apart or more
+        # at the rows until it ends the two are 1 km apart or more
         for o, i in zip(own[: end], intr[: end]):
             assert math.hypot(i[1] - o[1], i[2] - o[2]) >= 999.0, (p.name, o[0])
 

@@ -26,11 +26,13 @@ const REVISION_MARGIN: f64 = 0.1;
 pub(super) struct Choice {
     pub advisory: Advisory,
     pub plan: Option<Plan>,
-    /// The worst predicted separation of the choice from the intruders that count, m.
+    /// The worst predicted separation of the choice from the intruders that count, m
+    /// (infinity while the choice is unsettled).
     pub worst_m: f64,
     /// The plan has not been flown ahead against its own target yet: with the verification
-    /// on and no other intruder that counts, [`Dms::choose`] leaves that check to the
-    /// verification ([`Dms::settle`]), which first drops a plan that is not needed.
+    /// on and no other intruder that counts and is in reach, [`Dms::choose`] leaves that check
+    /// to the verification ([`Dms::settle`]), which first drops a plan that the path flown
+    /// without it does not need. A plan never starts unsettled.
     pub unsettled: bool,
 }
 
@@ -128,9 +130,10 @@ impl Dms {
             let st = &intruders[r.index].state;
             r.relative.horizontal_range_m <= (v + st.ground_speed_m_s()) * horizon + m.clearance_m
         };
-        // With no other intruder that counts, the check below can only swap the plan for the
-        // other manoeuvre on the rules' side (the knife-edge case against its own target):
-        // with the verification on, that is left to it, once it knows the plan is needed.
+        // With no other intruder that counts and is in reach, the check below can only swap
+        // the plan for the other manoeuvre on the rules' side (the knife-edge case against its
+        // own target, when that is in reach): with the verification on, that is left to it,
+        // which first drops a plan it does not need (`Dms::settle`).
         if forced.is_none()
             && self.cfg.resolution.enabled
             && !reports
@@ -141,7 +144,7 @@ impl Dms {
                 advisory: adv,
                 plan: wants_plan.then_some(plan_now),
                 worst_m: f64::INFINITY,
-                unsettled: wants_plan,
+                unsettled: wants_plan && in_reach(top),
             });
         }
         // the intruders that count, and their separation if the ownship holds straight
@@ -231,7 +234,7 @@ impl Dms {
     }
 
     /// The check [`Dms::choose`] left undone (`Choice::unsettled`), when no other intruder
-    /// counts: a manoeuvre that would bring the ownship within half the clearance of its own
+    /// counts and is in reach: a manoeuvre that would bring the ownship within half the clearance of its own
     /// target, and closer than holding straight (a knife-edge geometry), is replaced by the
     /// other manoeuvre on the rules' side when that passes further from it. (With the
     /// verification on, a plan that close to its target loses the volume, and the

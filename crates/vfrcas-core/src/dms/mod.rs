@@ -655,8 +655,10 @@ impl Dms {
                     adv @ Advisory {
                         intruder: Some(i), ..
                     },
+                unsettled,
                 ..
             }) => {
+                debug_assert!(!unsettled, "a plan starts unsettled");
                 let psi = own.heading_rad();
                 self.track.get_or_insert((own.pos_m, psi));
                 // behind a delay the plan starts where the commands already published leave

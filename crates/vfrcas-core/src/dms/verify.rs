@@ -140,6 +140,7 @@ impl Dms {
         );
         // an ownship that cannot turn climbs or descends (dms/climb_only.rs)
         let Some(turn) = self.escape_turn(self.turn_speed_m_s(own)) else {
+            // the rules' plan may still start when the climb or descent is not due
             if let Some(c) = choice {
                 self.settle(own, intruders, c);
             }
