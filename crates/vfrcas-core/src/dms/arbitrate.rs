@@ -234,9 +234,10 @@ impl Dms {
     }
 
     /// The check [`Dms::choose`] left undone (`Choice::unsettled`), when no other intruder
-    /// counts and is in reach: a manoeuvre that would bring the ownship within half the clearance of its own
-    /// target, and closer than holding straight (a knife-edge geometry), is replaced by the
-    /// other manoeuvre on the rules' side when that passes further from it. (With the
+    /// counts and is in reach: a manoeuvre that would bring the ownship within half the
+    /// clearance of its own target, and closer than holding straight (a knife-edge
+    /// geometry), is replaced by the other manoeuvre on the rules' side when that passes
+    /// further from it. (With the
     /// verification on, a plan that close to its target loses the volume, and the
     /// verification sizes a resolution in its place: over 200,000 random single-intruder
     /// geometries the swap never changed the plan flown in the first cycle.)
