@@ -103,14 +103,6 @@ def turning(rng):
         return ce - side * radius * math.cos(h), cn + side * radius * math.sin(h), h
 
     se, sn, _ = on_turn(t_start)
-    # the conflict is made by the turn: at the rows before it ends the two are 1 km apart
-    for t in range(int(t_end) + 1):
-        if t >= t_start:
-            e, n, _ = on_turn(t)
-        else:
-            e, n = se + vi * math.sin(h0) * (t - t_start), sn + vi * math.cos(h0) * (t - t_start)
-        if math.hypot(e - oe * t, n - on * t) < 1000.0:
-            return None
 
     def own(t):
         return oe * t, on * t, z0, ho, vo
@@ -124,6 +116,11 @@ def turning(rng):
         dt = t - t_start
         return se + vi * math.sin(h0) * dt, sn + vi * math.cos(h0) * dt, z0 + dz, h0, vi
 
+    # the conflict is made by the turn: at the rows before it ends the two are 1 km apart
+    for t in range(int(t_end) + 1):
+        (e, n, *_), (oe_t, on_t, *_) = intr(t), own(t)
+        if math.hypot(e - oe_t, n - on_t) < 1000.0:
+            return None
     return own, intr, int(math.ceil(t_cpa)) + AFTER_CPA_S
 
 

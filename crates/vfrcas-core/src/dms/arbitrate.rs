@@ -4,7 +4,7 @@
 //! clearance of one.
 
 use super::advise::{Ra, Rule};
-use super::manoeuvre::{Plan, PlanError};
+use super::manoeuvre::{ManoeuvreConfig, Plan, PlanError};
 use super::planning::{plan, same_side_alternative};
 use super::prediction::{min_sep_along, own_path};
 use super::{Active, Advisory, Dms, IntruderReport, Side};
@@ -16,6 +16,11 @@ pub(super) const PLAN_CHECK_HORIZON_S: f64 = 60.0;
 /// A rules plan is flown ahead against the intruders that count over its manoeuvre time, up
 /// to this, s.
 const CHOICE_HORIZON_S: f64 = 90.0;
+
+/// The horizon of [`Dms::choose`] and [`Dms::settle`], s.
+fn choice_horizon_s(m: &ManoeuvreConfig) -> f64 {
+    CHOICE_HORIZON_S.min(m.manoeuvre_time_s)
+}
 
 /// A revision replaces the plan in progress when it keeps the clearance from every intruder or
 /// improves the worst predicted separation by at least this fraction of the clearance (so that
@@ -123,7 +128,7 @@ impl Dms {
                 ..none
             });
         }
-        let horizon = CHOICE_HORIZON_S.min(m.manoeuvre_time_s);
+        let horizon = choice_horizon_s(m);
         let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
         // an intruder that cannot come within the clearance in the horizon is left out
         let in_reach = |r: &IntruderReport| {
@@ -237,10 +242,9 @@ impl Dms {
     /// counts and is in reach: a manoeuvre that would bring the ownship within half the
     /// clearance of its own target, and closer than holding straight (a knife-edge
     /// geometry), is replaced by the other manoeuvre on the rules' side when that passes
-    /// further from it. (With the
-    /// verification on, a plan that close to its target loses the volume, and the
-    /// verification sizes a resolution in its place: over 200,000 random single-intruder
-    /// geometries the swap never changed the plan flown in the first cycle.)
+    /// further from it. (With the verification on, a plan that close to its target loses the
+    /// volume, and the verification sizes a resolution in its place: over 200,000 random
+    /// single-intruder geometries the swap never changed the plan flown in the first cycle.)
     pub(super) fn settle(&mut self, own: &AircraftState, intruders: &[Intruder], c: &mut Choice) {
         if !std::mem::take(&mut c.unsettled) {
             return;
@@ -250,7 +254,7 @@ impl Dms {
         };
         let m = &self.cfg.manoeuvre;
         let target = &intruders[top].state;
-        let horizon = CHOICE_HORIZON_S.min(m.manoeuvre_time_s);
+        let horizon = choice_horizon_s(m);
         let (pos, psi, v) = (own.pos_m, own.heading_rad(), own.ground_speed_m_s());
         let mut path = std::mem::take(&mut self.path_b);
         own_path(None, pos, psi, v, horizon, &mut path);
