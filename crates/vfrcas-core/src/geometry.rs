@@ -110,7 +110,15 @@ impl Neg for Vec3 {
 
 /// An angle wrapped into `[0, 2 pi)`.
 pub fn wrap_two_pi(a_rad: f64) -> f64 {
-    let w = a_rad.rem_euclid(TAU);
+    // within one turn either way `rem_euclid` is this exactly (the remainder of a smaller
+    // dividend is the dividend); the division is skipped for the common case
+    let w = if (0.0..TAU).contains(&a_rad) {
+        a_rad
+    } else if a_rad < 0.0 && a_rad > -TAU {
+        a_rad + TAU
+    } else {
+        a_rad.rem_euclid(TAU)
+    };
     if w >= TAU {
         0.0
     } else {
@@ -168,6 +176,37 @@ mod tests {
             assert!(p > -PI - 1e-12 && p <= PI, "{a} -> {p}");
         }
         assert!((wrap_pi(-PI) - PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wrapping_within_a_turn_is_the_euclidean_remainder_to_the_bit() {
+        // the short cut for angles within one turn either way must give what `rem_euclid`
+        // gives, rounding included (the evaluation's reports are compared bit for bit)
+        let below = |x: f64| f64::from_bits(x.to_bits() - 1);
+        let mut angles = vec![
+            -0.0,
+            1e-300,
+            -1e-300,
+            -1e-18,
+            below(TAU),
+            -below(TAU),
+            -TAU,
+            TAU,
+            below(PI),
+            -PI,
+        ];
+        let mut x = 0x9E37_79B9_7F4A_7C15_u64;
+        for _ in 0..10_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            angles.push(((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4.0 * TAU);
+        }
+        for a in angles {
+            let r = a.rem_euclid(TAU);
+            let expected = if r >= TAU { 0.0 } else { r };
+            assert_eq!(wrap_two_pi(a).to_bits(), expected.to_bits(), "{a}");
+        }
     }
 
     #[test]

@@ -91,6 +91,10 @@ pub(super) struct PublishedRates {
     rates: std::collections::VecDeque<Published>,
     /// The follower's limits (the last ones published with).
     limits: AircraftLimits,
+    /// The model follower held from the last command until a time (`held` of it), kept for
+    /// the cycle: the pipeline, the feedback and the next record all ask for it at the cycle's
+    /// time. Cleared with every record.
+    last_held: std::cell::Cell<Option<(f64, Roll)>>,
 }
 
 /// One cycle's published command.
@@ -156,8 +160,11 @@ fn fly_rate(
     let mut r = from;
     let mut rate = turn(r.bank_rad);
     for _ in 0..n as usize {
-        r.bank_rad = lag.step(r.bank_rad, bank_cmd);
-        let after = turn(r.bank_rad);
+        let bank = lag.step(r.bank_rad, bank_cmd);
+        // settled on the command (no command at all, most cycles): the same bank turns at the
+        // same rate, without eq. 4's tangent again
+        let after = if bank == r.bank_rad { rate } else { turn(bank) };
+        r.bank_rad = bank;
         r.heading_rad += 0.5 * (rate + after) * h;
         rate = after;
     }
@@ -180,7 +187,8 @@ impl PublishedRates {
         let model = self
             .rates
             .back()
-            .map_or(Roll::default(), |p| self.held(p, t_s));
+            .map_or(Roll::default(), |p| self.held_last(p, t_s));
+        self.last_held.set(None);
         if self.limits != *limits {
             self.limits = limits.clone();
         }
@@ -202,9 +210,19 @@ impl PublishedRates {
     /// command is recorded): the rate and commanded heading published at `t_s - delay_s`, or
     /// the last ones without a delay. `None` when no command was in force then.
     pub(super) fn flown(&self, t_s: f64, delay_s: f64) -> Option<(f64, f64)> {
-        let from = t_s - delay_s.max(0.0);
-        let p = self.rates.iter().rev().find(|p| p.t_s <= from)?;
+        let p = self.last_at(t_s - delay_s.max(0.0))?;
         p.heading_rad.map(|h| (p.rate_rad_s, h))
+    }
+
+    /// The index of the last command published at or before `at_s` (the times only grow: the
+    /// DMS refuses a cycle that goes back).
+    fn index_at(&self, at_s: f64) -> Option<usize> {
+        self.rates.partition_point(|p| p.t_s <= at_s).checked_sub(1)
+    }
+
+    /// The last command published at or before `at_s`.
+    fn last_at(&self, at_s: f64) -> Option<&Published> {
+        self.index_at(at_s).map(|k| &self.rates[k])
     }
 
     /// Whether one of the commands published after `after_s` (the time of the command looked
@@ -217,8 +235,7 @@ impl PublishedRates {
         t_s: f64,
         delay_s: f64,
     ) -> Option<(bool, f64)> {
-        let to = t_s - delay_s.max(0.0);
-        let p = self.rates.iter().rev().find(|p| p.t_s <= to)?;
+        let p = self.last_at(t_s - delay_s.max(0.0))?;
         p.heading_rad?;
         let started = self
             .rates
@@ -248,14 +265,26 @@ impl PublishedRates {
         )
     }
 
+    /// [`PublishedRates::held`] of the last command `p`, kept until the next record.
+    fn held_last(&self, p: &Published, until_s: f64) -> Roll {
+        match self.last_held.get() {
+            Some((t, roll)) if t == until_s => roll,
+            _ => {
+                let roll = self.held(p, until_s);
+                self.last_held.set(Some((until_s, roll)));
+                roll
+            }
+        }
+    }
+
     /// The model follower's heading at `at_s` (at most `t_s`, the cycle now, until which the
     /// last command is held), rad; `None` before the first command kept.
     fn model_heading_rad(&self, at_s: f64, t_s: f64) -> Option<f64> {
-        let k = self.rates.iter().rposition(|p| p.t_s <= at_s)?;
+        let k = self.index_at(at_s)?;
         let p = &self.rates[k];
         let (end_t, end) = match self.rates.get(k + 1) {
             Some(q) => (q.t_s, q.model.heading_rad),
-            None => (t_s, self.held(p, t_s).heading_rad),
+            None => (t_s, self.held_last(p, t_s).heading_rad),
         };
         let span = end_t - p.t_s;
         Some(if span > 0.0 {
@@ -296,12 +325,34 @@ impl PublishedRates {
         if delay_s <= 0.0 {
             return;
         }
+        // the first command kept (none: straight all along)
+        let first_s = self.rates.front().map(|p| p.t_s);
         let from = t_s - delay_s;
         let to = until_s.min(t_s);
         let mut a = from;
+        // the model's heading at the last piece's end, which is this piece's start (each
+        // boundary is looked up once; `turned_rad` of each piece, to the bit)
+        let mut at_end: Option<(f64, Option<f64>)> = None;
         while a < to - 1e-9 {
             let b = (a + PIPELINE_PIECE_S).min(to);
-            let rate = self.turned_rad(a, b, t_s) / (b - a);
+            // as `turned_rad(a, b, t_s)`: b is within `t_s`, the start no earlier than the
+            // first command kept
+            let turned = match first_s.map(|f| a.max(f)) {
+                Some(start) if b > start => {
+                    let h_start = match at_end {
+                        Some((x, h)) if x == start => h,
+                        _ => self.model_heading_rad(start, t_s),
+                    };
+                    let h_end = self.model_heading_rad(b, t_s);
+                    at_end = Some((b, h_end));
+                    match (h_start, h_end) {
+                        (Some(x), Some(y)) => y - x,
+                        _ => 0.0,
+                    }
+                }
+                _ => 0.0,
+            };
+            let rate = turned / (b - a);
             match out.last_mut() {
                 Some(s) if (s.heading_rate_rad_s - rate).abs() < 1e-9 => {
                     s.duration_s += b - a;
