@@ -248,14 +248,22 @@ impl Dms {
             if p.margin_m >= -KEEP_TOLERANCE * volume.horizontal_m {
                 continue;
             }
-            // standing on, or flying the last resort against it already (the nose swung by
-            // the manoeuvre does not make it a fresh encounter)
-            let stand_on = (r.assessment.right_of_way == RightOfWay::Ownship
-                && r.assessment.encounter != Encounter::None)
-                || self.state.active().is_some_and(|a| {
-                    a.rule == Rule::LastResort && a.target_id == intruders[r.index].id
-                });
-            let (due, last_resort) = if stand_on {
+            // flying the last resort against it already: the nose swung by the manoeuvre does
+            // not make it a fresh encounter, and having acted the aircraft no longer waits for
+            // a last-resort point (one computed from straight flight after the delay, while
+            // the follower is still turning through the commands published): a revision is
+            // due as any resolution's is
+            let acting = self.state.active().is_some_and(|a| {
+                a.rule == Rule::LastResort && a.target_id == intruders[r.index].id
+            });
+            let stand_on = r.assessment.right_of_way == RightOfWay::Ownship
+                && r.assessment.encounter != Encounter::None;
+            let (due, last_resort) = if acting {
+                // what the last resort keeps (under `nmac`, the loss of well clear is accepted)
+                let tier = self.cfg.resolution.last_resort_keeps;
+                let kept = keeps(&path, &tr, &self.last_resort_requirement(tier, now));
+                (!kept && loss_s <= due_s, Some(tier))
+            } else if stand_on {
                 let tier = self.last_resort_due(own, &path, &tr, now, turn, &mut scratch);
                 (tier.is_some(), tier)
             } else {
