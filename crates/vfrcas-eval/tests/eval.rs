@@ -464,6 +464,35 @@ fn a_last_resort_is_not_replaced_by_a_best_effort_judged_on_another_volume() {
     assert_eq!(o.advisories, 2, "the hold, then the right turn only: {o:?}");
 }
 
+/// Stand-on aircraft behind the 12.5 s pilot whose give-way intruder from the left turns
+/// towards them after their last resort began (seed 2026: 119110, 72 degrees 14 s into the
+/// right orbit, 776 m apart unequipped; 314751, 32 degrees, 908 m; 732806, 44 degrees, 771 m).
+/// Having acted, the aircraft still waited for a second last-resort point, computed from
+/// straight flight after the delay while the follower was in fact still turning through the
+/// commands published, and the revision came 8 s after the turn was measured: NMACs at 63, 50
+/// and 45 m, all induced. Revised as any resolution is once the plan would lose the volume,
+/// they pass outside the NMAC volume.
+#[test]
+fn a_last_resort_in_progress_is_revised_when_the_intruder_turns_into_it() {
+    let cfg = EvalConfig::default();
+    let pilot = &cfg.configuration[3];
+    assert_eq!(pilot.name, "pilot_12.5s");
+    let unequipped = &cfg.configuration[0];
+    for index in [119110, 314751, 732806] {
+        let e = generate(&cfg.model, 2026, index);
+        let fly_as = |c: &Configuration| fly(&e, c, &cfg.dms, &thresholds(), 2026 ^ 0x5EED, None);
+        assert!(!fly_as(unequipped).nmac, "{index} unequipped");
+        let o = fly_as(pilot);
+        let first = o.first.expect("an advisory");
+        assert_eq!(
+            first.ra,
+            vfrcas_core::dms::advise::Ra::Hold,
+            "{index}: {first:?}"
+        );
+        assert!(o.manoeuvred && !o.nmac, "{index}: {o:?}");
+    }
+}
+
 /// A give-way aircraft behind the 12.5 s pilot whose intruder turns 34 degrees towards it 20 s
 /// into its resolution (encounter 730 of seed 2026: 27 and 73 m/s, 985 m apart unequipped).
 /// The revision sized before the turn was measured was then kept for the slack, because a
