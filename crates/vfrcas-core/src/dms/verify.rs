@@ -8,6 +8,8 @@
 //! The stand-on aircraft holds while the give-way one can still act: it acts only at its
 //! computed last-resort point, the last cycle from which (after its response delay and a
 //! decision slack) one of its own manoeuvres still keeps the NMAC volume plus a margin.
+//! Once it has acted, its last resort is revised as any resolution is, when the plan would lose
+//! what the last resort keeps within the alerting time.
 
 use super::advise::{Ra, Rule};
 use super::arbitrate::Choice;
