@@ -325,34 +325,12 @@ impl PublishedRates {
         if delay_s <= 0.0 {
             return;
         }
-        // the first command kept (none: straight all along)
-        let first_s = self.rates.front().map(|p| p.t_s);
         let from = t_s - delay_s;
         let to = until_s.min(t_s);
         let mut a = from;
-        // the model's heading at the last piece's end, which is this piece's start (each
-        // boundary is looked up once; `turned_rad` of each piece, to the bit)
-        let mut at_end: Option<(f64, Option<f64>)> = None;
         while a < to - 1e-9 {
             let b = (a + PIPELINE_PIECE_S).min(to);
-            // as `turned_rad(a, b, t_s)`: b is within `t_s`, the start no earlier than the
-            // first command kept
-            let turned = match first_s.map(|f| a.max(f)) {
-                Some(start) if b > start => {
-                    let h_start = match at_end {
-                        Some((x, h)) if x == start => h,
-                        _ => self.model_heading_rad(start, t_s),
-                    };
-                    let h_end = self.model_heading_rad(b, t_s);
-                    at_end = Some((b, h_end));
-                    match (h_start, h_end) {
-                        (Some(x), Some(y)) => y - x,
-                        _ => 0.0,
-                    }
-                }
-                _ => 0.0,
-            };
-            let rate = turned / (b - a);
+            let rate = self.turned_rad(a, b, t_s) / (b - a);
             match out.last_mut() {
                 Some(s) if (s.heading_rate_rad_s - rate).abs() < 1e-9 => {
                     s.duration_s += b - a;
