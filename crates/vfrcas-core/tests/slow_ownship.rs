@@ -4,6 +4,7 @@
 //! resolution is then a climb or descent on the heading held (dms/climb_only.rs).
 
 use vfrcas_core::aircraft::DEFAULT_STALL_SPEED_M_S;
+use vfrcas_core::class::AircraftClass;
 use vfrcas_core::dms::{Dms, DmsConfig};
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 
@@ -53,11 +54,9 @@ fn no_turn_is_planned_below_the_stall_speed() {
 /// about 23 degrees; a 30 m/s powered UAV keeps the default.
 #[test]
 fn the_ownships_class_sets_the_floor_of_its_stall_speed() {
-    let plan_rate = |class: Option<Category>, v: f64| {
+    let plan_rate = |category: Option<Category>, v: f64| {
         let mut cfg = DmsConfig::default();
-        if let Some(c) = class {
-            cfg.ownship.set_class(c);
-        }
+        cfg.ownship.set_class(category, None);
         let mut dms = Dms::new(cfg).unwrap();
         let own = AircraftState::new([0.0, 0.0, 300.0], [v, 0.0, 0.0]);
         let traffic = [Intruder {
@@ -83,7 +82,76 @@ fn the_ownships_class_sets_the_floor_of_its_stall_speed() {
     // a configured stall speed above the floor stands
     let mut cfg = DmsConfig::default();
     cfg.ownship.limits.stall_speed_m_s = 21.0;
-    cfg.ownship.set_class(Category::Glider);
+    cfg.ownship.set_class(Some(Category::Glider), None);
     assert_eq!(cfg.ownship.limits.stall_speed_m_s, 21.0);
     assert_eq!(cfg.ownship.category, Category::Glider);
+}
+
+/// The ADS-B emitter category sets the floor when the data gives one: an airliner (A3) is
+/// planned with a 60 m/s stall speed, a light aircraft (A1) with 20 m/s, so that at 25 m/s it
+/// is held to about 50 degrees of bank where the 12 m/s default allows the 60 degree limit; a
+/// paraglider (B4, a glider for the rules) keeps the default, not the sailplane's 18 m/s; a
+/// tug towing keeps the towing floor above its light class's.
+#[test]
+fn the_emitter_category_sets_the_floor() {
+    let set = |category: Option<Category>, class: Option<AircraftClass>| {
+        let mut cfg = DmsConfig::default();
+        cfg.ownship.set_class(category, class);
+        (cfg.ownship.category, cfg.ownship.limits.stall_speed_m_s)
+    };
+    let default = DEFAULT_STALL_SPEED_M_S;
+    assert_eq!(
+        set(None, Some(AircraftClass::Large)),
+        (Category::Powered, 60.0)
+    );
+    assert_eq!(
+        set(None, Some(AircraftClass::Light)),
+        (Category::Powered, 20.0)
+    );
+    assert_eq!(
+        set(None, Some(AircraftClass::Glider)),
+        (Category::Glider, 18.0)
+    );
+    assert_eq!(
+        set(None, Some(AircraftClass::LighterThanAir)),
+        (Category::Balloon, default)
+    );
+    assert_eq!(
+        set(None, Some(AircraftClass::Uav)),
+        (Category::Powered, default)
+    );
+    assert_eq!(
+        set(Some(Category::Glider), Some(AircraftClass::Ultralight)),
+        (Category::Glider, default)
+    );
+    assert_eq!(
+        set(Some(Category::Towing), Some(AircraftClass::Light)),
+        (Category::Towing, 23.0)
+    );
+    // the type's category wins over the class's
+    assert_eq!(
+        set(Some(Category::Towing), Some(AircraftClass::Glider)).0,
+        Category::Towing
+    );
+    // in flight: the light aircraft's largest planned rate at 25 m/s is the bank where its
+    // turn stall speed meets its speed
+    let g = 9.80665;
+    let rate_at = |stall: f64, v: f64| g * ((stall / v).powi(2)).acos().tan() / v;
+    let mut cfg = DmsConfig::default();
+    cfg.ownship.set_class(None, Some(AircraftClass::Light));
+    let mut dms = Dms::new(cfg).unwrap();
+    let own = AircraftState::new([0.0, 0.0, 300.0], [25.0, 0.0, 0.0]);
+    let traffic = [Intruder {
+        id: "H".into(),
+        state: AircraftState::new([1500.0, 0.0, 300.0], [-30.0, 0.0, 0.0]),
+        category: Category::Powered,
+    }];
+    let out = dms.step(0.0, &own, &traffic).unwrap();
+    assert!(out.plan_error.is_none(), "{:?}", out.plan_error);
+    let rate = dms.plan().expect("a turn").heading_rate_rad_s;
+    assert!(rate <= rate_at(20.0, 25.0) + 1e-9, "{rate}");
+    let mut dms = Dms::new(DmsConfig::default()).unwrap();
+    dms.step(0.0, &own, &traffic).unwrap();
+    let unclassed = dms.plan().expect("a turn").heading_rate_rad_s;
+    assert!(unclassed > rate_at(20.0, 25.0) + 0.05, "{unclassed}");
 }

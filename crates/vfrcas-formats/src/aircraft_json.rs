@@ -12,9 +12,9 @@
 //! message) and `seen_pos` (the position) in s before `now`. A `hex` starting with `~` is not
 //! an ICAO address (TIS-B track files, anonymous addresses): it is flagged with
 //! [`crate::feed::NON_ICAO`], as SBS-1's `~` is, so it never shares a track with an ICAO one.
-//! The emitter `category` (A1..A7, B1 glider, B2 lighter than air, B4 ultralight, B6 UAV, ...)
-//! gives the category for the rules of the air through the MAVLink emitter type it is
-//! ([`emitter_type`], [`crate::mavlink::emitter_category`]).
+//! The emitter `category` (A1..A7, B1 glider, B2 lighter than air, B4 ultralight, B6 UAV, C1
+//! and C2 surface vehicles, ...) gives the class ([`AircraftClass::from_emitter_code`]) and,
+//! through it, the category for the rules of the air.
 //!
 //! dump1090-mutability's older documents have `altitude` (ft or `"ground"`), `speed` (kt),
 //! `vert_rate` (ft/min), `track` and `seen_pos`: they are read too.
@@ -23,6 +23,7 @@
 //! that is not one (not JSON, no `now`, no `aircraft` list) is an error.
 
 use serde_json::{Map, Value};
+use vfrcas_core::class::AircraftClass;
 use vfrcas_core::geometry::{FT_M, KT_M_S};
 
 use crate::feed::{parse_icao, Update, MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
@@ -87,29 +88,6 @@ pub struct Snapshot {
     pub aircraft: Vec<Aircraft>,
     /// The aircraft left out, one error each.
     pub bad: Vec<AircraftJsonError>,
-}
-
-/// The MAVLink ADSB_EMITTER_TYPE of an ADS-B emitter category (`A1`..`A7`, `B1`..`B7`,
-/// `C1`..`C3`; DO-260B Table 2-42): A0 and B0 no information, B5 reserved, and anything else,
-/// `None`. Its category for the rules of the air is then [`crate::mavlink::emitter_category`].
-pub fn emitter_type(category: &str) -> Option<u8> {
-    let c = category.trim().as_bytes();
-    let [set, n] = c else { return None };
-    let n = n.checked_sub(b'0').filter(|n| *n <= 7)?;
-    match (set.to_ascii_uppercase(), n) {
-        // Light, small, large, high vortex large, heavy, highly manoeuvrable, rotorcraft.
-        (b'A', 1..=7) => Some(n),
-        // Glider, lighter than air, parachute, ultralight.
-        (b'B', 1..=4) => Some(8 + n),
-        // UAV, space.
-        (b'B', 6) => Some(14),
-        (b'B', 7) => Some(15),
-        // Emergency and service surface vehicles, point obstacles (C3..C5: obstacles).
-        (b'C', 1) => Some(17),
-        (b'C', 2) => Some(18),
-        (b'C', 3..=5) => Some(19),
-        _ => None,
-    }
 }
 
 struct Fields<'a> {
@@ -262,7 +240,8 @@ fn aircraft(v: &Value, index: usize, now: f64) -> Result<Aircraft, AircraftJsonE
         }
     }
     if let Some(c) = f.string("category")? {
-        u.category = emitter_type(c).and_then(crate::mavlink::emitter_category);
+        u.class = AircraftClass::from_emitter_code(c);
+        u.category = u.class.and_then(AircraftClass::category);
     }
     let seen = f.num("seen", 0.0, 1e6)?;
     let seen_pos = f.num("seen_pos", 0.0, 1e6)?;
@@ -564,6 +543,8 @@ mod tests {
         assert!(bad[3].contains("aircraft 3 (abd): field 'gs': -3 is outside"));
     }
 
+    /// dump1090's `category` gives the class and, through it, the category for the rules of
+    /// the air, the same as MAVLink's emitter type of that class does.
     #[test]
     fn emitter_categories_map_as_mavlink_emitter_types() {
         use crate::mavlink::emitter_category as mav;
@@ -577,19 +558,44 @@ mod tests {
             ("B6", 14),
             ("B7", 15),
             ("C1", 17),
+            ("C2", 18),
             ("C3", 19),
         ] {
-            assert_eq!(emitter_type(c), Some(t), "{c}");
+            let class = AircraftClass::from_emitter_code(c).unwrap();
+            assert_eq!(class.mavlink(), t, "{c}");
+            assert_eq!(class.category(), mav(t), "{c}");
         }
-        for c in ["A0", "B0", "B5", "D1", "A8", "", "A", "A12"] {
-            assert_eq!(emitter_type(c), None, "{c}");
-        }
-        let cat = |c: &str| emitter_type(c).and_then(mav);
-        assert_eq!(cat("A3"), Some(Category::Powered));
-        assert_eq!(cat("B1"), Some(Category::Glider));
-        assert_eq!(cat("B2"), Some(Category::Balloon));
-        assert_eq!(cat("B4"), Some(Category::Powered), "ultralight");
-        assert_eq!(cat("B6"), None, "UAV: unknown, taken as powered");
+        let cat = |c: &str| {
+            let doc = format!(
+                r#"{{"now": 1, "aircraft": [{{"hex": "4840d6", "category": "{c}", "lat": 52.1, "lon": 4.7, "seen_pos": 0.1}}]}}"#
+            );
+            let a = parse(doc.as_bytes()).unwrap().aircraft.remove(0).update;
+            (a.category, a.class)
+        };
+        assert_eq!(
+            cat("A3"),
+            (Some(Category::Powered), Some(AircraftClass::Large))
+        );
+        assert_eq!(
+            cat("B1"),
+            (Some(Category::Glider), Some(AircraftClass::Glider))
+        );
+        assert_eq!(
+            cat("B2"),
+            (Some(Category::Balloon), Some(AircraftClass::LighterThanAir))
+        );
+        assert_eq!(
+            cat("B4"),
+            (Some(Category::Powered), Some(AircraftClass::Ultralight)),
+            "ultralight"
+        );
+        assert_eq!(
+            cat("B6"),
+            (None, Some(AircraftClass::Uav)),
+            "UAV: unknown, taken as powered"
+        );
+        assert_eq!(cat("C1"), (None, Some(AircraftClass::SurfaceEmergency)));
+        assert_eq!(cat("A0"), (None, None));
     }
 
     #[test]

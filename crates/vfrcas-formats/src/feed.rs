@@ -2,6 +2,7 @@
 //! one common form that the track table consumes. Every field is optional because every feed
 //! sends its information in pieces (SBS-1 MSG,3 has the position, MSG,4 the velocity).
 
+use vfrcas_core::class::AircraftClass;
 use vfrcas_core::traffic::Category;
 
 /// Set in an [`Update::icao`] for an address that is not an ICAO aircraft address (TIS-B,
@@ -62,4 +63,8 @@ pub struct Update {
     /// The aircraft's category for the rules of the air, when the feed tells it (MAVLink's
     /// emitter type: glider, lighter than air).
     pub category: Option<Category>,
+    /// The aircraft's class (ADS-B emitter category, MAVLink emitter type, FLARM aircraft
+    /// type), when the feed tells it: the floor of a replayed ownship's stall speed, and a
+    /// surface vehicle is on the ground.
+    pub class: Option<AircraftClass>,
 }

@@ -351,6 +351,7 @@ mod tests {
             callsign: Some("AFR12".into()),
             on_ground: Some(false),
             category: None,
+            class: None,
             altitude_is_geometric: false,
         };
         let line = format_line(&u, "2026/12/13", "12:00:00.000");

@@ -24,6 +24,7 @@
 use std::collections::HashMap;
 
 use crate::geodesy::Geodetic;
+use vfrcas_core::class::AircraftClass;
 use vfrcas_core::geometry::Vec3;
 use vfrcas_core::traffic::{AircraftState, Category, Intruder};
 use vfrcas_formats::feed::{icao_id, Update, MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
@@ -101,6 +102,8 @@ pub struct Track {
     pub callsign: Option<String>,
     /// Category for the rules of the air (powered unless a feed said otherwise).
     pub category: Category,
+    /// Class (ADS-B emitter category, MAVLink emitter type, FLARM type), once a feed told it.
+    pub class: Option<AircraftClass>,
     /// Latitude, longitude (deg) and when they were heard (s).
     pub position: Option<(f64, f64, f64)>,
     /// Altitude (m) and when it was heard.
@@ -114,6 +117,9 @@ pub struct Track {
     /// Reported on the ground (or, without any flag from its source, low and slow near the
     /// configured field elevation).
     pub on_ground: bool,
+    /// The last on-ground flag, or without flags the inference near the field; `on_ground`
+    /// adds a surface vehicle's class to it.
+    pub reported_on_ground: bool,
     /// Some report of it has said whether it is on the ground.
     pub ground_flag_seen: bool,
     /// When the track was last heard, s.
@@ -267,12 +273,14 @@ impl TrackTable {
             icao: u.icao,
             callsign: None,
             category: Category::Powered,
+            class: None,
             position: None,
             altitude: None,
             altitude_is_geometric: false,
             velocity: None,
             vertical_rate_m_s: None,
             on_ground: false,
+            reported_on_ground: false,
             ground_flag_seen: false,
             last_heard_s: t_s,
             last_update: Update::default(),
@@ -336,7 +344,7 @@ impl TrackTable {
             t.callsign = Some(c.clone());
         }
         if let Some(g) = u.on_ground {
-            t.on_ground = g;
+            t.reported_on_ground = g;
             t.ground_flag_seen = true;
         } else if let (false, Some(field)) = (t.ground_flag_seen, self.config.field_elevation_m) {
             // no flag from this source: on the ground when low and slow near the field
@@ -346,11 +354,17 @@ impl TrackTable {
             let slow = t
                 .velocity
                 .is_some_and(|(gs, _, _)| gs <= self.config.ground_speed_m_s);
-            t.on_ground = low && slow;
+            t.reported_on_ground = low && slow;
         }
         if let Some(c) = u.category {
             t.category = c;
         }
+        if u.class.is_some() {
+            t.class = u.class;
+        }
+        // a surface vehicle (emitter category C1, C2) is on the ground, whatever else it says
+        t.on_ground =
+            t.reported_on_ground || t.class.is_some_and(AircraftClass::is_surface_vehicle);
         t.last_heard_s = t_s;
         t.last_update = u.clone();
         if new {
@@ -626,6 +640,37 @@ mod tests {
         let mut plain = TrackTable::new(TrackConfig::default());
         plain.update(&taxi, 0.0).unwrap();
         assert!(!plain.get(0x4B0002).unwrap().on_ground);
+    }
+
+    /// A surface vehicle (emitter category C1, C2: a follow-me car, a fuel truck with a
+    /// transponder) is on the ground whatever its flags say, and no intruder; once its class
+    /// says otherwise (a reused address) the flags decide again.
+    #[test]
+    fn a_surface_vehicle_is_on_the_ground() {
+        let mut tt = TrackTable::new(TrackConfig::default());
+        let car = Update {
+            on_ground: Some(false),
+            class: Some(AircraftClass::SurfaceService),
+            ..report(0x4B0004, 1500.0, 0.0)
+        };
+        tt.update(&car, 0.0).unwrap();
+        assert!(tt.get(0x4B0004).unwrap().on_ground);
+        assert!(tt.intruders(0.0, REF).is_empty());
+        // its next position, without a class, keeps it on the ground
+        let moved = Update {
+            class: None,
+            ..report(0x4B0004, 1510.0, 0.0)
+        };
+        tt.update(&moved, 1.0).unwrap();
+        assert!(tt.get(0x4B0004).unwrap().on_ground);
+        let plane = Update {
+            on_ground: Some(false),
+            class: Some(AircraftClass::Light),
+            ..report(0x4B0004, 1520.0, 0.0)
+        };
+        tt.update(&plane, 2.0).unwrap();
+        assert!(!tt.get(0x4B0004).unwrap().on_ground);
+        assert_eq!(tt.intruders(2.0, REF).len(), 1);
     }
 
     /// Issue 11: a real 80 m pass of two circling gliders drew no advisory because the frame,

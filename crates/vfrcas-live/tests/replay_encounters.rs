@@ -368,3 +368,90 @@ fn the_paris_replay_plots_one_episode_each_and_a_readable_overview() {
     // The overview marks the episode, not each of its six changes.
     assert!(!svg.contains(">6<"));
 }
+
+fn replayed(rows: Vec<Value>) -> replay::Timeline {
+    let rec = read(rows);
+    replay::replay(
+        &rec.rows,
+        0x4B2001,
+        &HashMap::new(),
+        &ReplayConfig::default(),
+    )
+    .unwrap()
+}
+
+/// The ADS-B emitter category of the rows (dump1090's `category`) classes the replayed
+/// ownship (its stall speed's floor, said in `ownship_kind`) and gives the traffic its
+/// category for the right of way when no aircraft type does; a surface vehicle (C1, C2) is
+/// never traffic, even where its rows say it is airborne at the ownship's altitude.
+#[test]
+fn the_emitter_category_classes_the_ownship_and_the_traffic() {
+    use vfrcas_core::class::AircraftClass;
+    use vfrcas_core::traffic::Category;
+    let with = |own: &str, other: &str| {
+        let mut rows = converging_from_the_left(None);
+        for r in rows.iter_mut() {
+            let own_row = r["icao24"] == "4b2001";
+            r.as_object_mut().unwrap().remove("typecode");
+            r["category"] = json!(if own_row { own } else { other });
+        }
+        rows
+    };
+    // a light aircraft: powered, its stall speed at least 20 m/s
+    let tl = replayed(with("A1", "A1"));
+    assert_eq!(
+        (tl.ownship_kind.category, tl.ownship_kind.class),
+        (Category::Powered, Some(AircraftClass::Light))
+    );
+    assert_eq!(tl.ownship_kind.stall_speed_m_s, 20.0);
+    assert_eq!(right_of_way(with("A1", "A1")), ["ownship"]);
+    // a glider from the left (B1) has the right of way over the light aircraft
+    assert_eq!(right_of_way(with("A1", "B1")), ["intruder"]);
+    // an airliner: 60 m/s (at 45 m/s it then turns not at all, and climbs because it cannot
+    // turn, where the light aircraft flies the last-resort turn)
+    let tl = replayed(with("A3", "A1"));
+    assert_eq!(tl.ownship_kind.stall_speed_m_s, 60.0);
+    let reasons = |tl: &replay::Timeline| {
+        let mut r: Vec<String> = tl
+            .lines
+            .iter()
+            .filter_map(|l| l["advisory"]["vertical_reason"].as_str().map(String::from))
+            .collect();
+        r.dedup();
+        r
+    };
+    assert_eq!(reasons(&tl), ["cannot_turn"]);
+    let light = replayed(with("A1", "A1"));
+    assert!(reasons(&light).is_empty());
+    assert!(light
+        .lines
+        .iter()
+        .any(|l| l["advisory"]["ra"] == "right_right"));
+    let summary = replay::timeline_summary(&tl, "synthetic.json");
+    assert_eq!(summary["ownship_kind"]["class"], "large");
+    assert_eq!(summary["ownship_kind"]["stall_speed_m_s"], 60.0);
+    // without a category: the configured default
+    let tl = replayed(with("A0", "A1"));
+    assert_eq!(tl.ownship_kind.class, None);
+    assert_eq!(
+        tl.ownship_kind.stall_speed_m_s,
+        vfrcas_core::aircraft::DEFAULT_STALL_SPEED_M_S
+    );
+    // a surface vehicle on the collision course is no intruder, and no pair
+    let tl = replayed(with("A1", "C1"));
+    let about_it = tl
+        .lines
+        .iter()
+        .flat_map(|l| l["intruders"].as_array().cloned().unwrap_or_default())
+        .filter(|i| i["id"] == "4B2002")
+        .count();
+    assert_eq!(about_it, 0);
+    let rec = read(with("A1", "C2"));
+    assert!(replay::find_pairs(&rec.rows, &PairConfig::default(), &HashMap::new()).is_empty());
+    // the same rows with an aircraft's category are an encounter
+    let rec = read(with("A1", "A1"));
+    assert_eq!(
+        replay::find_pairs(&rec.rows, &PairConfig::default(), &HashMap::new()).len(),
+        1
+    );
+}

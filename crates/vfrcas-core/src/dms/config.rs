@@ -10,6 +10,7 @@ use super::detect::DetectionConfig;
 use super::manoeuvre::{ManoeuvreConfig, PlanError};
 use super::prioritise::PriorityConfig;
 use crate::aircraft::AircraftLimits;
+use crate::class::AircraftClass;
 use crate::traffic::{AircraftState, Category};
 use std::f64::consts::FRAC_PI_2;
 
@@ -104,17 +105,46 @@ pub struct OwnshipConfig {
 }
 
 impl OwnshipConfig {
-    /// The ownship's class as the data tells it: `category` becomes `class`, and the level
-    /// stall speed is raised to the class's minimum manoeuvring speed
-    /// ([`Category::min_manoeuvring_speed_m_s`]) when it is lower, so that a glider replayed
-    /// as the ownship is not planned with a 12 m/s UAV's turns. A configured stall speed
-    /// above the floor stands.
-    pub fn set_class(&mut self, class: Category) {
-        self.category = class;
-        let floor = class.min_manoeuvring_speed_m_s();
+    /// The ownship's kind as the data tells it: its category for the rules of the air (from
+    /// its aircraft type, else from its class) and its class (an ADS-B emitter category, a
+    /// FLARM aircraft type). The level stall speed is raised to the class's minimum
+    /// manoeuvring speed ([`AircraftClass::min_manoeuvring_speed_m_s`]), or without a class
+    /// to its category's ([`Category::min_manoeuvring_speed_m_s`]), and to the towing floor
+    /// when it tows, whenever the configured value is lower: a glider or an airliner replayed
+    /// as the ownship is not planned with a 12 m/s UAV's turns. A configured stall speed above
+    /// the floor stands.
+    pub fn set_class(&mut self, category: Option<Category>, class: Option<AircraftClass>) {
+        if let Some(c) = category.or(class.and_then(AircraftClass::category)) {
+            self.category = c;
+        }
+        let floor = match class {
+            Some(k) => k.min_manoeuvring_speed_m_s(),
+            None => self.category.min_manoeuvring_speed_m_s(),
+        };
+        let floor = if self.category == Category::Towing {
+            floor.max(Category::Towing.min_manoeuvring_speed_m_s())
+        } else {
+            floor
+        };
         if self.limits.stall_speed_m_s < floor {
             self.limits.stall_speed_m_s = floor;
         }
+    }
+}
+
+impl super::Dms {
+    /// Sets the ownship's category and class when only the service learns them (its own
+    /// ADS-B track's emitter category): the ownship settings become `configured` with them
+    /// ([`OwnshipConfig::set_class`]), so a class heard later replaces an earlier one's floor.
+    pub fn set_ownship_class(
+        &mut self,
+        configured: &OwnshipConfig,
+        category: Option<Category>,
+        class: Option<AircraftClass>,
+    ) {
+        let mut own = configured.clone();
+        own.set_class(category, class);
+        self.cfg.ownship = own;
     }
 }
 

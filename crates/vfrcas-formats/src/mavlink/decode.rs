@@ -1,6 +1,7 @@
 //! Payloads to messages: the field layouts of the common dialect.
 
 use super::*;
+use vfrcas_core::class::AircraftClass;
 
 pub(super) fn u16_at(p: &[u8], i: usize) -> u16 {
     u16::from_le_bytes([p[i], p[i + 1]])
@@ -70,17 +71,13 @@ pub mod flags {
     pub const SOURCE_UAT: u16 = 32768;
 }
 
-/// The rules-of-the-air category of an ADSB_EMITTER_TYPE: 9 glider, 10 lighter than air
-/// (taken as a balloon, to which everyone gives way, rather than an airship), 12 ultralight
-/// and the powered types as powered; no information, parachutes, UAVs, space vehicles and
-/// surface emitters give `None` (the track table treats an unknown category as powered).
+/// The rules-of-the-air category of an ADSB_EMITTER_TYPE, through its class
+/// ([`AircraftClass::category`]): 9 glider, 10 lighter than air (taken as a balloon, to which
+/// everyone gives way, rather than an airship), 12 ultralight and the powered types as
+/// powered; no information, parachutes, UAVs, space vehicles, surface emitters and obstacles
+/// give `None` (the track table treats an unknown category as powered).
 pub fn emitter_category(emitter_type: u8) -> Option<Category> {
-    match emitter_type {
-        1..=7 | 12 => Some(Category::Powered),
-        9 => Some(Category::Glider),
-        10 => Some(Category::Balloon),
-        _ => None,
-    }
+    AircraftClass::from_mavlink(emitter_type).and_then(AircraftClass::category)
 }
 
 pub(super) fn decode(msg_id: u32, p: &[u8]) -> Result<Message, String> {
@@ -223,6 +220,7 @@ pub(super) fn decode(msg_id: u32, p: &[u8]) -> Result<Message, String> {
             if has(flags::VALID_CALLSIGN) {
                 update.callsign = Some(text(&p[27..36])).filter(|s| !s.is_empty());
             }
+            update.class = AircraftClass::from_mavlink(p[36]);
             update.category = emitter_category(p[36]);
             Message::AdsbVehicle(AdsbVehicle {
                 update,

@@ -495,6 +495,7 @@ mod tests {
             callsign: Some("KLM1023".into()),
             on_ground: None,
             category: None,
+            class: None,
             altitude_is_geometric: false,
         }
     }

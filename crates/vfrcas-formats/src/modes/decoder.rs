@@ -8,6 +8,7 @@ use super::{ModesError, M_S_PER_FT_MIN, M_S_PER_KT};
 use crate::feed::Update;
 use std::collections::{BTreeMap, HashMap};
 use std::f64::consts::TAU;
+use vfrcas_core::class::AircraftClass;
 
 /// An even and an odd CPR frame decode globally only if they came at most this far apart, s
 /// (DO-260B A.1.7.3; The 1090 MHz Riddle, "Airborne position": "within 10 seconds").
@@ -277,12 +278,15 @@ impl AdsbDecoder {
             ..Update::default()
         };
         match frame.message {
-            AdsbMessage::Identification { callsign, .. } => {
+            AdsbMessage::Identification { category, callsign } => {
                 self.stats.identification += 1;
-                if callsign.is_empty() {
+                // the emitter category: its set is told by the type code (DO-260B)
+                update.class = AircraftClass::from_identification(frame.type_code, category);
+                update.category = update.class.and_then(AircraftClass::category);
+                if callsign.is_empty() && update.class.is_none() {
                     return Ok(None);
                 }
-                update.callsign = Some(callsign);
+                update.callsign = (!callsign.is_empty()).then_some(callsign);
             }
             AdsbMessage::AirbornePosition { altitude, cpr } => {
                 self.stats.airborne_position += 1;
@@ -477,6 +481,58 @@ mod tests {
         assert_eq!(d.decode(&hex("5D3981E46DC8EB"), 0.0), Ok(None));
         assert_eq!(d.stats().not_adsb, 1);
         assert_eq!(d.stats().by_df[11], 1);
+    }
+
+    /// Identification frames of 4840D6 with the call sign TEST1234 and each set's categories,
+    /// made with pyModeS's CRC and read back by pyModeS 3.6.1 and rs1090 0.7.0 (their
+    /// `wake_vortex` in the comments): the class and the category for the rules of the air.
+    #[test]
+    fn identification_gives_the_emitter_class() {
+        use vfrcas_core::traffic::Category;
+        let cases = [
+            ("8D4840D6235054D4C72CF47E4C22", Some(AircraftClass::Large)), // Medium 2 / <136,000kg
+            ("8D4840D6215054D4C72CF4394DC5", Some(AircraftClass::Light)), // Light / <7000kg
+            (
+                "8D4840D6275054D4C72CF4F04FEC",
+                Some(AircraftClass::Rotorcraft),
+            ),
+            ("8D4840D6195054D4C72CF4928B35", Some(AircraftClass::Glider)), // Glider / sailplane
+            (
+                "8D4840D61A5054D4C72CF409F025",
+                Some(AircraftClass::LighterThanAir),
+            ),
+            ("8D4840D61E5054D4C72CF487F3EB", Some(AircraftClass::Uav)),
+            (
+                "8D4840D6115054D4C72CF47178A0",
+                Some(AircraftClass::SurfaceEmergency),
+            ),
+            ("8D4840D6205054D4C72CF4E53732", None), // No category information / n/a
+            ("8D4840D60B5054D4C72CF4ED99F1", None), // set D: reserved
+        ];
+        for (frame, want) in cases {
+            let u = AdsbDecoder::new()
+                .decode(&hex(frame), 0.0)
+                .unwrap()
+                .unwrap();
+            assert_eq!(u.callsign.as_deref(), Some("TEST1234"), "{frame}");
+            assert_eq!(u.class, want, "{frame}");
+            assert_eq!(
+                u.category,
+                want.and_then(AircraftClass::category),
+                "{frame}"
+            );
+        }
+        let glider = AdsbDecoder::new()
+            .decode(&hex("8D4840D6195054D4C72CF4928B35"), 0.0)
+            .unwrap()
+            .unwrap();
+        assert_eq!(glider.category, Some(Category::Glider));
+        // the capture's KLM1023 (category 0) carries no class
+        let klm = AdsbDecoder::new()
+            .decode(&hex(IDENT), 0.0)
+            .unwrap()
+            .unwrap();
+        assert_eq!((klm.class, klm.category), (None, None));
     }
 
     #[test]

@@ -46,12 +46,14 @@
 use std::io::Read;
 
 mod csv;
+mod kind;
+
+use kind::NameOrNumber;
+pub use kind::{category_of_type, class_of_type};
 
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use vfrcas_core::geometry::{FT_M, KT_M_S};
-
-use vfrcas_core::traffic::Category;
 
 use crate::feed::{parse_icao, Update};
 use crate::feed::{MAX_GROUND_SPEED_M_S, MAX_VERTICAL_RATE_M_S};
@@ -160,13 +162,20 @@ struct RawRow {
     #[serde(default)]
     tisb: Option<serde_json::Value>,
     #[serde(default)]
-    actype: Option<AircraftType>,
+    actype: Option<NameOrNumber>,
     #[serde(default)]
-    typecode: Option<AircraftType>,
+    typecode: Option<NameOrNumber>,
     #[serde(default)]
-    aircraft_type: Option<AircraftType>,
+    aircraft_type: Option<NameOrNumber>,
     #[serde(default)]
-    aircrafttype: Option<AircraftType>,
+    aircrafttype: Option<NameOrNumber>,
+    /// The ADS-B emitter category: dump1090's text (`A3`) or OpenSky's number.
+    #[serde(default)]
+    category: Option<NameOrNumber>,
+    /// rs1090 / jet1090 (and pyModeS): the emitter category of an identification message, as
+    /// text (`<136,000kg`, `Glider`).
+    #[serde(default)]
+    wake_vortex: Option<String>,
 }
 
 /// Which names a row uses, told by its time field.
@@ -229,64 +238,6 @@ impl TimeUnit {
             Self::Nanos => "ns",
             Self::SmallMillis => "ms (a small value)",
         }
-    }
-}
-
-/// An aircraft type as rows write it: a designator or name, or a FLARM type number.
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum AircraftType {
-    Name(String),
-    Number(f64),
-}
-
-/// A short list of ICAO type designators (Doc 8643) of common sailplanes (touring motor
-/// gliders, which mostly fly under power, are left out), with `GLID`, the designator for a
-/// glider of no listed type. Extend it as real recordings show more.
-const GLIDER_DESIGNATORS: &[&str] = &[
-    "GLID", "AS21", "AS25", "AS28", "AS29", "AS31", "ARCP", "DISC", "DUOD", "DG80", "DG1T", "G102",
-    "G103", "JANU", "LS4", "LS6", "LS8", "NIMB", "VENT", "PIK2", "L13", "L23",
-];
-
-/// The category for the rules of the air of an aircraft type: a glider designator
-/// ([`GLIDER_DESIGNATORS`]) or FLARM aircraft type 1 (glider / motor glider), 6 (hang glider)
-/// or 7 (paraglider), or their names, is a glider; `BALL` or FLARM type 11 a balloon; `SHIP` or
-/// FLARM type 12 an airship; any other type is powered, a tow plane (FLARM type 2) included:
-/// an aircraft has the right of way as `towing` only while it tows, which the DMS finds from
-/// the tracks (a tug paired with its glider, `dms/formation.rs`); only the explicit `towing`
-/// means towing now. Names are matched without regard to case, spaces, `-` or `_`.
-pub fn category_of_type(t: &str) -> Category {
-    let key: String = t
-        .chars()
-        .filter(|c| !matches!(c, ' ' | '-' | '_'))
-        .collect::<String>()
-        .to_ascii_uppercase();
-    match key.as_str() {
-        "1" | "GLIDER" | "SAILPLANE" | "MOTORGLIDER" | "HANGGLIDER" | "PARAGLIDER" | "6" | "7" => {
-            Category::Glider
-        }
-        "TOWING" => Category::Towing,
-        "11" | "BALL" | "BALLOON" => Category::Balloon,
-        "12" | "SHIP" | "AIRSHIP" => Category::Airship,
-        k if GLIDER_DESIGNATORS.contains(&k) => Category::Glider,
-        _ => Category::Powered,
-    }
-}
-
-fn row_category(r: &RawRow, index: u64) -> Result<Option<Category>, String> {
-    let given = [&r.actype, &r.typecode, &r.aircraft_type, &r.aircrafttype]
-        .into_iter()
-        .find_map(Option::as_ref);
-    match given {
-        None => Ok(None),
-        Some(AircraftType::Name(s)) if s.trim().is_empty() => Ok(None),
-        Some(AircraftType::Name(s)) => Ok(Some(category_of_type(s.trim()))),
-        Some(AircraftType::Number(n)) if n.fract() == 0.0 && (0.0..=255.0).contains(n) => {
-            Ok(Some(category_of_type(&format!("{n:.0}"))))
-        }
-        Some(AircraftType::Number(n)) => Err(format!(
-            "row {index}: aircraft type {n} is not a FLARM aircraft type number"
-        )),
     }
 }
 
@@ -356,7 +307,7 @@ fn convert(
         ));
     }
     let icao = row_address(&r, index)?;
-    let category = row_category(&r, index)?;
+    let (category, class) = kind::row_kind(&r, index)?;
     let (lat, lon, alt_m, alt_geo, gs_m_s, track_deg, vr_m_s) = match schema {
         Schema::Traffic => {
             // jet1090 says where its altitude comes from; `altitude` is barometric otherwise.
@@ -399,7 +350,8 @@ fn convert(
         || gs_m_s.is_some()
         || track_deg.is_some()
         || vr_m_s.is_some()
-        || callsign.is_some();
+        || callsign.is_some()
+        || class.is_some();
     if !carries {
         stats.no_position += 1;
         return Ok(None);
@@ -425,6 +377,7 @@ fn convert(
         callsign,
         on_ground: r.onground,
         category,
+        class,
     };
     let bad = |x: Option<f64>, lo: f64, hi: f64| x.is_some_and(|v| !(lo..=hi).contains(&v));
     if position.is_some_and(|(a, b)| !(-90.0..=90.0).contains(&a) || !(-180.0..=180.0).contains(&b))
@@ -790,6 +743,8 @@ pub fn read_beast_from(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use vfrcas_core::class::AircraftClass;
+    use vfrcas_core::traffic::Category;
 
     const ROWS: &str = r#"[
       {"timestamp": 1000, "icao24": "4840d6", "callsign": "KLM1023 ", "latitude": 48.0,
@@ -880,6 +835,114 @@ mod tests {
         }
         let e = cat(row("actype", "1.5")).unwrap_err().to_string();
         assert!(e.contains("row 0: aircraft type 1.5"), "{e}");
+    }
+
+    /// The emitter category in each way rows write it gives the class (and, without a type,
+    /// the category); a type gives the class where the type tells it; a malformed category
+    /// is an error that names the row; a row with only a category is kept.
+    #[test]
+    fn the_emitter_category_gives_the_class() {
+        let row = |fields: &str| {
+            format!(
+                r#"[{{"timestamp": 0, "icao24": "4b1234", "latitude": 47.0, "longitude": 8.0{fields}}}]"#
+            )
+        };
+        let kind = |text: String| {
+            read(text.as_bytes(), "t.json")
+                .map(|r| (r.rows[0].update.category, r.rows[0].update.class))
+        };
+        use AircraftClass::*;
+        let cases = [
+            (
+                r#", "category": "A3""#,
+                (Some(Category::Powered), Some(Large)),
+            ),
+            (
+                r#", "category": "b1""#,
+                (Some(Category::Glider), Some(Glider)),
+            ),
+            (
+                r#", "category": "B2""#,
+                (Some(Category::Balloon), Some(LighterThanAir)),
+            ),
+            (r#", "category": "C1""#, (None, Some(SurfaceEmergency))),
+            (r#", "category": "A0""#, (None, None)),
+            // OpenSky's numbers
+            (r#", "category": 6"#, (Some(Category::Powered), Some(Heavy))),
+            (r#", "category": 9"#, (Some(Category::Glider), Some(Glider))),
+            (r#", "category": 1"#, (None, None)),
+            // rs1090 and pyModeS
+            (
+                r#", "wake_vortex": "<136,000kg""#,
+                (Some(Category::Powered), Some(Large)),
+            ),
+            (
+                r#", "wake_vortex": "Medium 1""#,
+                (Some(Category::Powered), Some(Small)),
+            ),
+            (r#", "wake_vortex": "n/a""#, (None, None)),
+            // the type: its category wins, its class only without an emitter category
+            (
+                r#", "actype": 7"#,
+                (Some(Category::Glider), Some(Ultralight)),
+            ),
+            (
+                r#", "actype": "DUOD""#,
+                (Some(Category::Glider), Some(Glider)),
+            ),
+            (r#", "actype": "C172""#, (Some(Category::Powered), None)),
+            (
+                r#", "actype": "C172", "category": "A1""#,
+                (Some(Category::Powered), Some(Light)),
+            ),
+            (
+                r#", "actype": "towing", "category": "A1""#,
+                (Some(Category::Towing), Some(Light)),
+            ),
+            (
+                r#", "actype": 2, "category": "B1""#,
+                (Some(Category::Powered), Some(Glider)),
+            ),
+        ];
+        for (fields, want) in cases {
+            assert_eq!(kind(row(fields)).unwrap(), want, "{fields}");
+        }
+        for (fields, says) in [
+            (
+                r#", "category": "X3""#,
+                "row 0: category 'X3' is not an ADS-B emitter category",
+            ),
+            (r#", "category": "A33""#, "row 0: category 'A33'"),
+            (
+                r#", "category": 21"#,
+                "row 0: category 21 is not an OpenSky aircraft category",
+            ),
+            (r#", "category": 2.5"#, "row 0: category 2.5"),
+            (r#", "wake_vortex": "huge""#, "row 0: wake_vortex 'huge'"),
+        ] {
+            let e = kind(row(fields)).unwrap_err().to_string();
+            assert!(e.contains(says), "{fields}: {e}");
+        }
+        // a row with only its category (an identification message's) joins its track
+        let only = r#"[{"timestamp": 0, "icao24": "4b1234", "category": "B1"}]"#;
+        let rec = read(only.as_bytes(), "t.json").unwrap();
+        assert_eq!(rec.rows.len(), 1);
+        assert_eq!(rec.rows[0].update.class, Some(Glider));
+    }
+
+    /// The one identification message of the rs1090 file of the Beast capture (48520A,
+    /// `wake_vortex` `<136,000kg`, type code 4, category 3: pyModeS says "Medium 2") is a
+    /// large aircraft.
+    #[test]
+    fn the_rs1090_capture_gives_its_class() {
+        let text = include_bytes!("../../../../data/adsb/sample_dump1090.rs1090.jsonl");
+        let rec = read(text, "sample_dump1090.rs1090.jsonl").unwrap();
+        let classed: Vec<_> = rec
+            .rows
+            .iter()
+            .filter_map(|r| r.update.class.map(|c| (r.update.icao, c)))
+            .collect();
+        assert_eq!(classed, [(0x48520A, AircraftClass::Large)]);
     }
 
     #[test]
@@ -984,6 +1047,9 @@ mod tests {
                 .count(),
             3
         );
+        // its identification's category, as rs1090 reads the same frame (`<136,000kg`)
+        let classes: Vec<_> = rec.rows.iter().filter_map(|r| r.update.class).collect();
+        assert_eq!(classes, [AircraftClass::Large]);
     }
 
     #[test]

@@ -24,7 +24,7 @@ pub use output::{timeline_csv, timeline_summary, write_timeline};
 pub use pairs::{advise_pairs, find_pairs, pair_svg, pairs_table, Pair, PairConfig, SideReport};
 pub use plot::{advisory_episodes, encounter_svg, episode_svgs, traffic_svg, Episode, PlotConfig};
 pub use timeline::{
-    daa_rows, find_aircraft, replay, AdvisoryEvent, CycleRecord, PathPoint, ReplayConfig,
-    ReplayError, Skipped, Timeline,
+    daa_rows, find_aircraft, replay, AdvisoryEvent, CycleRecord, OwnshipKind, PathPoint,
+    ReplayConfig, ReplayError, Skipped, Timeline,
 };
 pub use window::{cut, parse_time};

@@ -37,6 +37,7 @@ pub fn timeline_summary(tl: &Timeline, source: &str) -> Value {
     serde_json::json!({
         "source": source,
         "ownship": tl.ownship,
+        "ownship_kind": tl.ownship_kind,
         "cycles": tl.cycles,
         "skipped_cycles": tl.skipped,
         "implausible_intruders": tl.implausible_intruders,

@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 
 use serde::Serialize;
+use vfrcas_core::class::AircraftClass;
 use vfrcas_formats::recording::Row;
 
 use crate::geodesy::Geodetic;
@@ -100,6 +101,7 @@ pub fn find_pairs(rows: &[Row], cfg: &PairConfig, names: &HashMap<u32, String>) 
     let mut episodes: HashMap<(u32, u32), u32> = HashMap::new();
     let mut callsigns: HashMap<u32, Vec<(f64, String)>> = HashMap::new();
     let mut on_ground: HashMap<u32, bool> = HashMap::new();
+    let mut classes: HashMap<u32, AircraftClass> = HashMap::new();
     let mut i = 0;
     let mut now: Vec<(u32, Geodetic)> = Vec::new();
     while i < rows.len() {
@@ -116,7 +118,12 @@ pub fn find_pairs(rows: &[Row], cfg: &PairConfig, names: &HashMap<u32, String>) 
             if let Some(g) = u.on_ground {
                 on_ground.insert(u.icao, g);
             }
-            let airborne = !on_ground.get(&u.icao).copied().unwrap_or(false);
+            if let Some(c) = u.class {
+                classes.insert(u.icao, c);
+            }
+            // a surface vehicle (emitter category C1, C2) never flies
+            let airborne = !on_ground.get(&u.icao).copied().unwrap_or(false)
+                && !classes.get(&u.icao).is_some_and(|c| c.is_surface_vehicle());
             if let (Some((lat, lon)), Some(alt), true) = (u.lat_lon_deg, u.altitude_m, airborne) {
                 // One position per aircraft per second: a duplicated row counts once.
                 if !now.iter().any(|(icao, _)| *icao == u.icao) {

@@ -5,8 +5,10 @@ use std::collections::{BTreeMap, HashMap};
 
 use serde::Serialize;
 use serde_json::Value;
+use vfrcas_core::class::AircraftClass;
 use vfrcas_core::dms::advise::Ra;
 use vfrcas_core::dms::{DmsConfig, DmsError};
+use vfrcas_core::traffic::Category;
 use vfrcas_formats::feed::icao_id;
 use vfrcas_formats::recording::Row;
 
@@ -71,6 +73,18 @@ pub struct PathPoint {
     pub flight: u32,
 }
 
+/// The ownship's category, class and stall speed as the replay flew it: the configured ones,
+/// with what its rows tell (`OwnshipConfig::set_class`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct OwnshipKind {
+    /// Its category for the rules of the air.
+    pub category: Category,
+    /// Its class, when its rows tell it.
+    pub class: Option<AircraftClass>,
+    /// The level stall speed its turns were planned with, m/s.
+    pub stall_speed_m_s: f64,
+}
+
 /// Cycles that could not run, by reason.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Skipped {
@@ -87,6 +101,8 @@ pub struct Skipped {
 pub struct Timeline {
     /// The ownship's id.
     pub ownship: String,
+    /// What the replay took the ownship for.
+    pub ownship_kind: OwnshipKind,
     /// One `advise` output line per cycle (interface.md).
     pub lines: Vec<Value>,
     /// The same cycles, typed: what the tables, the plot and the events are made of.
@@ -214,15 +230,17 @@ pub fn replay(
     cfg: &ReplayConfig,
 ) -> Result<Timeline, ReplayError> {
     let mut dms = cfg.dms.clone();
-    // The ownship's class, when its rows tell it (the aircraft type): its category for the
-    // rules, and the floor of its stall speed
-    if let Some(c) = rows
-        .iter()
-        .find(|r| r.update.icao == ownship && r.update.category.is_some())
-        .and_then(|r| r.update.category)
-    {
-        dms.ownship.set_class(c);
-    }
+    // The ownship's kind, when its rows tell it (its aircraft type, its emitter category):
+    // its category for the rules, and the floor of its stall speed
+    let own_rows = || rows.iter().filter(|r| r.update.icao == ownship);
+    let category = own_rows().find_map(|r| r.update.category);
+    let class = own_rows().find_map(|r| r.update.class);
+    dms.ownship.set_class(category, class);
+    let ownship_kind = OwnshipKind {
+        category: dms.ownship.category,
+        class,
+        stall_speed_m_s: dms.ownship.limits.stall_speed_m_s,
+    };
     let mut engine = Engine::new(dms)?;
     let mut flight = 0;
     let mut was_on_ground = false;
@@ -232,6 +250,7 @@ pub fn replay(
     });
     let mut tl = Timeline {
         ownship: display_id(ownship, names),
+        ownship_kind,
         ..Timeline::default()
     };
     let mut plot: Option<Frame<Plot>> = None;
@@ -381,6 +400,7 @@ pub fn daa_rows(file: &vfrcas_formats::daa::DaaFile) -> (Vec<Row>, HashMap<u32, 
                     callsign: None,
                     on_ground: Some(false),
                     category: None,
+                    class: None,
                 },
             });
         }

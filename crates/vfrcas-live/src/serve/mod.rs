@@ -44,6 +44,7 @@ use std::sync::mpsc::RecvTimeoutError;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
+use vfrcas_core::class::AircraftClass;
 use vfrcas_core::dms::advise::Ra;
 use vfrcas_core::traffic::AircraftState;
 use vfrcas_formats::feed::icao_id;
@@ -199,6 +200,8 @@ struct Loop<'a> {
     last_cycle_error: Option<String>,
     /// Where the pressure-altitude correction comes from, as last told.
     pressure_source: Option<&'static str>,
+    /// The class of the ownship's own ADS-B track, as last told to the DMS.
+    ownship_class_told: Option<AircraftClass>,
     /// The clock of `t_s`: Unix time at the start of the service (0 in tests); the operator's
     /// log counts seconds since the start.
     clock0_s: f64,
@@ -237,6 +240,7 @@ impl<'a> Loop<'a> {
             anchor: Anchor::new(),
             last_cycle_error: None,
             pressure_source: None,
+            ownship_class_told: None,
             clock0_s: 0.0,
             autopilot: AutopilotState::default(),
             horizontal_alerts: BTreeSet::new(),
@@ -349,6 +353,39 @@ impl Loop<'_> {
         self.table.get(icao)?.position_at(t, stale)
     }
 
+    /// Tells the DMS the class of the ownship's own ADS-B track (`--ownship-icao`: its
+    /// emitter category), once heard and whenever it changes: its category for the rules and
+    /// the floor of its stall speed over the configured ones (`OwnshipConfig::set_class`).
+    fn tell_dms_about_the_ownship_class(
+        &mut self,
+        t: f64,
+        engine: &mut Engine,
+        log: &mut dyn Write,
+    ) {
+        let class = self
+            .cfg
+            .tracks
+            .ownship_icao
+            .and_then(|icao| self.table.get(icao))
+            .and_then(|tr| tr.class);
+        if class.is_none() || class == self.ownship_class_told {
+            return;
+        }
+        self.ownship_class_told = class;
+        engine
+            .dms_mut()
+            .set_ownship_class(&self.cfg.dms.ownship, None, class);
+        let own = &engine.dms().config().ownship;
+        let _ = writeln!(
+            log,
+            "vfrcas serve: {:.1} s: ownship class {} (its ADS-B emitter category): {}, stall speed {:.0} m/s",
+            t - self.clock0_s,
+            class.map_or("", AircraftClass::name),
+            own.category.name(),
+            own.limits.stall_speed_m_s
+        );
+    }
+
     /// What to add to the traffic's pressure altitudes to compare them with the ownship's.
     /// An ownship that is a feed track flies pressure altitude itself: nothing. An autopilot's
     /// GLOBAL_POSITION_INT is GNSS altitude above MSL: its own transponder's pressure altitude,
@@ -450,6 +487,7 @@ impl Loop<'_> {
             return None;
         };
         self.tell_dms_about_the_vehicle(engine, log);
+        self.tell_dms_about_the_ownship_class(t, engine, log);
         let frame = self.anchor.frame(here, engine.dms());
         let offset = self.pressure_offset_m(t, here, log);
         let heading = self.heading_rad(t);
@@ -794,6 +832,75 @@ mod tests {
             ..plain
         };
         assert!(relative_altitude(&qnh, false).abs() < 1e-6);
+    }
+
+    /// The ownship's own transponder track (`--ownship-icao`) says its emitter category: the
+    /// DMS takes its class (a light aircraft: its stall speed at least 20 m/s), says so in the
+    /// log, and takes a later class in place of the first, over the configured settings.
+    #[test]
+    fn the_ownships_emitter_category_classes_it() {
+        let r0 = Geodetic::new(48.0, 2.0, 1000.0).unwrap();
+        let cfg = ServeConfig {
+            tracks: TrackConfig {
+                ownship_icao: Some(0x3C6444),
+                ..TrackConfig::default()
+            },
+            ..ServeConfig::default()
+        };
+        let own = |class: Option<AircraftClass>| Update {
+            icao: 0x3C6444,
+            lat_lon_deg: Some((r0.lat_deg, r0.lon_deg)),
+            altitude_m: Some(1000.0),
+            ground_speed_m_s: Some(50.0),
+            track_rad: Some(0.0),
+            vertical_rate_m_s: Some(0.0),
+            class,
+            ..Update::default()
+        };
+        let mut l = Loop::new(&cfg, None);
+        let mut engine = Engine::new(cfg.dms.clone()).unwrap();
+        let mut log = Vec::new();
+        let configured = cfg.dms.ownship.limits.stall_speed_m_s;
+        l.event(
+            0.0,
+            Event::Traffic(vec![(own(None), 0.0)]),
+            &mut [],
+            &mut log,
+        );
+        l.cycle(0.1, &mut engine, &mut log);
+        assert_eq!(
+            engine.dms().config().ownship.limits.stall_speed_m_s,
+            configured
+        );
+        let light = Some(AircraftClass::Light);
+        l.event(
+            1.0,
+            Event::Traffic(vec![(own(light), 1.0)]),
+            &mut [],
+            &mut log,
+        );
+        l.cycle(1.1, &mut engine, &mut log);
+        assert_eq!(engine.dms().config().ownship.limits.stall_speed_m_s, 20.0);
+        let text = String::from_utf8(log.clone()).unwrap();
+        assert!(
+            text.contains(
+                "ownship class light (its ADS-B emitter category): powered, stall speed 20 m/s"
+            ),
+            "{text}"
+        );
+        // a UAV's class sets no floor: back to the configured value
+        let uav = Some(AircraftClass::Uav);
+        l.event(
+            2.0,
+            Event::Traffic(vec![(own(uav), 2.0)]),
+            &mut [],
+            &mut log,
+        );
+        l.cycle(2.1, &mut engine, &mut log);
+        assert_eq!(
+            engine.dms().config().ownship.limits.stall_speed_m_s,
+            configured
+        );
     }
 
     /// Through the service's own publishing, on a loopback socket: the STATUSTEXT and the
