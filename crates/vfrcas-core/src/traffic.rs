@@ -102,9 +102,10 @@ impl Category {
         }
     }
 
-    /// The lowest speed at which an aircraft of this class flies a coordinated turn, m/s: the
-    /// floor of the ownship's level stall speed when its class comes from the data (`replay`'s
-    /// aircraft type). A glider stalls at 33-40 kt (17-20 m/s, more with water ballast): 18;
+    /// The lowest speed at which an aircraft of this category flies a coordinated turn, m/s:
+    /// the floor of the ownship's level stall speed when the data gives its category but no
+    /// class ([`crate::class::AircraftClass::min_manoeuvring_speed_m_s`] when it does), and for
+    /// `towing` in any case. A glider stalls at 33-40 kt (17-20 m/s, more with water ballast): 18;
     /// a tug towing a glider flies the tow at 55-65 kt and its stall with the glider behind it
     /// is about 45 kt: 23. Powered aircraft span a 12 m/s UAV to an airliner, and airships and
     /// balloons manoeuvre at walking pace or not at all: no floor (0), the configured stall
