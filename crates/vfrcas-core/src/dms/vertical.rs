@@ -134,9 +134,28 @@ impl Sense {
 /// m.
 pub const LEVEL_TIE_M: f64 = 1.0;
 
+/// How long after its follower's start (`since + delay`) a climb or descent is taken on what
+/// the ownship is seen to fly, s: the follower's vertical acceleration (2 m/s^2 in the
+/// simulations) reaches 2.5 m/s in 1.25 s, a pilot's in about 2.
+pub const VERTICAL_ONSET_S: f64 = 3.0;
+
+/// The vertical speed a climb or descent commanded at `rate_m_s` is predicted at, once its
+/// follower has had [`VERTICAL_ONSET_S`] to fly it: the one the ownship is seen to fly,
+/// `vz_m_s`, but never more than the command in its sense. A command that is not flown (a
+/// pilot who keeps the altitude, an autopilot in altitude hold, a harness that flies the
+/// recorded altitude) is then not counted on, and the verification sizes the turn without it.
+pub(super) fn flown_vertical_rate_m_s(rate_m_s: f64, vz_m_s: f64) -> f64 {
+    if rate_m_s >= 0.0 {
+        vz_m_s.min(rate_m_s)
+    } else {
+        vz_m_s.max(rate_m_s)
+    }
+}
+
 /// Sets the altitudes of a predicted path (`path[k]` at `k * step_s` ahead, from `z0_m`): the
 /// vertical speed now, `vz_m_s`, and with `vertical`, its rate from the time the follower
-/// flies it (`since + delay`, at `t_s` now) on. The change of vertical speed is taken as
+/// flies it (`since + delay`, at `t_s` now) on; from [`VERTICAL_ONSET_S`] after that time, the
+/// rate seen flown ([`flown_vertical_rate_m_s`]). The change of vertical speed is taken as
 /// immediate (the follower's vertical acceleration, 2 m/s^2 in the simulations, reaches
 /// 2.5 m/s in 1.25 s).
 pub(super) fn set_altitudes(
@@ -146,7 +165,15 @@ pub(super) fn set_altitudes(
     vertical: Option<(Vertical, f64, f64)>,
 ) {
     let (after_s, rate) = match vertical {
-        Some((v, t_s, delay_s)) => ((v.since_t_s + delay_s - t_s).max(0.0), v.rate_m_s),
+        Some((v, t_s, delay_s)) => {
+            let flown_since_s = t_s - (v.since_t_s + delay_s);
+            let rate = if flown_since_s >= VERTICAL_ONSET_S {
+                flown_vertical_rate_m_s(v.rate_m_s, vz_m_s)
+            } else {
+                v.rate_m_s
+            };
+            ((-flown_since_s).max(0.0), rate)
+        }
         None => (f64::INFINITY, vz_m_s),
     };
     for (k, p) in path.iter_mut().enumerate() {
@@ -173,9 +200,31 @@ mod tests {
         assert!((path[8].z - 992.0).abs() < 1e-9);
         // 8.5 s down at 1 m/s, then 1.5 s up at 2.5 m/s
         assert!((path[10].z - (1000.0 - 8.5 + 2.5 * 1.5)).abs() < 1e-9);
-        // long flown already: the rate from now
-        set_altitudes(&mut path, 1.0, (1000.0, 0.0), Some((v, 200.0, 12.5)));
+        // long flown already: the rate from now, as it is seen flown
+        set_altitudes(&mut path, 1.0, (1000.0, 2.5), Some((v, 200.0, 12.5)));
         assert!((path[4].z - 1010.0).abs() < 1e-9);
+        // a climb seen faster than commanded is counted at the command
+        set_altitudes(&mut path, 1.0, (1000.0, 4.0), Some((v, 200.0, 12.5)));
+        assert!((path[4].z - 1010.0).abs() < 1e-9);
+        // not flown (level 20 s after the follower should have begun it): not counted on
+        set_altitudes(&mut path, 1.0, (1000.0, 0.0), Some((v, 132.5, 12.5)));
+        assert!(path.iter().all(|p| p.z == 1000.0));
+        // nor a descent that is still a descent when told to climb
+        set_altitudes(&mut path, 1.0, (1000.0, -1.0), Some((v, 132.5, 12.5)));
+        assert!((path[4].z - 996.0).abs() < 1e-9);
+        // within the onset, the command is counted whatever is seen
+        set_altitudes(&mut path, 1.0, (1000.0, 0.0), Some((v, 114.5, 12.5)));
+        assert!((path[4].z - 1010.0).abs() < 1e-9);
+        // a descent commanded is the mirror image
+        let down = Vertical {
+            rate_m_s: -2.5,
+            ..v
+        };
+        assert_eq!(flown_vertical_rate_m_s(-2.5, 0.0), 0.0);
+        assert_eq!(flown_vertical_rate_m_s(-2.5, -4.0), -2.5);
+        assert_eq!(flown_vertical_rate_m_s(-2.5, 1.0), 1.0);
+        set_altitudes(&mut path, 1.0, (1000.0, -2.0), Some((down, 200.0, 12.5)));
+        assert!((path[4].z - 992.0).abs() < 1e-9);
         // without one, the vertical speed now
         set_altitudes(&mut path, 2.0, (1000.0, 1.5), None);
         assert!((path[10].z - 1030.0).abs() < 1e-9);
