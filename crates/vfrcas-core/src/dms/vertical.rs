@@ -141,14 +141,15 @@ pub const VERTICAL_ONSET_S: f64 = 3.0;
 
 /// The vertical speed a climb or descent commanded at `rate_m_s` is predicted at, once its
 /// follower has had [`VERTICAL_ONSET_S`] to fly it: the one the ownship is seen to fly,
-/// `vz_m_s`, but never more than the command in its sense. A command that is not flown (a
-/// pilot who keeps the altitude, an autopilot in altitude hold, a harness that flies the
-/// recorded altitude) is then not counted on, and the verification sizes the turn without it.
+/// `vz_m_s`, but never more than the command in its sense (a command of 0 has no sense: the
+/// speed seen). A command that is not flown (a pilot who keeps the altitude, an autopilot in
+/// altitude hold, a harness that flies the recorded altitude) is then not counted on, and the
+/// verification sizes the turn without it.
 pub(super) fn flown_vertical_rate_m_s(rate_m_s: f64, vz_m_s: f64) -> f64 {
-    if rate_m_s >= 0.0 {
-        vz_m_s.min(rate_m_s)
-    } else {
-        vz_m_s.max(rate_m_s)
+    match Sense::of(rate_m_s) {
+        Some(Sense::Climb) => vz_m_s.min(rate_m_s),
+        Some(Sense::Descend) => vz_m_s.max(rate_m_s),
+        None => vz_m_s,
     }
 }
 
@@ -223,6 +224,8 @@ mod tests {
         assert_eq!(flown_vertical_rate_m_s(-2.5, 0.0), 0.0);
         assert_eq!(flown_vertical_rate_m_s(-2.5, -4.0), -2.5);
         assert_eq!(flown_vertical_rate_m_s(-2.5, 1.0), 1.0);
+        assert_eq!(flown_vertical_rate_m_s(0.0, 1.5), 1.5);
+        assert_eq!(flown_vertical_rate_m_s(0.0, -1.5), -1.5);
         set_altitudes(&mut path, 1.0, (1000.0, -2.0), Some((down, 200.0, 12.5)));
         assert!((path[4].z - 992.0).abs() < 1e-9);
         // without one, the vertical speed now
