@@ -117,53 +117,24 @@ impl AircraftClass {
         Self::from_set(set, category)
     }
 
+    /// Set `set`'s category `n` through the MAVLink number of the same list: set A from 1,
+    /// set B from 9, set C from 17 (its three obstacles share 19).
     fn from_set(set: u8, n: u8) -> Option<Self> {
-        use AircraftClass::*;
-        Some(match (set, n) {
-            (b'A', 1) => Light,
-            (b'A', 2) => Small,
-            (b'A', 3) => Large,
-            (b'A', 4) => HighVortexLarge,
-            (b'A', 5) => Heavy,
-            (b'A', 6) => HighPerformance,
-            (b'A', 7) => Rotorcraft,
-            (b'B', 1) => Glider,
-            (b'B', 2) => LighterThanAir,
-            (b'B', 3) => Parachutist,
-            (b'B', 4) => Ultralight,
-            (b'B', 6) => Uav,
-            (b'B', 7) => Space,
-            (b'C', 1) => SurfaceEmergency,
-            (b'C', 2) => SurfaceService,
-            (b'C', 3..=5) => Obstacle,
+        let emitter_type = match (set, n) {
+            (b'A', 1..=7) => n,
+            (b'B', 1..=4 | 6 | 7) => 8 + n,
+            (b'C', 1 | 2) => 16 + n,
+            (b'C', 3..=5) => 19,
             _ => return None,
-        })
+        };
+        Self::from_mavlink(emitter_type)
     }
 
     /// The class of a MAVLink ADSB_EMITTER_TYPE: 1-7 set A, 9-12 and 14-15 set B, 17-19
     /// set C; 0 (no information), the unassigned 8, 13 and 16, and values past the list give
     /// `None`.
     pub fn from_mavlink(emitter_type: u8) -> Option<Self> {
-        use AircraftClass::*;
-        Some(match emitter_type {
-            1 => Light,
-            2 => Small,
-            3 => Large,
-            4 => HighVortexLarge,
-            5 => Heavy,
-            6 => HighPerformance,
-            7 => Rotorcraft,
-            9 => Glider,
-            10 => LighterThanAir,
-            11 => Parachutist,
-            12 => Ultralight,
-            14 => Uav,
-            15 => Space,
-            17 => SurfaceEmergency,
-            18 => SurfaceService,
-            19 => Obstacle,
-            _ => return None,
-        })
+        Self::ALL.into_iter().find(|c| c.mavlink() == emitter_type)
     }
 
     /// The MAVLink ADSB_EMITTER_TYPE of this class (the inverse of [`Self::from_mavlink`]).

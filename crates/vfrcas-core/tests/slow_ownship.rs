@@ -52,25 +52,32 @@ fn no_turn_is_planned_below_the_stall_speed() {
 /// stall speed, not the 12 m/s default: at 22 m/s it can bank only to where its turn stall
 /// speed (eq. 6) meets its speed, about 48 degrees, and a tug towing a glider at 24 m/s only
 /// about 23 degrees; a 30 m/s powered UAV keeps the default.
+/// The heading rate of the turn planned for an ownship of this kind flying north at `v` (m/s)
+/// against head-on traffic 1500 m ahead at 30 m/s.
+fn plan_rate(category: Option<Category>, class: Option<AircraftClass>, v: f64) -> f64 {
+    let mut cfg = DmsConfig::default();
+    cfg.ownship.set_class(category, class);
+    let mut dms = Dms::new(cfg).unwrap();
+    let own = AircraftState::new([0.0, 0.0, 300.0], [v, 0.0, 0.0]);
+    let traffic = [Intruder {
+        id: "H".into(),
+        state: AircraftState::new([1500.0, 0.0, 300.0], [-30.0, 0.0, 0.0]),
+        category: Category::Powered,
+    }];
+    let out = dms.step(0.0, &own, &traffic).unwrap();
+    assert!(out.plan_error.is_none(), "{:?}", out.plan_error);
+    dms.plan().expect("a turn").heading_rate_rad_s
+}
+
+/// The largest rate at `v` (m/s) for a stall speed `stall` (m/s): at the bank where
+/// V_stall / sqrt(cos phi) = V (eq. 6).
+fn rate_at(stall: f64, v: f64) -> f64 {
+    9.80665 * ((stall / v).powi(2)).acos().tan() / v
+}
+
 #[test]
 fn the_ownships_class_sets_the_floor_of_its_stall_speed() {
-    let plan_rate = |category: Option<Category>, v: f64| {
-        let mut cfg = DmsConfig::default();
-        cfg.ownship.set_class(category, None);
-        let mut dms = Dms::new(cfg).unwrap();
-        let own = AircraftState::new([0.0, 0.0, 300.0], [v, 0.0, 0.0]);
-        let traffic = [Intruder {
-            id: "H".into(),
-            state: AircraftState::new([1500.0, 0.0, 300.0], [-30.0, 0.0, 0.0]),
-            category: Category::Powered,
-        }];
-        let out = dms.step(0.0, &own, &traffic).unwrap();
-        assert!(out.plan_error.is_none(), "{:?}", out.plan_error);
-        dms.plan().expect("a turn").heading_rate_rad_s
-    };
-    let g = 9.80665;
-    // the largest rate at the bank where V_stall / sqrt(cos phi) = V
-    let rate_at = |stall: f64, v: f64| g * ((stall / v).powi(2)).acos().tan() / v;
+    let plan_rate = |category: Option<Category>, v: f64| plan_rate(category, None, v);
     let glider = plan_rate(Some(Category::Glider), 22.0);
     assert!(glider <= rate_at(18.0, 22.0) + 1e-9, "{glider}");
     let unclassed = plan_rate(None, 22.0);
@@ -135,23 +142,8 @@ fn the_emitter_category_sets_the_floor() {
     );
     // in flight: the light aircraft's largest planned rate at 25 m/s is the bank where its
     // turn stall speed meets its speed
-    let g = 9.80665;
-    let rate_at = |stall: f64, v: f64| g * ((stall / v).powi(2)).acos().tan() / v;
-    let mut cfg = DmsConfig::default();
-    cfg.ownship.set_class(None, Some(AircraftClass::Light));
-    let mut dms = Dms::new(cfg).unwrap();
-    let own = AircraftState::new([0.0, 0.0, 300.0], [25.0, 0.0, 0.0]);
-    let traffic = [Intruder {
-        id: "H".into(),
-        state: AircraftState::new([1500.0, 0.0, 300.0], [-30.0, 0.0, 0.0]),
-        category: Category::Powered,
-    }];
-    let out = dms.step(0.0, &own, &traffic).unwrap();
-    assert!(out.plan_error.is_none(), "{:?}", out.plan_error);
-    let rate = dms.plan().expect("a turn").heading_rate_rad_s;
+    let rate = plan_rate(None, Some(AircraftClass::Light), 25.0);
     assert!(rate <= rate_at(20.0, 25.0) + 1e-9, "{rate}");
-    let mut dms = Dms::new(DmsConfig::default()).unwrap();
-    dms.step(0.0, &own, &traffic).unwrap();
-    let unclassed = dms.plan().expect("a turn").heading_rate_rad_s;
+    let unclassed = plan_rate(None, None, 25.0);
     assert!(unclassed > rate_at(20.0, 25.0) + 0.05, "{unclassed}");
 }

@@ -221,7 +221,7 @@ pub(super) fn decode(msg_id: u32, p: &[u8]) -> Result<Message, String> {
                 update.callsign = Some(text(&p[27..36])).filter(|s| !s.is_empty());
             }
             update.class = AircraftClass::from_mavlink(p[36]);
-            update.category = emitter_category(p[36]);
+            update.category = update.class.and_then(AircraftClass::category);
             Message::AdsbVehicle(AdsbVehicle {
                 update,
                 emitter_type: p[36],

@@ -362,25 +362,28 @@ impl Loop<'_> {
         engine: &mut Engine,
         log: &mut dyn Write,
     ) {
-        let class = self
+        let Some(class) = self
             .cfg
             .tracks
             .ownship_icao
             .and_then(|icao| self.table.get(icao))
-            .and_then(|tr| tr.class);
-        if class.is_none() || class == self.ownship_class_told {
+            .and_then(|tr| tr.class)
+        else {
+            return;
+        };
+        if self.ownship_class_told == Some(class) {
             return;
         }
-        self.ownship_class_told = class;
+        self.ownship_class_told = Some(class);
         engine
             .dms_mut()
-            .set_ownship_class(&self.cfg.dms.ownship, None, class);
+            .set_ownship_class(&self.cfg.dms.ownship, None, Some(class));
         let own = &engine.dms().config().ownship;
         let _ = writeln!(
             log,
             "vfrcas serve: {:.1} s: ownship class {} (its ADS-B emitter category): {}, stall speed {:.0} m/s",
             t - self.clock0_s,
-            class.map_or("", AircraftClass::name),
+            class.name(),
             own.category.name(),
             own.limits.stall_speed_m_s
         );
@@ -861,45 +864,22 @@ mod tests {
         let mut engine = Engine::new(cfg.dms.clone()).unwrap();
         let mut log = Vec::new();
         let configured = cfg.dms.ownship.limits.stall_speed_m_s;
-        l.event(
-            0.0,
-            Event::Traffic(vec![(own(None), 0.0)]),
-            &mut [],
-            &mut log,
-        );
-        l.cycle(0.1, &mut engine, &mut log);
-        assert_eq!(
-            engine.dms().config().ownship.limits.stall_speed_m_s,
-            configured
-        );
-        let light = Some(AircraftClass::Light);
-        l.event(
-            1.0,
-            Event::Traffic(vec![(own(light), 1.0)]),
-            &mut [],
-            &mut log,
-        );
-        l.cycle(1.1, &mut engine, &mut log);
-        assert_eq!(engine.dms().config().ownship.limits.stall_speed_m_s, 20.0);
-        let text = String::from_utf8(log.clone()).unwrap();
+        // the ownship's report with `class` at `t`, a cycle 0.1 s later: the stall speed then
+        let mut heard = |t: f64, class: Option<AircraftClass>| {
+            l.event(t, Event::Traffic(vec![(own(class), t)]), &mut [], &mut log);
+            l.cycle(t + 0.1, &mut engine, &mut log);
+            engine.dms().config().ownship.limits.stall_speed_m_s
+        };
+        assert_eq!(heard(0.0, None), configured);
+        assert_eq!(heard(1.0, Some(AircraftClass::Light)), 20.0);
+        // a UAV's class sets no floor: back to the configured value
+        assert_eq!(heard(2.0, Some(AircraftClass::Uav)), configured);
+        let text = String::from_utf8(log).unwrap();
         assert!(
             text.contains(
                 "ownship class light (its ADS-B emitter category): powered, stall speed 20 m/s"
             ),
             "{text}"
-        );
-        // a UAV's class sets no floor: back to the configured value
-        let uav = Some(AircraftClass::Uav);
-        l.event(
-            2.0,
-            Event::Traffic(vec![(own(uav), 2.0)]),
-            &mut [],
-            &mut log,
-        );
-        l.cycle(2.1, &mut engine, &mut log);
-        assert_eq!(
-            engine.dms().config().ownship.limits.stall_speed_m_s,
-            configured
         );
     }
 
